@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(fogmap VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Analytic single-scattering fog for image-based lighting")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FOGMAP_BUILD_TESTS "Build the test suite" ON)
+option(FOGMAP_BUILD_IO "Build the image I/O layer and the convolve pipeline (OpenImageIO, OCIO, libsharp)" ON)
+
+include(GNUInstallDirs)
+find_package(PkgConfig REQUIRED)
+
+add_library(fogmap_warnings INTERFACE)
+target_compile_options(fogmap_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/fogmap_version.h @ONLY)
+
+# --- the numerical core: no I/O --------------------------------------------
+add_library(fogmap_core STATIC
+  src/core/quadrature.cpp
+  src/core/special_f.cpp
+  src/core/airlight.cpp
+  src/core/psf.cpp
+  src/core/zonal.cpp
+  src/core/surface.cpp)
+target_include_directories(fogmap_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(fogmap_core PRIVATE fogmap_warnings)
+
+# --- the fogmap executable ---------------------------------------------------
+add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp)
+target_link_libraries(fogmap PRIVATE fogmap_core fogmap_warnings)
+install(TARGETS fogmap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES man/fogmap.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+
+if(FOGMAP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,118 @@
+#include "args.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace fogmap::cli {
+
+std::optional<std::string> ParsedArgs::value(const std::string& name) const {
+    auto it = values_.find(name);
+    if (it == values_.end()) return std::nullopt;
+    return it->second;
+}
+
+std::optional<double> ParsedArgs::number(const std::string& name) const {
+    auto v = value(name);
+    if (!v) return std::nullopt;
+    return parse_number("--" + name, *v);
+}
+
+std::optional<int> ParsedArgs::integer(const std::string& name) const {
+    auto v = value(name);
+    if (!v) return std::nullopt;
+    return parse_integer("--" + name, *v);
+}
+
+std::vector<double> ParsedArgs::number_list(const std::string& name) const {
+    std::vector<double> out;
+    auto v = value(name);
+    if (!v) return out;
+    std::stringstream ss(*v);
+    std::string item;
+    while (std::getline(ss, item, ',')) out.push_back(parse_number("--" + name, item));
+    if (out.empty()) throw_invalid("--" + name + ": expected a comma-separated list of numbers");
+    return out;
+}
+
+double parse_number(const std::string& flag, const std::string& text) {
+    if (text == "inf" || text == "infinity") return INFINITY;
+    errno = 0;
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE || std::isnan(v))
+        throw_invalid(flag + ": expected a number, got '" + text + "'");
+    return v;
+}
+
+int parse_integer(const std::string& flag, const std::string& text) {
+    errno = 0;
+    char* end = nullptr;
+    const long v = std::strtol(text.c_str(), &end, 10);
+    if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE || v < -2147483647L || v > 2147483647L)
+        throw_invalid(flag + ": expected an integer, got '" + text + "'");
+    return static_cast<int>(v);
+}
+
+ParsedArgs parse_args(const std::vector<std::string>& args, const std::vector<OptionSpec>& spec) {
+    ParsedArgs parsed;
+    auto find = [&](const std::string& name) -> const OptionSpec* {
+        for (const auto& s : spec)
+            if (s.name == name) return &s;
+        return nullptr;
+    };
+    for (size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        if (a.size() > 2 && a.compare(0, 2, "--") == 0) {
+            std::string name = a.substr(2), inline_value;
+            const bool has_inline = name.find('=') != std::string::npos;
+            if (has_inline) {
+                inline_value = name.substr(name.find('=') + 1);
+                name = name.substr(0, name.find('='));
+            }
+            const OptionSpec* s = find(name);
+            if (!s) throw_invalid("unknown option --" + name + " (see --help)");
+            if (s->value.empty()) {
+                if (has_inline) throw_invalid("--" + name + " takes no value");
+                parsed.flags_.insert(name);
+            } else {
+                if (has_inline) {
+                    parsed.values_[name] = inline_value;
+                } else {
+                    if (i + 1 >= args.size()) throw_invalid("--" + name + " needs a value (" + s->value + ")");
+                    parsed.values_[name] = args[++i];
+                }
+            }
+        } else if (a.size() > 1 && a[0] == '-' && !(std::isdigit(static_cast<unsigned char>(a[1])) || a[1] == '.')) {
+            const OptionSpec* s = nullptr;
+            for (const auto& candidate : spec)
+                if (!candidate.alias.empty() && candidate.alias == a.substr(1)) s = &candidate;
+            if (!s) throw_invalid("unknown option " + a + " (see --help)");
+            if (s->value.empty()) {
+                parsed.flags_.insert(s->name);
+            } else {
+                if (i + 1 >= args.size()) throw_invalid(a + " needs a value (" + s->value + ")");
+                parsed.values_[s->name] = args[++i];
+            }
+        } else {
+            parsed.positional_.push_back(a);
+        }
+    }
+    return parsed;
+}
+
+std::string format_options(const std::vector<OptionSpec>& spec) {
+    std::string out;
+    for (const auto& s : spec) {
+        std::string left = (s.alias.empty() ? "  " : "  -" + s.alias + ", ") + "--" + s.name + (s.value.empty() ? "" : " " + s.value);
+        if (left.size() < 28) left.resize(28, ' ');
+        else left += "  ";
+        out += left + s.help + "\n";
+    }
+    return out;
+}
+
+}  // namespace fogmap::cli

@@ -1,0 +1,45 @@
+// A small command-line parser: --name value, --name=value, --flag, positionals.
+#pragma once
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace fogmap::cli {
+
+struct OptionSpec {
+    std::string name;      // without the leading dashes
+    std::string value;     // placeholder for a value ("T"), empty for a flag
+    std::string help;
+    std::string alias = {};  // single-dash short form, e.g. "o" for -o
+};
+
+class ParsedArgs {
+public:
+    bool has(const std::string& name) const { return values_.count(name) || flags_.count(name); }
+    std::optional<std::string> value(const std::string& name) const;
+    const std::vector<std::string>& positional() const { return positional_; }
+
+    // Typed accessors; errors name the flag.
+    std::optional<double> number(const std::string& name) const;
+    std::optional<int> integer(const std::string& name) const;
+    std::vector<double> number_list(const std::string& name) const;
+
+private:
+    friend ParsedArgs parse_args(const std::vector<std::string>&, const std::vector<OptionSpec>&);
+    std::map<std::string, std::string> values_;
+    std::set<std::string> flags_;
+    std::vector<std::string> positional_;
+};
+
+// Throws fogmap::Error(InvalidArgument) naming the unknown or incomplete flag.
+ParsedArgs parse_args(const std::vector<std::string>& args, const std::vector<OptionSpec>& spec);
+
+double parse_number(const std::string& flag, const std::string& text);
+int parse_integer(const std::string& flag, const std::string& text);
+
+// "  --name VALUE   help" lines for --help.
+std::string format_options(const std::vector<OptionSpec>& spec);
+
+}  // namespace fogmap::cli

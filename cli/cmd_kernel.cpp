@@ -1,0 +1,140 @@
+// fogmap kernel: print a kernel's zonal multipliers and values, or the
+// airlight of one point-light ray by the three formulations.
+#include <cmath>
+#include <iostream>
+#include <numbers>
+
+#include "args.h"
+#include "commands.h"
+#include "core/airlight.h"
+#include "core/error.h"
+#include "core/psf.h"
+#include "core/special_f.h"
+#include "core/zonal.h"
+#include "exit_codes.h"
+#include "json.h"
+
+namespace fogmap::cli {
+namespace {
+
+const std::vector<OptionSpec>& kernel_options() {
+    static const std::vector<OptionSpec> spec = {
+        {"kernel", "NAME", "psf (default), cosine or phong"},
+        {"tsv", "T", "optical thickness source-viewer (psf exact and factored)"},
+        {"psf", "MODEL", "exact (default), npsf or factored (eq. 20-22)"},
+        {"exponent", "S", "Phong exponent for --kernel phong"},
+        {"lmax", "L", "highest band of the multipliers, 0..65535 (default 32)"},
+        {"gamma", "G1,G2,...", "angles in radians at which to print the kernel"},
+        {"format", "FMT", "json (default) or csv"},
+        {"point", "", "airlight of one ray past a point light (needs --gamma --dsv --dvp --beta)"},
+        {"dsv", "D", "source-viewer distance, > 0 (--point)"},
+        {"dvp", "D|inf", "viewer-surface distance, >= 0 or inf (--point)"},
+        {"beta", "B", "scattering coefficient, >= 0 (--point)"},
+        {"help", "", "show this help", "h"},
+    };
+    return spec;
+}
+
+double require_number(const ParsedArgs& a, const std::string& name) {
+    auto v = a.number(name);
+    if (!v) throw_invalid("--" + name + " is required here");
+    return *v;
+}
+
+std::vector<double> gamma_list(const ParsedArgs& a) {
+    auto g = a.number_list("gamma");
+    for (double v : g)
+        if (!(v >= 0.0 && v <= std::numbers::pi)) throw_invalid("--gamma: " + json_number(v) + " is outside [0, pi]");
+    return g;
+}
+
+int run_point(const ParsedArgs& a) {
+    const auto gammas = gamma_list(a);
+    if (gammas.size() != 1) throw_invalid("--gamma: --point takes exactly one angle");
+    AirlightQuery q{gammas[0], require_number(a, "dsv"), require_number(a, "dvp"), require_number(a, "beta")};
+    if (!(q.dsv > 0.0) || !std::isfinite(q.dsv)) throw_invalid("--dsv must be finite and > 0");
+    if (!(q.dvp >= 0.0)) throw_invalid("--dvp must be >= 0 or inf");
+    if (!(q.beta >= 0.0) || !std::isfinite(q.beta)) throw_invalid("--beta must be finite and >= 0");
+    const FTable paper_table;  // the paper's 64 x 64 bilinear table over u in [0, 10]
+    const AirlightTable fast;
+    std::cout << "{\"reference\": " << json_number(airlight_reference(q)) << ", \"fast\": " << json_number(fast(q))
+              << ", \"paper\": " << json_number(airlight_paper(q, [&](double u, double v) { return paper_table(u, v); }))
+              << ", \"paper_exact_f\": " << json_number(airlight_paper(q, special_f)) << "}\n";
+    return kExitOk;
+}
+
+}  // namespace
+
+std::string kernel_help() {
+    return "usage: fogmap kernel --tsv T [--psf exact|npsf|factored] [--lmax L] [--gamma g1,g2,...] [--format json|csv]\n"
+           "       fogmap kernel --kernel cosine [--lmax L]\n"
+           "       fogmap kernel --kernel phong --exponent S [--lmax L]\n"
+           "       fogmap kernel --point --gamma G --dsv D --dvp D2|inf --beta B\n\n"
+           "Prints the zonal multipliers Lambda_0..L of a filter and its value at the given angles,\n"
+           "or the airlight of one ray by the reference, fast and paper formulations.\n\n"
+           "options:\n" + format_options(kernel_options());
+}
+
+int run_kernel(const std::vector<std::string>& args) {
+    const ParsedArgs a = parse_args(args, kernel_options());
+    if (a.has("help")) {
+        std::cout << kernel_help();
+        return kExitOk;
+    }
+    if (!a.positional().empty()) throw_invalid("unexpected argument '" + a.positional()[0] + "'");
+    if (a.has("point")) return run_point(a);
+
+    const std::string kernel = a.value("kernel").value_or("psf");
+    const std::string format = a.value("format").value_or("json");
+    if (format != "json" && format != "csv") throw_invalid("--format: expected json or csv, got '" + format + "'");
+    const int lmax = a.integer("lmax").value_or(32);
+    if (lmax < 0 || lmax > 65535) throw_invalid("--lmax must lie in [0, 65535]");
+    const std::vector<double> gammas = gamma_list(a);
+
+    std::vector<double> lambda, values;
+    std::string header;
+    if (kernel == "psf") {
+        PsfModel model = PsfModel::Exact;
+        try {
+            model = parse_psf_model(a.value("psf").value_or("exact"));
+        } catch (const Error& e) {
+            throw_invalid(std::string("--psf: ") + e.what());
+        }
+        double tsv = 1.0;
+        if (model != PsfModel::Npsf) tsv = require_number(a, "tsv");
+        else if (a.has("tsv")) tsv = require_number(a, "tsv");
+        if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid("--tsv must be finite and >= 0");
+        lambda = model == PsfModel::Exact ? zonal_psf_exact(tsv, lmax) : model == PsfModel::Npsf ? zonal_npsf(lmax) : zonal_psf_factored(tsv, lmax);
+        for (double g : gammas)
+            values.push_back(model == PsfModel::Exact ? psf_exact(g, tsv) : model == PsfModel::Npsf ? npsf(g) : psf_factored(g, tsv));
+        header = "\"kernel\": \"psf\", \"psf\": \"" + std::string(to_string(model)) + "\"";
+        if (model != PsfModel::Npsf || a.has("tsv")) header += ", \"tsv\": " + json_number(tsv);
+    } else if (kernel == "cosine") {
+        lambda = zonal_clamped_cosine(lmax);
+        for (double g : gammas) values.push_back(std::max(0.0, std::cos(g)));
+        header = "\"kernel\": \"cosine\"";
+    } else if (kernel == "phong") {
+        const double s = require_number(a, "exponent");
+        if (!(s >= 0.0) || !std::isfinite(s)) throw_invalid("--exponent must be finite and >= 0");
+        lambda = zonal_phong(s, lmax);
+        for (double g : gammas) values.push_back((s + 1.0) / (2.0 * std::numbers::pi) * std::pow(std::max(0.0, std::cos(g)), s));
+        header = "\"kernel\": \"phong\", \"exponent\": " + json_number(s);
+    } else {
+        throw_invalid("--kernel: expected psf, cosine or phong, got '" + kernel + "'");
+    }
+
+    if (format == "json") {
+        std::cout << "{" << header << ", \"lmax\": " << lmax << ", \"lambda\": " << json_array(lambda)
+                  << ", \"gamma\": " << json_array(gammas) << ", \"value\": " << json_array(values) << "}\n";
+    } else {
+        std::cout << "l,lambda\n";
+        for (size_t l = 0; l < lambda.size(); ++l) std::cout << l << "," << json_number(lambda[l]) << "\n";
+        if (!gammas.empty()) {
+            std::cout << "\ngamma,value\n";
+            for (size_t i = 0; i < gammas.size(); ++i) std::cout << json_number(gammas[i]) << "," << json_number(values[i]) << "\n";
+        }
+    }
+    return kExitOk;
+}
+
+}  // namespace fogmap::cli

@@ -1,0 +1,10 @@
+// The fogmap subcommands. Each takes the arguments after its name and
+// returns an exit code (exit_codes.h); errors are thrown as fogmap::Error.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace fogmap::cli {
+int run_kernel(const std::vector<std::string>& args);
+std::string kernel_help();
+}  // namespace fogmap::cli

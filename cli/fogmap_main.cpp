@@ -1,0 +1,57 @@
+// fogmap: fog, mist and haze for image-based lighting (Sun et al. 2005).
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "core/error.h"
+#include "exit_codes.h"
+#include "fogmap_version.h"
+
+namespace {
+
+const char* kUsage =
+    "usage: fogmap <command> [options]\n\n"
+    "commands:\n"
+    "  kernel     print zonal multipliers and values of the PSF, NPSF, cosine and Phong kernels,\n"
+    "             or the airlight of one point-light ray\n\n"
+    "  fogmap <command> --help   options of one command\n"
+    "  fogmap --version          print the version\n";
+
+int exit_code_for(fogmap::Error::Kind kind) {
+    using K = fogmap::Error::Kind;
+    switch (kind) {
+        case K::InvalidArgument: return fogmap::cli::kExitUsage;
+        case K::UnreadableInput: return fogmap::cli::kExitUnreadable;
+        case K::BadInput: return fogmap::cli::kExitBadInput;
+        case K::OutputFailure: return fogmap::cli::kExitOutput;
+    }
+    return fogmap::cli::kExitInternal;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::vector<std::string> args(argv + 1, argv + argc);
+    if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+        std::cout << kUsage;
+        return args.empty() ? fogmap::cli::kExitUsage : fogmap::cli::kExitOk;
+    }
+    if (args[0] == "--version") {
+        std::cout << "fogmap " << FOGMAP_VERSION << "\n";
+        return fogmap::cli::kExitOk;
+    }
+    const std::string command = args[0];
+    args.erase(args.begin());
+    try {
+        if (command == "kernel") return fogmap::cli::run_kernel(args);
+        std::cerr << "fogmap: unknown command '" << command << "' (see fogmap --help)\n";
+        return fogmap::cli::kExitUsage;
+    } catch (const fogmap::Error& e) {
+        std::cerr << "fogmap " << command << ": " << e.what() << "\n";
+        return exit_code_for(e.kind());
+    } catch (const std::exception& e) {
+        std::cerr << "fogmap " << command << ": internal error: " << e.what() << "\n";
+        return fogmap::cli::kExitInternal;
+    }
+}

@@ -1,0 +1,193 @@
+// Derivation of the stable form (from eq. 9 and appendix A of the paper).
+//
+// Eq. 9 writes La = A0 integral_{gamma/2}^{v} exp(-A1 tan x) dx with
+// A0 = beta I0 e^{-Tsv cos g} / (2 pi Dsv sin g), A1 = Tsv sin g. Since
+// e^{-Tsv cos g} exp(-A1 tan x) = e^{-Tsv} exp(-A1 (tan x - tan(g/2)))
+// (because A1 tan(g/2) = Tsv (1 - cos g)), and with y = pi/2 - x, u = c - y,
+// c = (pi - g)/2:  A1 (tan x - tan(g/2)) = A1 sin u / (sin c sin(c - u))
+// = 2 Tsv sin(g/2) sin u / sin(c - u). So
+//     La = beta I0 e^{-Tsv} / (2 pi Dsv sin g) * J,
+//     J  = integral_0^{umax} exp(-2 Tsv sin(g/2) sin u / sin(c - u)) du,
+// where umax = c - (pi/2 - v) is half the angle at the source between the
+// viewer and the surface point (c itself for Tvp = inf). The e^{-Tsv cos g}
+// growth that amplifies the paper's cancellation is gone, and u is measured
+// from where the integrand is largest, so small intervals keep full precision.
+#include "core/airlight.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "core/quadrature.h"
+
+namespace fogmap {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+// pi - double(pi): restores the digits of pi - gamma lost when gamma ~ pi.
+constexpr double kPiLow = 1.2246467991473532e-16;
+
+// pi - gamma without losing the low digits.
+double supplement(double gamma) { return (kPi - gamma) + kPiLow; }
+
+// sin(gamma) from whichever of gamma and pi - gamma is smaller.
+double stable_sin(double gamma) { return gamma <= kPi / 2 ? std::sin(gamma) : std::sin(supplement(gamma)); }
+
+}  // namespace
+
+void validate(const AirlightQuery& q) {
+    if (!(q.gamma >= 0.0 && q.gamma <= kPi)) throw_invalid("gamma must lie in [0, pi], got " + std::to_string(q.gamma));
+    if (!(q.dsv > 0.0) || !std::isfinite(q.dsv)) throw_invalid("Dsv must be finite and > 0");
+    if (!(q.dvp >= 0.0)) throw_invalid("Dvp must be >= 0 (or inf)");
+    if (!(q.beta >= 0.0) || !std::isfinite(q.beta)) throw_invalid("beta must be finite and >= 0");
+    if (!(q.i0 >= 0.0) || !std::isfinite(q.i0)) throw_invalid("I0 must be finite and >= 0");
+}
+
+namespace {
+
+// Integral of f over [a, b] split at the given increasing breakpoints.
+template <class F>
+double integrate_pieces(const F& f, std::vector<double> breaks) {
+    double total = 0.0;
+    for (size_t i = 0; i + 1 < breaks.size(); ++i)
+        if (breaks[i + 1] > breaks[i]) total += integrate_adaptive(f, breaks[i], breaks[i + 1], 1e-14);
+    return total;
+}
+
+}  // namespace
+
+double airlight_integral(double tsv, double gamma, double umax) {
+    const double c = 0.5 * supplement(gamma);
+    umax = std::min(umax, c);
+    if (!(umax > 0.0)) return 0.0;
+    const double k = 2.0 * tsv * std::cos(c);  // 2 T sin(gamma/2)
+    if (k == 0.0) return umax;
+    // The integrand has two features that need breakpoints, or bisection
+    // spends thousands of steps finding them:
+    // - for large k it falls off within scale = sin(c)/k of u = 0; since
+    //   exp(-k sin u / sin(c - u)) <= exp(-(2/pi) u / scale), past 60 scale
+    //   it is below e^-38 and is dropped;
+    // - for small k it drops to 0 within r0 = k sin(c) of u = c, as
+    //   exp(-r0 / (c - u)); below r0/64 it is under e^-64 and is dropped.
+    // The half near u = c is integrated in r = c - u, so that points close
+    // to c keep full precision (c - u would round to a staircase).
+    const double sin_c = std::sin(c), scale = sin_c / k, r0 = k * sin_c;
+    const double half = 0.5 * c;
+    const double u_end = std::min({umax, half, 60.0 * scale});
+    std::vector<double> u_breaks{0.0};
+    for (double b = 0.25 * scale; b < u_end; b *= 4.0) u_breaks.push_back(b);
+    u_breaks.push_back(u_end);
+    double total = integrate_pieces([k, c](double u) { return std::exp(-k * std::sin(u) / std::sin(c - u)); }, u_breaks);
+    if (umax > half && 60.0 * scale > half) {
+        const double r_begin = std::max(c - umax, r0 / 64.0);
+        std::vector<double> r_breaks{r_begin};
+        for (double r = 16.0 * r0; r < half; r *= 4.0)
+            if (r > r_begin) r_breaks.push_back(r);
+        r_breaks.push_back(half);
+        total += integrate_pieces([k, c](double r) { return std::exp(-k * std::sin(c - r) / std::sin(r)); }, r_breaks);
+    }
+    return total;
+}
+
+double airlight_integral_infinite(double tsv, double gamma) {
+    return airlight_integral(tsv, gamma, std::numeric_limits<double>::infinity());
+}
+
+SurfacePointGeometry surface_point_geometry(double gamma, double dsv, double dvp) {
+    // Viewer at the origin, ray along +x, source at Dsv (cos g, sin g).
+    const double sx = dsv * std::cos(gamma) - dvp, sy = dsv * stable_sin(gamma);
+    return {std::hypot(sx, sy), std::atan2(sy, sx)};
+}
+
+double airlight_reference(const AirlightQuery& q) {
+    validate(q);
+    if (q.beta == 0.0 || q.i0 == 0.0 || q.dvp == 0.0) return 0.0;  // no medium, no light, no path
+    const double gamma = std::max(q.gamma, kMinGamma);
+    const double tsv = q.beta * q.dsv;
+    const double sin_g = stable_sin(gamma);
+    double umax = std::numeric_limits<double>::infinity();
+    if (std::isfinite(q.dvp)) {
+        // Angle at the source between viewer and surface point, halved.
+        const double tvp = q.beta * q.dvp;
+        umax = 0.5 * std::atan2(tvp * sin_g, tsv + tvp * (gamma <= kPi / 2 ? -std::cos(gamma) : std::cos(supplement(gamma))));
+    }
+    const double j = airlight_integral(tsv, gamma, umax);
+    return q.beta * q.i0 * std::exp(-tsv) * j / (2.0 * kPi * q.dsv * sin_g);
+}
+
+double airlight_paper(const AirlightQuery& q, const FEvaluator& f) {
+    validate(q);
+    if (q.beta == 0.0 || q.i0 == 0.0 || q.dvp == 0.0) return 0.0;
+    const double gamma = std::max(q.gamma, kMinGamma);
+    const double tsv = q.beta * q.dsv, tvp = q.beta * q.dvp;
+    const double a0 = q.beta * q.i0 * std::exp(-tsv * std::cos(gamma)) / (2.0 * kPi * q.dsv * std::sin(gamma));  // eq. 7
+    const double a1 = tsv * std::sin(gamma);                                                                        // eq. 8
+    const double v = std::isfinite(tvp) ? kPi / 4 + 0.5 * std::atan((tvp - tsv * std::cos(gamma)) / a1) : kPi / 2;
+    return a0 * (f(a1, std::clamp(v, 0.0, kPi / 2)) - f(a1, gamma / 2));  // eq. 11 / 12
+}
+
+// ---- fast table ----
+
+double AirlightTable::rho(double tsv, double gamma) {
+    const double delta = supplement(gamma);
+    // tan(gamma/2) delta = cot(delta/2) delta -> 2 as delta -> 0.
+    const double half = 0.5 * delta;
+    const double cot_times_delta = half < 1e-8 ? 2.0 : 2.0 * half * std::cos(half) / std::sin(half);
+    return tsv * cot_times_delta;
+}
+
+AirlightTable::AirlightTable(int nx, int ny) : nx_(nx), ny_(ny) {
+    if (nx < 2 || ny < 2 || nx > 4096 || ny > 4096) throw_invalid("airlight table size must be between 2 and 4096 per axis");
+    samples_.resize(static_cast<size_t>(nx) * ny);
+    for (int i = 0; i < nx; ++i) {
+        const double x = static_cast<double>(i) / (nx - 1);
+        for (int j = 0; j < ny; ++j) {
+            double r = 1.0;  // x = 1 is rho = inf, where R -> 1 exactly
+            if (i < nx - 1) {
+                // gamma = 0 is the small-angle limit, reached at T = inf with
+                // rho fixed; a tiny positive angle samples it.
+                const double gamma = std::max(kPi * j / (ny - 1), 1e-7);
+                const double rho_value = x / (1.0 - x);
+                const double delta = supplement(gamma);
+                const double tsv = rho_value / (rho(1.0, gamma));
+                const double j_exact = airlight_integral_infinite(tsv, gamma);
+                const double j_approx = delta / (2.0 * (1.0 + rho_value));
+                r = j_exact / j_approx;
+            }
+            samples_[static_cast<size_t>(i) * ny + j] = static_cast<float>(r);
+        }
+    }
+}
+
+double AirlightTable::ratio(double x, double y) const {
+    const double fx = std::clamp(x, 0.0, 1.0) * (nx_ - 1), fy = std::clamp(y, 0.0, 1.0) * (ny_ - 1);
+    const int i = std::min(static_cast<int>(fx), nx_ - 2), j = std::min(static_cast<int>(fy), ny_ - 2);
+    const double ax = fx - i, ay = fy - j;
+    auto at = [this](int a, int b) { return static_cast<double>(samples_[static_cast<size_t>(a) * ny_ + b]); };
+    return (1 - ax) * ((1 - ay) * at(i, j) + ay * at(i, j + 1)) + ax * ((1 - ay) * at(i + 1, j) + ay * at(i + 1, j + 1));
+}
+
+double AirlightTable::infinite(double tsv, double gamma, double dsv, double beta, double i0) const {
+    gamma = std::clamp(gamma, kMinGamma, kPi);
+    const double delta = supplement(gamma);
+    const double r = rho(tsv, gamma);
+    const double x = r / (1.0 + r);
+    return beta * i0 * std::exp(-tsv) * ratio(x, gamma / kPi) * delta / (4.0 * kPi * dsv * stable_sin(gamma) * (1.0 + r));
+}
+
+double AirlightTable::operator()(const AirlightQuery& q) const {
+    if (q.beta == 0.0 || q.i0 == 0.0 || q.dvp == 0.0) return 0.0;
+    const double tsv = q.beta * q.dsv;
+    const double viewer = infinite(tsv, q.gamma, q.dsv, q.beta, q.i0);
+    if (!std::isfinite(q.dvp)) return viewer;
+    const SurfacePointGeometry p = surface_point_geometry(std::max(q.gamma, kMinGamma), q.dsv, q.dvp);
+    if (!(p.dsp > 0.0)) return viewer;  // surface at the source itself
+    const double beyond = std::exp(-q.beta * q.dvp) * infinite(q.beta * p.dsp, p.gamma_p, p.dsp, q.beta, q.i0);
+    return std::max(0.0, viewer - beyond);
+}
+
+}  // namespace fogmap

@@ -1,0 +1,57 @@
+#include "core/psf.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/airlight.h"
+#include "core/error.h"
+
+namespace fogmap {
+namespace {
+void check(double gamma, double tsv) {
+    if (!(gamma >= 0.0 && gamma <= std::numbers::pi)) throw_invalid("PSF: gamma must lie in [0, pi]");
+    if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid("PSF: Tsv must be finite and >= 0");
+}
+double sin_of(double gamma) {
+    return gamma <= std::numbers::pi / 2 ? std::sin(gamma) : std::sin((std::numbers::pi - gamma) + 1.2246467991473532e-16);
+}
+}  // namespace
+
+double psf_exact_times_sin(double gamma, double tsv) {
+    check(gamma, tsv);
+    if (tsv == 0.0) return 0.0;  // beta = 0: no scattering at all
+    // D^2 La / I0 with beta D = T: T e^-T J / (2 pi sin g) (see airlight.cpp).
+    return tsv * std::exp(-tsv) * airlight_integral_infinite(tsv, std::max(gamma, kMinGamma)) / (2.0 * std::numbers::pi);
+}
+
+double npsf_times_sin(double gamma) { return psf_exact_times_sin(gamma, 1.0) * std::numbers::e; }
+
+double psf_exact(double gamma, double tsv) {
+    return psf_exact_times_sin(gamma, tsv) / sin_of(std::max(gamma, kMinGamma));
+}
+
+double npsf(double gamma) { return psf_exact(gamma, 1.0) * std::numbers::e; }
+
+double psf_factored(double gamma, double tsv) {
+    check(gamma, tsv);
+    return tsv * std::exp(-tsv) * npsf(gamma);
+}
+
+PsfModel parse_psf_model(const std::string& name) {
+    if (name == "exact") return PsfModel::Exact;
+    if (name == "npsf") return PsfModel::Npsf;
+    if (name == "factored") return PsfModel::Factored;
+    throw_invalid("unknown PSF model '" + name + "' (expected exact, npsf or factored)");
+}
+
+const char* to_string(PsfModel model) {
+    switch (model) {
+        case PsfModel::Exact: return "exact";
+        case PsfModel::Npsf: return "npsf";
+        case PsfModel::Factored: return "factored";
+    }
+    return "?";
+}
+
+}  // namespace fogmap

@@ -1,0 +1,25 @@
+// Airlight point-spread functions (section 6.1-6.2).
+#pragma once
+#include <string>
+
+namespace fogmap {
+
+// PSF(gamma) for Dvp = inf (eq. 20): Dsv^2 La / I0, a function of gamma and
+// Tsv only: Tsv e^-Tsv J(Tsv, gamma) / (2 pi sin gamma). Exact for every
+// Tsv >= 0 (0 at Tsv = 0); tends to Tsv e^-Tsv / (4 gamma) as gamma -> 0.
+double psf_exact(double gamma, double tsv);
+// NPSF(gamma), eq. 21: the PSF at Tsv = 1 over e^-1.
+double npsf(double gamma);
+// The paper's factorisation, eq. 22: Tsv e^-Tsv NPSF(gamma). Exact only at Tsv = 1.
+double psf_factored(double gamma, double tsv);
+
+// The same kernels times sin(gamma): bounded on [0, pi], what zonal
+// quadrature integrates.
+double psf_exact_times_sin(double gamma, double tsv);
+double npsf_times_sin(double gamma);
+
+enum class PsfModel { Exact, Npsf, Factored };
+PsfModel parse_psf_model(const std::string& name);  // exact | npsf | factored
+const char* to_string(PsfModel model);
+
+}  // namespace fogmap

@@ -1,0 +1,73 @@
+// Numerical integration used by the reference evaluators and table builders.
+#pragma once
+#include <cmath>
+#include <vector>
+
+namespace fogmap {
+
+// Gauss-Legendre rule on [-1, 1].
+struct GaussRule {
+    std::vector<double> nodes;
+    std::vector<double> weights;
+};
+
+// n-point Gauss-Legendre rule, nodes by Newton iteration on P_n (exact to
+// rounding). Rules of 15 and 20 points are cached; others are computed.
+const GaussRule& gauss_legendre_15();
+const GaussRule& gauss_legendre_20();
+GaussRule make_gauss_legendre(int n);
+
+// Integral of f over [a, b] with a fixed rule.
+template <class F>
+double integrate_fixed(const F& f, double a, double b, const GaussRule& rule) {
+    const double half = 0.5 * (b - a), mid = 0.5 * (a + b);
+    double sum = 0.0;
+    for (size_t i = 0; i < rule.nodes.size(); ++i) sum += rule.weights[i] * f(mid + half * rule.nodes[i]);
+    return sum * half;
+}
+
+// Adaptive bisection with a 15-point Gauss-Legendre rule: an interval is
+// accepted when the rule on it and on its two halves agree to `tolerance`,
+// shared among intervals by width. Deterministic (depth-first, fixed order).
+// The integrands here are smooth on each interval but may be sharply
+// concentrated; bisection finds the concentration.
+template <class F>
+double integrate_adaptive(const F& f, double a, double b, double rel_tol = 1e-13, double abs_tol = 0.0) {
+    if (!(b > a)) return 0.0;
+    const GaussRule& rule = gauss_legendre_15();
+    struct Interval { double a, b, estimate; int depth; };
+    // First pass at a modest depth fixes the absolute tolerance from the
+    // magnitude of the whole integral.
+    double magnitude = 0.0;
+    {
+        const int pieces = 8;
+        for (int i = 0; i < pieces; ++i) {
+            double x0 = a + (b - a) * i / pieces, x1 = a + (b - a) * (i + 1) / pieces;
+            magnitude += std::abs(integrate_fixed(f, x0, x1, rule));
+        }
+    }
+    const double tol = std::max(abs_tol, rel_tol * magnitude);
+    const double width = b - a;
+    std::vector<Interval> stack;
+    stack.push_back({a, b, integrate_fixed(f, a, b, rule), 0});
+    double total = 0.0;
+    int processed = 0;  // a cap keeps a noisy integrand from subdividing without end
+    while (!stack.empty()) {
+        Interval iv = stack.back();
+        stack.pop_back();
+        const double m = 0.5 * (iv.a + iv.b);
+        const double left = integrate_fixed(f, iv.a, m, rule);
+        const double right = integrate_fixed(f, m, iv.b, rule);
+        const double refined = left + right;
+        const double allowed = tol * (iv.b - iv.a) / width;
+        if (std::abs(refined - iv.estimate) <= allowed || iv.depth >= 60 || ++processed > 20000 || !(m > iv.a && m < iv.b)) {
+            total += refined;
+        } else {
+            stack.push_back({m, iv.b, right, iv.depth + 1});
+            stack.push_back({iv.a, m, left, iv.depth + 1});
+        }
+    }
+    return total;
+}
+
+}  // namespace fogmap

@@ -1,0 +1,54 @@
+#include "core/special_f.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/error.h"
+#include "core/quadrature.h"
+
+namespace fogmap {
+
+double special_f(double u, double v) {
+    constexpr double half_pi = std::numbers::pi / 2;
+    if (!(u >= 0.0) || !std::isfinite(u)) throw_invalid("F(u, v): u must be finite and >= 0");
+    if (!(v >= 0.0 && v <= half_pi)) throw_invalid("F(u, v): v must lie in [0, pi/2]");
+    if (u == 0.0) return v;  // no attenuation: F is linear in v
+    // exp(-u tan x) is smooth and in [0, 1]; for large u it is concentrated
+    // near x = 0 (width 1/u), which the bisection resolves. At x = pi/2
+    // tan x overflows to a huge number and the integrand is exactly 0.
+    return integrate_adaptive([u](double x) { return std::exp(-u * std::tan(x)); }, 0.0, v, 1e-15);
+}
+
+Interpolation parse_interpolation(const std::string& name) {
+    if (name == "nearest") return Interpolation::Nearest;
+    if (name == "bilinear") return Interpolation::Bilinear;
+    throw_invalid("unknown interpolation '" + name + "' (expected nearest or bilinear)");
+}
+
+const char* to_string(Interpolation interpolation) {
+    return interpolation == Interpolation::Nearest ? "nearest" : "bilinear";
+}
+
+FTable::FTable(int nu, int nv, double umax, Interpolation interpolation)
+    : nu_(nu), nv_(nv), umax_(umax), interpolation_(interpolation) {
+    if (nu < 2 || nv < 2 || nu > 8192 || nv > 8192) throw_invalid("F table size must be between 2 and 8192 per axis");
+    if (!(umax > 0.0) || !std::isfinite(umax)) throw_invalid("F table umax must be finite and > 0");
+    samples_.resize(static_cast<size_t>(nu) * nv);
+    for (int i = 0; i < nu; ++i)
+        for (int j = 0; j < nv; ++j)
+            samples_[static_cast<size_t>(i) * nv + j] =
+                static_cast<float>(special_f(umax * i / (nu - 1), (std::numbers::pi / 2) * j / (nv - 1)));
+}
+
+double FTable::operator()(double u, double v) const {
+    const double x = std::clamp(u / umax_, 0.0, 1.0) * (nu_ - 1);
+    const double y = std::clamp(v / (std::numbers::pi / 2), 0.0, 1.0) * (nv_ - 1);
+    auto at = [this](int i, int j) { return static_cast<double>(samples_[static_cast<size_t>(i) * nv_ + j]); };
+    if (interpolation_ == Interpolation::Nearest) return at(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)));
+    const int i = std::min(static_cast<int>(x), nu_ - 2), j = std::min(static_cast<int>(y), nv_ - 2);
+    const double fx = x - i, fy = y - j;
+    return (1 - fx) * ((1 - fy) * at(i, j) + fy * at(i, j + 1)) + fx * ((1 - fy) * at(i + 1, j) + fy * at(i + 1, j + 1));
+}
+
+}  // namespace fogmap
