@@ -27,9 +27,11 @@ add_library(fogmap_core STATIC
   src/core/airlight.cpp
   src/core/psf.cpp
   src/core/zonal.cpp
-  src/core/surface.cpp)
+  src/core/surface.cpp
+  src/core/parallel.cpp)
 target_include_directories(fogmap_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
-target_link_libraries(fogmap_core PRIVATE fogmap_warnings)
+find_package(Threads REQUIRED)
+target_link_libraries(fogmap_core PUBLIC Threads::Threads PRIVATE fogmap_warnings)
 
 # --- the fogmap executable ---------------------------------------------------
 add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp)

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/quadrature.h"
 
 namespace fogmap {
@@ -143,7 +144,7 @@ double AirlightTable::rho(double tsv, double gamma) {
 AirlightTable::AirlightTable(int nx, int ny) : nx_(nx), ny_(ny) {
     if (nx < 2 || ny < 2 || nx > 4096 || ny > 4096) throw_invalid("airlight table size must be between 2 and 4096 per axis");
     samples_.resize(static_cast<size_t>(nx) * ny);
-    for (int i = 0; i < nx; ++i) {
+    parallel_for(nx, [&](int i) {
         const double x = static_cast<double>(i) / (nx - 1);
         for (int j = 0; j < ny; ++j) {
             double r = 1.0;  // x = 1 is rho = inf, where R -> 1 exactly
@@ -151,7 +152,7 @@ AirlightTable::AirlightTable(int nx, int ny) : nx_(nx), ny_(ny) {
                 // gamma = 0 is the small-angle limit, reached at T = inf with
                 // rho fixed; a tiny positive angle samples it.
                 const double gamma = std::max(kPi * j / (ny - 1), 1e-7);
-                const double rho_value = x / (1.0 - x);
+                const double rho_value = x * x / (1.0 - x * x);  // x = sqrt(rho / (1 + rho))
                 const double delta = supplement(gamma);
                 const double tsv = rho_value / (rho(1.0, gamma));
                 const double j_exact = airlight_integral_infinite(tsv, gamma);
@@ -160,7 +161,7 @@ AirlightTable::AirlightTable(int nx, int ny) : nx_(nx), ny_(ny) {
             }
             samples_[static_cast<size_t>(i) * ny + j] = static_cast<float>(r);
         }
-    }
+    });
 }
 
 double AirlightTable::ratio(double x, double y) const {
@@ -175,7 +176,7 @@ double AirlightTable::infinite(double tsv, double gamma, double dsv, double beta
     gamma = std::clamp(gamma, kMinGamma, kPi);
     const double delta = supplement(gamma);
     const double r = rho(tsv, gamma);
-    const double x = r / (1.0 + r);
+    const double x = std::sqrt(r / (1.0 + r));
     return beta * i0 * std::exp(-tsv) * ratio(x, gamma / kPi) * delta / (4.0 * kPi * dsv * stable_sin(gamma) * (1.0 + r));
 }
 

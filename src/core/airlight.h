@@ -48,11 +48,12 @@ double airlight_paper(const AirlightQuery& q, const FEvaluator& f);
 // Fast airlight for shaders: one bilinear lookup of a 2D table per term.
 //   La(Tvp = inf) = beta I0 e^-T R(x, y) delta / (4 pi Dsv sin gamma (1 + rho)),
 //   delta = pi - gamma, rho = T tan(gamma/2) delta,
-//   x = rho / (1 + rho), y = gamma / pi,
+//   x = sqrt(rho / (1 + rho)), y = gamma / pi,
 // where R = J / J_approx is the ratio of the exact integral to the closed
 // form J_approx = delta / (2 (1 + rho)) that has both of J's limits
 // (T -> 0: delta/2; T tan(gamma/2) -> inf: cot(gamma/2)/(2T)), so R stays
-// within [0.8, 1] and is smooth on the unit square. Finite Tvp uses the
+// within [0.8, 1] and is smooth on the unit square (the square root
+// absorbs the rho log(rho) term of J at small rho). Finite Tvp uses the
 // exact identity La(Tvp) = La_inf(V) - e^-Tvp La_inf(P): the light scattered
 // beyond the surface point P is what a viewer at P would see, attenuated.
 class AirlightTable {

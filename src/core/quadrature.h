@@ -36,20 +36,15 @@ double integrate_adaptive(const F& f, double a, double b, double rel_tol = 1e-13
     if (!(b > a)) return 0.0;
     const GaussRule& rule = gauss_legendre_15();
     struct Interval { double a, b, estimate; int depth; };
-    // First pass at a modest depth fixes the absolute tolerance from the
-    // magnitude of the whole integral.
-    double magnitude = 0.0;
-    {
-        const int pieces = 8;
-        for (int i = 0; i < pieces; ++i) {
-            double x0 = a + (b - a) * i / pieces, x1 = a + (b - a) * (i + 1) / pieces;
-            magnitude += std::abs(integrate_fixed(f, x0, x1, rule));
-        }
-    }
+    // The tolerance is relative to the first estimate of the whole; an
+    // integrand so concentrated that this estimate misses it only makes the
+    // tolerance tighter (more work, not a wrong answer).
+    const double whole = integrate_fixed(f, a, b, rule);
+    const double magnitude = std::abs(whole);
     const double tol = std::max(abs_tol, rel_tol * magnitude);
     const double width = b - a;
     std::vector<Interval> stack;
-    stack.push_back({a, b, integrate_fixed(f, a, b, rule), 0});
+    stack.push_back({a, b, whole, 0});
     double total = 0.0;
     int processed = 0;  // a cap keeps a noisy integrand from subdividing without end
     while (!stack.empty()) {

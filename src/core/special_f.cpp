@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/quadrature.h"
 
 namespace fogmap {
@@ -35,10 +36,11 @@ FTable::FTable(int nu, int nv, double umax, Interpolation interpolation)
     if (nu < 2 || nv < 2 || nu > 8192 || nv > 8192) throw_invalid("F table size must be between 2 and 8192 per axis");
     if (!(umax > 0.0) || !std::isfinite(umax)) throw_invalid("F table umax must be finite and > 0");
     samples_.resize(static_cast<size_t>(nu) * nv);
-    for (int i = 0; i < nu; ++i)
+    parallel_for(nu, [&](int i) {
         for (int j = 0; j < nv; ++j)
             samples_[static_cast<size_t>(i) * nv + j] =
                 static_cast<float>(special_f(umax * i / (nu - 1), (std::numbers::pi / 2) * j / (nv - 1)));
+    });
 }
 
 double FTable::operator()(double u, double v) const {

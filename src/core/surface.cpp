@@ -6,6 +6,7 @@
 
 #include "core/airlight.h"
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/zonal.h"
 
 namespace fogmap {
@@ -42,13 +43,14 @@ SurfaceTables::SurfaceTables(double phong_exponent, int nt, int ntheta, double t
     if (nt < 2 || ntheta < 2 || nt > 1024 || ntheta > 1024) throw_invalid("G table size must be between 2 and 1024 per axis");
     if (!(tmax > 0.0) || !std::isfinite(tmax)) throw_invalid("G table tmax must be finite and > 0");
     // Band limit of the series: the Phong lobe's spectrum falls like
-    // exp(-l^2 / 2n), the cosine's like l^-5/2; 512 bands leave < 1e-4.
-    const int lmax = 512;
+    // exp(-l^2 / 2n), the cosine's like l^-5/2; 256 bands leave < 1e-4
+    // (measured against 1024 bands: worst 8e-5, at theta = pi/2, n = 1).
+    const int lmax = 256;
     const auto lobe0 = zonal_cosine_power(1.0, lmax);
     const auto loben = zonal_cosine_power(phong_exponent, lmax);
     g0_.resize(static_cast<size_t>(nt) * ntheta);
     gn_.resize(g0_.size());
-    for (int i = 0; i < nt; ++i) {
+    parallel_for(nt, [&](int i) {
         const double t = tmax * std::pow(static_cast<double>(i) / (nt - 1), 2);
         const auto kernel = airlight_kernel_spectrum(t, lmax);
         for (int j = 0; j < ntheta; ++j) {
@@ -57,7 +59,7 @@ SurfaceTables::SurfaceTables(double phong_exponent, int nt, int ntheta, double t
             g0_[k] = static_cast<float>(std::max(0.0, sum_series(kernel, lobe0, theta)));
             gn_[k] = static_cast<float>(std::max(0.0, sum_series(kernel, loben, theta)));
         }
-    }
+    });
 }
 
 double SurfaceTables::lookup(const std::vector<float>& table, double tsp, double theta) const {

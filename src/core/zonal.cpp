@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/psf.h"
 #include "core/quadrature.h"
 
@@ -20,34 +21,47 @@ std::vector<double> zonal_multipliers(const std::function<double(double)>& kerne
     check_lmax(lmax);
     // Panel edges: uniform panels of one wavelength of P_lmax (at most pi/16),
     // the first of them split geometrically towards 0.
-    const double width = std::min(kPi / 16, 2.0 * kPi / (lmax + 1.0));
+    // A 20-point rule integrates two wavelengths of cos((l + 1/2) g) to
+    // ~1e-16 (degree-39 polynomial), so panels span two wavelengths of P_lmax.
+    const double width = std::min(kPi / 16, 4.0 * kPi / (lmax + 1.0));
     std::vector<double> edges;
     edges.push_back(0.0);
     for (int k = 48; k >= 1; --k) edges.push_back(width * std::ldexp(1.0, -k));
     const int uniform = static_cast<int>(std::ceil(kPi / width));
     for (int p = 1; p <= uniform; ++p) edges.push_back(std::min(kPi, kPi * p / uniform));
 
+    // Fixed chunks of panels, each summed on its own and reduced in order:
+    // the same bits at any thread count.
     const GaussRule& rule = gauss_legendre_20();
-    std::vector<double> sum(lmax + 1, 0.0);
-    for (size_t e = 0; e + 1 < edges.size(); ++e) {
-        const double a = edges[e], b = edges[e + 1], half = 0.5 * (b - a), mid = 0.5 * (a + b);
-        for (size_t i = 0; i < rule.nodes.size(); ++i) {
-            const double gamma = mid + half * rule.nodes[i];
-            const double f = rule.weights[i] * half * kernel_times_sin(gamma);
-            if (f == 0.0) continue;
-            // Legendre recurrence, l P_l = (2l-1) x P_{l-1} - (l-1) P_{l-2}.
-            const double x = std::cos(gamma);
-            double p0 = 1.0, p1 = x;
-            sum[0] += f;
-            if (lmax >= 1) sum[1] += f * x;
-            for (int l = 2; l <= lmax; ++l) {
-                const double p2 = ((2.0 * l - 1.0) * x * p1 - (l - 1.0) * p0) / l;
-                sum[l] += f * p2;
-                p0 = p1;
-                p1 = p2;
+    const int panels = static_cast<int>(edges.size()) - 1, per_chunk = 16;
+    const int chunks = (panels + per_chunk - 1) / per_chunk;
+    std::vector<std::vector<double>> partial(chunks);
+    parallel_for(chunks, [&](int c) {
+        std::vector<double>& acc = partial[c];
+        acc.assign(lmax + 1, 0.0);
+        for (int e = c * per_chunk; e < std::min(panels, (c + 1) * per_chunk); ++e) {
+            const double a = edges[e], b = edges[e + 1], half = 0.5 * (b - a), mid = 0.5 * (a + b);
+            for (size_t i = 0; i < rule.nodes.size(); ++i) {
+                const double gamma = mid + half * rule.nodes[i];
+                const double f = rule.weights[i] * half * kernel_times_sin(gamma);
+                if (f == 0.0) continue;
+                // Legendre recurrence, l P_l = (2l-1) x P_{l-1} - (l-1) P_{l-2}.
+                const double x = std::cos(gamma);
+                double p0 = 1.0, p1 = x;
+                acc[0] += f;
+                if (lmax >= 1) acc[1] += f * x;
+                for (int l = 2; l <= lmax; ++l) {
+                    const double p2 = ((2.0 * l - 1.0) * x * p1 - (l - 1.0) * p0) / l;
+                    acc[l] += f * p2;
+                    p0 = p1;
+                    p1 = p2;
+                }
             }
         }
-    }
+    });
+    std::vector<double> sum(lmax + 1, 0.0);
+    for (const auto& acc : partial)
+        for (int l = 0; l <= lmax; ++l) sum[l] += acc[l];
     for (double& s : sum) s *= 2.0 * kPi;
     return sum;
 }

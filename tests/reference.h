@@ -1,0 +1,64 @@
+// Independent references the tests compute themselves: brute-force
+// quadrature in the paper's original variables, never the library's forms.
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <vector>
+
+#include "core/quadrature.h"
+
+namespace fogmap::test {
+
+constexpr double kPi = std::numbers::pi;
+
+// Integral over [a, b] with 20-point Gauss-Legendre on each panel between
+// sorted breakpoints.
+inline double integrate_panels(const std::function<double(double)>& f, std::vector<double> breaks) {
+    std::sort(breaks.begin(), breaks.end());
+    double sum = 0.0;
+    for (size_t i = 0; i + 1 < breaks.size(); ++i)
+        if (breaks[i + 1] > breaks[i]) sum += integrate_fixed(f, breaks[i], breaks[i + 1], gauss_legendre_20());
+    return sum;
+}
+
+// Eq. 5 as printed: La = beta I0 / (4 pi) int_0^Dvp e^{-beta d} / d^2 e^{-beta x} dx,
+// d^2 = Dsv^2 + x^2 - 2 x Dsv cos(gamma), integrated in x itself.
+// Breakpoints grade geometrically around the closest approach x* = Dsv cos g
+// (the 1/d^2 peak has width h = Dsv sin g), and panels are at most 1/beta
+// wide so the exponentials stay resolved; past beta x = 60 the rest is < e^-60.
+inline double airlight_eq5(double gamma, double dsv, double dvp, double beta, double i0 = 1.0) {
+    const double h = dsv * std::sin(gamma), xs = dsv * std::cos(gamma);
+    const double end = std::min(dvp, std::max(xs, 0.0) + 60.0 / beta + 60.0 * dsv);
+    std::vector<double> breaks{0.0, end};
+    for (double s = h / 64.0; s < 4.0 * end + 1.0; s *= 1.5) {
+        if (xs + s > 0.0 && xs + s < end) breaks.push_back(xs + s);
+        if (xs - s > 0.0 && xs - s < end) breaks.push_back(xs - s);
+    }
+    for (double x = 0.5 / beta; x < end; x += 0.5 / beta) breaks.push_back(x);
+    for (double x = dsv / 64.0; x < end; x *= 1.5) breaks.push_back(x);
+    if (xs > 0.0 && xs < end) breaks.push_back(xs);
+    auto f = [&](double x) {
+        const double d2 = (x - xs) * (x - xs) + h * h;  // = Dsv^2 + x^2 - 2 x Dsv cos g
+        return std::exp(-beta * (std::sqrt(d2) + x)) / d2;
+    };
+    return beta * i0 / (4.0 * kPi) * integrate_panels(f, breaks);
+}
+
+// Lambda_l of a zonal kernel by brute force in t = sqrt(gamma / pi): the
+// substitution gamma = pi t^2 clusters nodes at gamma = 0 (the 1/gamma core
+// and its gamma log gamma term), with many uniform panels in t.
+// `kink` (an angle where the kernel is not smooth) adds a breakpoint.
+inline double zonal_brute(const std::function<double(double)>& kernel, int l, int panels = 4000, double kink = -1.0) {
+    std::vector<double> breaks;
+    for (int i = 0; i <= panels; ++i) breaks.push_back(static_cast<double>(i) / panels);
+    if (kink > 0.0) breaks.push_back(std::sqrt(kink / kPi));
+    auto f = [&](double t) {
+        const double g = kPi * t * t;
+        return kernel(g) * std::legendre(l, std::cos(g)) * std::sin(g) * 2.0 * kPi * t;
+    };
+    return 2.0 * kPi * integrate_panels(f, breaks);
+}
+
+}  // namespace fogmap::test

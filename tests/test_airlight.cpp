@@ -1,0 +1,125 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "core/airlight.h"
+#include "core/error.h"
+#include "core/special_f.h"
+#include "reference.h"
+
+using namespace fogmap;
+using fogmap::test::airlight_eq5;
+using fogmap::test::kPi;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// The reference against eq. 5 integrated by brute force in x (tests/reference.h),
+// over the whole stated domain: relative error <= 1e-9.
+TEST(Airlight, ReferenceMatchesBruteForceEq5) {
+    const double beta = 0.1;
+    for (double gamma : {1e-6, 1e-3, 0.3, 1.5, 2.5, 3.1, kPi - 1e-6})
+        for (double tsv : {1e-4, 0.1, 1.0, 10.0, 200.0})
+            for (double tvp : {1e-4, 0.5, 5.0, 50.0, kInf}) {
+                AirlightQuery q{gamma, tsv / beta, tvp / beta, beta};
+                const double ref = airlight_eq5(q.gamma, q.dsv, q.dvp, q.beta);
+                const double got = airlight_reference(q);
+                ASSERT_GT(ref, 0.0);
+                EXPECT_NEAR(got / ref, 1.0, 1e-9) << "gamma=" << gamma << " Tsv=" << tsv << " Tvp=" << tvp;
+            }
+}
+
+// DESIGN.md reference values (I0 = 1), 10 digits.
+TEST(Airlight, MatchesDesignReferenceValues) {
+    EXPECT_NEAR(airlight_reference({0.3, 10, kInf, 0.1}) / 0.001826028055, 1.0, 1e-9);
+    EXPECT_NEAR(airlight_reference({2.5, 10, 4, 0.1}) / 6.438089816e-05, 1.0, 1e-9);
+    EXPECT_NEAR(airlight_reference({0.05, 40, 60, 0.05}) / 0.0006827770691, 1.0, 1e-9);
+}
+
+// beta = 0 (clear day) must give exactly no airlight (DESIGN.md fact 5).
+TEST(Airlight, ZeroBetaGivesExactlyZero) {
+    AirlightTable fast(32, 32);
+    for (double dvp : {1.0, kInf}) {
+        AirlightQuery q{0.5, 10, dvp, 0.0};
+        EXPECT_EQ(airlight_reference(q), 0.0);
+        EXPECT_EQ(airlight_paper(q, special_f), 0.0);
+        EXPECT_EQ(fast(q), 0.0);
+    }
+}
+
+// DESIGN.md fact 3: eq. 12 with exact F cancels catastrophically as
+// gamma -> pi: at Tsv = 25, gamma = 3.13 it returns about -5.5e-7 where the
+// true value is about 5.3e-17. The stable reference must be right there.
+TEST(Airlight, PaperFormCancelsWhereReferenceDoesNot) {
+    AirlightQuery q{3.13, 100.0, kInf, 0.25};  // Tsv = 25
+    const double truth = airlight_eq5(q.gamma, q.dsv, q.dvp, q.beta);
+    EXPECT_NEAR(truth / 5.3e-17, 1.0, 0.02);
+    EXPECT_NEAR(airlight_reference(q) / truth, 1.0, 1e-9);
+    EXPECT_GT(std::abs(airlight_paper(q, special_f) - truth), 1e3 * truth);
+    // Where it is well conditioned, eq. 11 with exact F agrees with the reference.
+    AirlightQuery easy{0.7, 10, 25, 0.1};
+    EXPECT_NEAR(airlight_paper(easy, special_f) / airlight_reference(easy), 1.0, 1e-10);
+}
+
+// The fast formulation: over gamma in [0.01, pi - 0.01], Tsv in [0.25, 25],
+// Tvp = inf: relative error <= 1e-3; Tvp in [0.5, 50]: error <= 1e-3 of
+// La(Tvp = inf). Random sample against the reference (itself checked above).
+TEST(Airlight, FastTableMeetsItsBound) {
+    AirlightTable fast;
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    double worst_inf = 0, worst_finite = 0;
+    for (int i = 0; i < 4000; ++i) {
+        const double gamma = 0.01 + (kPi - 0.02) * u01(rng);
+        const double tsv = 0.25 * std::pow(100.0, u01(rng));
+        const double tvp = 0.5 * std::pow(100.0, u01(rng));
+        const double beta = 0.2;
+        const AirlightQuery qi{gamma, tsv / beta, kInf, beta}, qf{gamma, tsv / beta, tvp / beta, beta};
+        const double ref_inf = airlight_reference(qi);
+        worst_inf = std::max(worst_inf, std::abs(fast(qi) - ref_inf) / ref_inf);
+        worst_finite = std::max(worst_finite, std::abs(fast(qf) - airlight_reference(qf)) / ref_inf);
+    }
+    EXPECT_LT(worst_inf, 1e-3);
+    EXPECT_LT(worst_finite, 1e-3);
+}
+
+// Hard cases over the wider reference domain: every formulation finite and
+// non-negative; reference and fast strictly positive where the physics is.
+TEST(Airlight, HardCasesStayFiniteAndPositive) {
+    AirlightTable fast;
+    for (double gamma : {0.0, 1e-12, 1e-6, 0.01, 1.0, 3.0, kPi - 1e-9, kPi})
+        for (double tsv : {1e-4, 0.01, 1.0, 25.0, 50.0, 200.0})
+            for (double tvp : {0.0, 1e-4, 0.5, 50.0, 1e4, kInf}) {
+                const double beta = 0.5;
+                const AirlightQuery q{gamma, tsv / beta, tvp / beta, beta, 30000.0};
+                const double r = airlight_reference(q), f = fast(q);
+                EXPECT_TRUE(std::isfinite(r) && r >= 0) << gamma << " " << tsv << " " << tvp;
+                EXPECT_TRUE(std::isfinite(f) && f >= 0) << gamma << " " << tsv << " " << tvp;
+                if (tvp > 0 && tsv < 50) {
+                    EXPECT_GT(r, 0.0) << gamma << " " << tsv << " " << tvp;
+                }
+            }
+}
+
+TEST(Airlight, RejectsInvalidQueries) {
+    EXPECT_THROW(airlight_reference({-0.1, 1, 1, 1}), Error);
+    EXPECT_THROW(airlight_reference({4.0, 1, 1, 1}), Error);
+    EXPECT_THROW(airlight_reference({1.0, 0, 1, 1}), Error);
+    EXPECT_THROW(airlight_reference({1.0, 1, -1, 1}), Error);
+    EXPECT_THROW(airlight_reference({1.0, 1, 1, -1}), Error);
+    EXPECT_THROW(airlight_reference({1.0, 1, 1, std::nan("")}), Error);
+}
+
+// The table identity behind finite Tvp: La(Tvp) = La_inf(V) - e^-Tvp La_inf(P)
+// holds for the reference itself (to its accuracy).
+TEST(Airlight, FiniteDistanceIdentityHolds) {
+    for (double gamma : {0.05, 1.0, 2.8})
+        for (double dvp : {0.5, 5.0, 40.0}) {
+            const double dsv = 10, beta = 0.1;
+            const auto p = surface_point_geometry(gamma, dsv, dvp);
+            const double lhs = airlight_reference({gamma, dsv, dvp, beta});
+            const double rhs = airlight_reference({gamma, dsv, kInf, beta}) -
+                               std::exp(-beta * dvp) * airlight_reference({p.gamma_p, p.dsp, kInf, beta});
+            EXPECT_NEAR(lhs / rhs, 1.0, 1e-10) << gamma << " " << dvp;
+        }
+}
