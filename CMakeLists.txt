@@ -33,9 +33,25 @@ target_include_directories(fogmap_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 find_package(Threads REQUIRED)
 target_link_libraries(fogmap_core PUBLIC Threads::Threads PRIVATE fogmap_warnings)
 
+# --- spherical harmonics, image I/O and the convolve pipeline --------------
+# pkg-config rather than OpenImageIOConfig.cmake: Debian 12's config names
+# /usr/include/opencv4 as an include path even when OpenCV is not installed.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(OpenMP REQUIRED)
+pkg_check_modules(SHARP REQUIRED IMPORTED_TARGET libsharp)
+pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
+add_library(fogmap_pipeline STATIC
+  src/sh/sh_transform.cpp
+  src/io/image_io.cpp
+  src/pipeline/convolve.cpp)
+target_link_libraries(fogmap_pipeline PUBLIC fogmap_core
+  PRIVATE PkgConfig::OIIO PkgConfig::SHARP PkgConfig::OCIO OpenMP::OpenMP_CXX fogmap_warnings)
+target_compile_definitions(fogmap_pipeline PRIVATE FOGMAP_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
 # --- the fogmap executable ---------------------------------------------------
-add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp)
-target_link_libraries(fogmap PRIVATE fogmap_core fogmap_warnings)
+add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp)
+target_link_libraries(fogmap PRIVATE fogmap_pipeline fogmap_warnings)
+install(DIRECTORY data/ocio DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
 install(TARGETS fogmap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES man/fogmap.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <iostream>
 #include <numbers>
+#include <random>
 
 #include "args.h"
 #include "commands.h"
@@ -12,7 +13,7 @@
 #include "core/special_f.h"
 #include "core/zonal.h"
 #include "exit_codes.h"
-#include "json.h"
+#include "util/json.h"
 
 namespace fogmap::cli {
 namespace {
@@ -30,6 +31,8 @@ const std::vector<OptionSpec>& kernel_options() {
         {"dsv", "D", "source-viewer distance, > 0 (--point)"},
         {"dvp", "D|inf", "viewer-surface distance, >= 0 or inf (--point)"},
         {"beta", "B", "scattering coefficient, >= 0 (--point)"},
+        {"accuracy", "", "print the measured errors of the F table, eq. 11 and the fast airlight, and the factorisation error"},
+        {"samples", "N", "random samples for --accuracy (default 20000)"},
         {"help", "", "show this help", "h"},
     };
     return spec;
@@ -63,13 +66,60 @@ int run_point(const ParsedArgs& a) {
     return kExitOk;
 }
 
+// The accuracy report: one random sample of (gamma, Tsv, Tvp) shared by all
+// formulations, each against the reference.
+int run_accuracy(const ParsedArgs& a) {
+    const int samples = a.integer("samples").value_or(20000);
+    if (samples < 1 || samples > 10000000) throw_invalid("--samples must lie in [1, 10000000]");
+    const FTable paper_table;
+    const AirlightTable fast;
+    std::mt19937_64 rng(2005);
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    double f_table = 0, paper_inf = 0, paper_finite = 0, fast_inf = 0, fast_finite = 0, paper_exact_inf = 0;
+    for (int i = 0; i < samples; ++i) {
+        // F table over its own domain.
+        const double u = 10.0 * u01(rng), v = std::numbers::pi / 2 * u01(rng);
+        const double f = special_f(u, v);
+        if (f > 0) f_table = std::max(f_table, std::abs(paper_table(u, v) - f) / f);
+        // Airlight over the domain: gamma in [0.01, pi - 0.01],
+        // Tsv in [0.25, 25] and Tvp in [0.5, 50], log-uniform.
+        const double gamma = 0.01 + (std::numbers::pi - 0.02) * u01(rng);
+        const double tsv = 0.25 * std::pow(100.0, u01(rng)), tvp = 0.5 * std::pow(100.0, u01(rng));
+        const double beta = 0.1;
+        const AirlightQuery qi{gamma, tsv / beta, INFINITY, beta}, qf{gamma, tsv / beta, tvp / beta, beta};
+        const double ref_inf = airlight_reference(qi), ref_finite = airlight_reference(qf);
+        auto table_f = [&](double x, double y) { return paper_table(x, y); };
+        paper_inf = std::max(paper_inf, std::abs(airlight_paper(qi, table_f) - ref_inf) / ref_inf);
+        paper_exact_inf = std::max(paper_exact_inf, std::abs(airlight_paper(qi, special_f) - ref_inf) / ref_inf);
+        paper_finite = std::max(paper_finite, std::abs(airlight_paper(qf, table_f) - ref_finite) / ref_inf);
+        fast_inf = std::max(fast_inf, std::abs(fast(qi) - ref_inf) / ref_inf);
+        fast_finite = std::max(fast_finite, std::abs(fast(qf) - ref_finite) / ref_inf);
+    }
+    std::vector<double> tsvs = {0.1, 0.5, 1.0, 2.0, 3.1, 10.0}, ratios;
+    const double npsf0 = zonal_npsf(0)[0];
+    for (double t : tsvs) ratios.push_back(t * std::exp(-t) * npsf0 / zonal_psf_exact(t, 0)[0]);
+    std::cout << "{\"samples\": " << samples << ",\n"
+              << " \"domain\": \"gamma in [0.01, pi-0.01], Tsv in [0.25, 25], Tvp in [0.5, 50] log-uniform; F: u in [0, 10], v in [0, pi/2]\",\n"
+              << " \"f_table_64x64_bilinear_max_rel\": " << json_number(f_table) << ",\n"
+              << " \"paper_eq12_table_max_rel\": " << json_number(paper_inf) << ",\n"
+              << " \"paper_eq12_exact_f_max_rel\": " << json_number(paper_exact_inf) << ",\n"
+              << " \"paper_eq11_table_max_err_over_la_inf\": " << json_number(paper_finite) << ",\n"
+              << " \"fast_inf_max_rel\": " << json_number(fast_inf) << ",\n"
+              << " \"fast_finite_max_err_over_la_inf\": " << json_number(fast_finite) << ",\n"
+              << " \"factored_over_exact_lambda0\": {";
+    for (size_t i = 0; i < tsvs.size(); ++i) std::cout << (i ? ", " : "") << "\"" << tsvs[i] << "\": " << json_number(ratios[i]);
+    std::cout << "}}\n";
+    return kExitOk;
+}
+
 }  // namespace
 
 std::string kernel_help() {
     return "usage: fogmap kernel --tsv T [--psf exact|npsf|factored] [--lmax L] [--gamma g1,g2,...] [--format json|csv]\n"
            "       fogmap kernel --kernel cosine [--lmax L]\n"
            "       fogmap kernel --kernel phong --exponent S [--lmax L]\n"
-           "       fogmap kernel --point --gamma G --dsv D --dvp D2|inf --beta B\n\n"
+           "       fogmap kernel --point --gamma G --dsv D --dvp D2|inf --beta B\n"
+           "       fogmap kernel --accuracy [--samples N]\n\n"
            "Prints the zonal multipliers Lambda_0..L of a filter and its value at the given angles,\n"
            "or the airlight of one ray by the reference, fast and paper formulations.\n\n"
            "options:\n" + format_options(kernel_options());
@@ -83,6 +133,7 @@ int run_kernel(const std::vector<std::string>& args) {
     }
     if (!a.positional().empty()) throw_invalid("unexpected argument '" + a.positional()[0] + "'");
     if (a.has("point")) return run_point(a);
+    if (a.has("accuracy")) return run_accuracy(a);
 
     const std::string kernel = a.value("kernel").value_or("psf");
     const std::string format = a.value("format").value_or("json");

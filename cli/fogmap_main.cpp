@@ -13,6 +13,7 @@ namespace {
 const char* kUsage =
     "usage: fogmap <command> [options]\n\n"
     "commands:\n"
+    "  convolve   lat-long HDR maps to fog-convolved, attenuated and prefiltered EXRs\n"
     "  kernel     print zonal multipliers and values of the PSF, NPSF, cosine and Phong kernels,\n"
     "             or the airlight of one point-light ray\n\n"
     "  fogmap <command> --help   options of one command\n"
@@ -45,6 +46,7 @@ int main(int argc, char** argv) {
     args.erase(args.begin());
     try {
         if (command == "kernel") return fogmap::cli::run_kernel(args);
+        if (command == "convolve") return fogmap::cli::run_convolve_command(args);
         std::cerr << "fogmap: unknown command '" << command << "' (see fogmap --help)\n";
         return fogmap::cli::kExitUsage;
     } catch (const fogmap::Error& e) {

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-namespace fogmap::cli {
+namespace fogmap {
 
 inline std::string json_number(double v) {
     if (!std::isfinite(v)) return "null";  // JSON has no Inf/NaN; never expected here
@@ -34,4 +34,4 @@ inline std::string json_string(const std::string& s) {
     return out + "\"";
 }
 
-}  // namespace fogmap::cli
+}  // namespace fogmap

@@ -1,0 +1,182 @@
+// fogmap convolve: the pipeline step (see src/pipeline/convolve.h).
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <set>
+#include <sstream>
+
+#include "args.h"
+#include "commands.h"
+#include "core/error.h"
+#include "core/parallel.h"
+#include "exit_codes.h"
+#include "pipeline/convolve.h"
+#include "sh/sh_transform.h"
+
+namespace fs = std::filesystem;
+
+namespace fogmap::cli {
+namespace {
+
+const std::vector<OptionSpec>& convolve_options() {
+    static const std::vector<OptionSpec> spec = {
+        {"output", "DIR", "output folder (created if missing); required", "o"},
+        {"tsv", "T", "optical thickness to the environment, Tsv = beta * distance"},
+        {"beta", "B", "scattering coefficient (with --distance, instead of --tsv)"},
+        {"distance", "D", "distance to the environment (with --beta)"},
+        {"psf", "MODEL", "exact (default: the exact PSF for this Tsv) or npsf (the paper's factorisation, eq. 22)"},
+        {"outputs", "LIST", "comma list of attenuated,airlight,fogged,irradiance,specular,basis,sh,report (default all but attenuated,basis)"},
+        {"phong", "S1,S2,...", "Phong exponents of the specular maps (default 1,4,16,64,256,1024)"},
+        {"tolerance", "X", "energy fraction each output may lose to band limiting (default 1e-3)"},
+        {"lmax", "L", "cap on every band limit (default: from --tolerance and the input's resolution)"},
+        {"window", "NAME", "band-limit taper: hann (default), lanczos or none"},
+        {"sh-bands", "N", "SH bands in sh.json, 1..16 (default 3: 9 coefficients)"},
+        {"half", "", "write 16-bit half EXRs (values beyond 65504 clamp to 65504, counted in the report)"},
+        {"compression", "NAME", "EXR compression: piz (default), zip, none, ..."},
+        {"colorspace", "NAME", "input colour space (default: file metadata, else scene-linear for float, sRGB for 8-bit)"},
+        {"ocio-config", "FILE", "OpenColorIO config (default: $OCIO, else the bundled one)"},
+        {"fix-nonfinite", "HOW", "repair NaN/Inf pixels: black or neighbors (default: refuse the input)"},
+        {"keep-negative", "", "keep negative pixels (default: clamp them to 0 and count them)"},
+        {"threads", "N", "worker threads (default: all cores); results are identical at any count"},
+        {"quiet", "", "no progress and no summary", "q"},
+        {"help", "", "show this help", "h"},
+    };
+    return spec;
+}
+
+std::set<std::string> parse_outputs(const std::string& list) {
+    std::set<std::string> out;
+    std::stringstream ss(list);
+    std::string item;
+    while (std::getline(ss, item, ','))
+        if (!item.empty()) {
+            if (!known_outputs().count(item)) throw_invalid("--outputs: unknown output '" + item + "'");
+            out.insert(item);
+        }
+    if (out.empty()) throw_invalid("--outputs: name at least one output");
+    return out;
+}
+
+}  // namespace
+
+std::string convolve_help() {
+    return "usage: fogmap convolve INPUT... -o DIR (--tsv T | --beta B --distance D) [options]\n\n"
+           "Reads lat-long HDR environment maps and writes, into DIR, the map seen through fog\n"
+           "(fogged.exr = e^-Tsv L + L conv PSF), its airlight, and the irradiance and Phong-prefiltered\n"
+           "lighting of the fogged map, with sh.json and report.json. Several inputs go into one\n"
+           "subfolder each, named after the input.\n\n"
+           "options:\n" + format_options(convolve_options());
+}
+
+int run_convolve_command(const std::vector<std::string>& args) {
+    const ParsedArgs a = parse_args(args, convolve_options());
+    if (a.has("help")) {
+        std::cout << convolve_help();
+        return kExitOk;
+    }
+    const auto& inputs = a.positional();
+    if (inputs.empty()) throw_invalid("name at least one INPUT map (see fogmap convolve --help)");
+    if (!a.value("output")) throw_invalid("-o/--output DIR is required");
+
+    ConvolveOptions o;
+    o.output_dir = *a.value("output");
+    if (a.has("tsv") && (a.has("beta") || a.has("distance"))) throw_invalid("give either --tsv or --beta with --distance, not both");
+    if (a.has("tsv")) {
+        o.tsv = *a.number("tsv");
+        if (!(o.tsv >= 0.0) || !std::isfinite(o.tsv)) throw_invalid("--tsv must be finite and >= 0");
+    } else if (a.has("beta") || a.has("distance")) {
+        if (!a.has("beta") || !a.has("distance")) throw_invalid("--beta and --distance go together");
+        o.beta = *a.number("beta");
+        o.distance = *a.number("distance");
+        if (!(o.beta >= 0.0) || !std::isfinite(o.beta)) throw_invalid("--beta must be finite and >= 0");
+        if (!(o.distance > 0.0) || !std::isfinite(o.distance)) throw_invalid("--distance must be finite and > 0");
+        o.tsv = o.beta * o.distance;
+    } else {
+        throw_invalid("give the medium: --tsv T, or --beta B --distance D");
+    }
+    if (auto v = a.value("psf")) {
+        if (*v == "exact") o.psf = PsfModel::Exact;
+        else if (*v == "npsf" || *v == "factored") o.psf = PsfModel::Factored;
+        else throw_invalid("--psf: expected exact or npsf, got '" + *v + "'");
+    }
+    if (auto v = a.value("outputs")) o.outputs = parse_outputs(*v);
+    if (a.has("phong")) {
+        o.phong = a.number_list("phong");
+        for (double s : o.phong)
+            if (!(s >= 0.0 && s <= 1e6)) throw_invalid("--phong: exponents must lie in [0, 1e6]");
+    }
+    if (auto v = a.number("tolerance")) {
+        if (!(*v > 0.0 && *v < 1.0)) throw_invalid("--tolerance must lie in (0, 1)");
+        o.tolerance = *v;
+    }
+    if (auto v = a.integer("lmax")) {
+        if (*v < 0 || *v > 65535) throw_invalid("--lmax must lie in [0, 65535]");
+        o.lmax = *v;
+    }
+    if (auto v = a.value("window")) {
+        try {
+            o.window = parse_window(*v);
+        } catch (const Error& e) {
+            throw_invalid(std::string("--window: ") + e.what());
+        }
+    }
+    if (auto v = a.integer("sh-bands")) {
+        if (*v < 1 || *v > 16) throw_invalid("--sh-bands must lie in [1, 16]");
+        o.sh_bands = *v;
+    }
+    o.write.half = a.has("half");
+    if (auto v = a.value("compression")) {
+        static const std::set<std::string> known = {"none", "rle", "zips", "zip", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab"};
+        if (!known.count(*v)) throw_invalid("--compression: unknown EXR compression '" + *v + "'");
+        o.write.compression = *v;
+    }
+    o.color.colorspace = a.value("colorspace").value_or("");
+    o.color.ocio_config = a.value("ocio-config").value_or("");
+    if (!o.color.ocio_config.empty() && !fs::is_regular_file(o.color.ocio_config))
+        throw_invalid("--ocio-config: " + o.color.ocio_config + ": no such file");
+    if (auto v = a.value("fix-nonfinite")) {
+        if (*v == "black") o.nonfinite = NonFinitePolicy::Black;
+        else if (*v == "neighbors") o.nonfinite = NonFinitePolicy::Neighbors;
+        else throw_invalid("--fix-nonfinite: expected black or neighbors, got '" + *v + "'");
+    }
+    o.keep_negative = a.has("keep-negative");
+    if (auto v = a.integer("threads")) {
+        if (*v < 1 || *v > 1024) throw_invalid("--threads must lie in [1, 1024]");
+        set_thread_count(*v);
+        set_sh_threads(*v);
+    }
+    const bool quiet = a.has("quiet");
+    const bool show_progress = !quiet && isatty(STDERR_FILENO);
+
+    // One subfolder per input when there are several; their names must differ.
+    std::set<std::string> stems;
+    for (const auto& in : inputs)
+        if (inputs.size() > 1 && !stems.insert(fs::path(in).stem().string()).second)
+            throw_invalid("two inputs are both named '" + fs::path(in).stem().string() + "'; their output folders would collide");
+
+    for (const auto& in : inputs) {
+        ConvolveOptions job = o;
+        job.input = in;
+        job.output_dir = inputs.size() > 1 ? (fs::path(o.output_dir) / fs::path(in).stem()).string() : o.output_dir;
+        if (show_progress)
+            job.progress = [&](const std::string& stage, double f) {
+                std::fprintf(stderr, "\r%s: %-10s %3d%%", fs::path(in).filename().c_str(), stage.c_str(), static_cast<int>(std::lround(100 * f)));
+                if (stage == "done") std::fputc('\n', stderr);
+                std::fflush(stderr);
+            };
+        const ConvolveResult r = run_convolve(job);
+        if (!quiet) {
+            std::fprintf(stderr, "fogmap: %s -> %s/ (%.2f s):", in.c_str(), job.output_dir.c_str(), r.seconds_total);
+            for (const auto& out : r.outputs) std::fprintf(stderr, " %s", out.file.c_str());
+            if (job.outputs.count("sh")) std::fprintf(stderr, " sh.json");
+            if (job.outputs.count("report")) std::fprintf(stderr, " report.json");
+            std::fputc('\n', stderr);
+        }
+    }
+    return kExitOk;
+}
+
+}  // namespace fogmap::cli

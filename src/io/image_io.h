@@ -1,0 +1,56 @@
+// The thin I/O layer: OpenImageIO for files, OpenColorIO for colour.
+// Everything else in fogmap sees plain float RGB buffers.
+#pragma once
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace fogmap {
+
+// Interleaved float RGB, row-major, top row first.
+struct Image {
+    int width = 0, height = 0;
+    std::vector<float> rgb;
+    size_t pixels() const { return static_cast<size_t>(width) * height; }
+};
+
+struct ColorOptions {
+    std::string colorspace;   // input colour space; empty = from metadata or bit depth
+    std::string ocio_config;  // config file; empty = $OCIO, else the bundled one
+};
+
+struct ReadInfo {
+    std::string colorspace;     // the colour space the pixels were converted from
+    std::string colorspace_source;  // "--colorspace", "metadata" or "default for <type>"
+    std::string config;         // the OCIO config used
+    std::string format;         // file format name
+    std::vector<std::string> warnings;
+};
+
+// Reads any image OpenImageIO can, as scene-linear float RGB (one channel
+// is replicated; alpha and extra channels are dropped). Throws Error:
+// UnreadableInput when the file cannot be opened or decoded, BadInput when
+// it is a cube map, InvalidArgument for an unknown --colorspace.
+Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& info);
+
+struct Metadata {
+    std::vector<std::pair<std::string, std::string>> strings;
+    std::vector<std::pair<std::string, float>> floats;
+    std::vector<std::pair<std::string, int>> ints;
+};
+
+struct WriteOptions {
+    bool half = false;              // 16-bit half float (values beyond 65504 clamp to it)
+    std::string compression = "piz";
+};
+
+// Writes a lat-long EXR with the envmap=latlong attribute, atomically: to
+// a temporary file beside the target, renamed into place when complete.
+// Returns the number of values clamped to the half range. Throws
+// Error(OutputFailure) naming the file.
+size_t write_exr(const std::string& path, const Image& image, const Metadata& metadata, const WriteOptions& options);
+
+// The bundled OCIO config (data/ocio/config.ocio) as installed or in the source tree.
+std::string bundled_ocio_config();
+
+}  // namespace fogmap

@@ -1,0 +1,397 @@
+#include "pipeline/convolve.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <numbers>
+#include <sstream>
+
+#include "core/error.h"
+#include "fogmap_version.h"
+#include "sh/sh_transform.h"
+#include "util/json.h"
+
+namespace fs = std::filesystem;
+
+namespace fogmap {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::string num(double v) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.9g", std::isfinite(v) ? v : 0.0);
+    return buf;
+}
+
+// Image <-> SH frame. The SH frame has z = +y (up), x = +z (longitude 0),
+// y = +x; its azimuth is OpenEXR's longitude, which decreases to the right
+// (column x is at longitude pi - 2 pi (x + 0.5) / W), so rings are stored
+// right to left with phi0 = -pi + pi / W.
+RingMap to_ring_map(const Image& image, int channel) {
+    RingMap map;
+    map.width = image.width;
+    map.height = image.height;
+    map.phi0 = -kPi + kPi / image.width;
+    map.values.resize(image.pixels());
+    for (int j = 0; j < image.height; ++j)
+        for (int i = 0; i < image.width; ++i)
+            map.values[static_cast<size_t>(j) * image.width + i] = image.rgb[3 * (static_cast<size_t>(j) * image.width + (image.width - 1 - i)) + channel];
+    return map;
+}
+
+Image synthesize(const ShCoefficients (&rgb)[3], int width, int height) {
+    Image image;
+    image.width = width;
+    image.height = height;
+    image.rgb.resize(image.pixels() * 3);
+    for (int c = 0; c < 3; ++c) {
+        const RingMap map = sh_synthesis(rgb[c], width, height, -kPi + kPi / width);
+        for (int j = 0; j < height; ++j)
+            for (int x = 0; x < width; ++x)
+                image.rgb[3 * (static_cast<size_t>(j) * width + x) + c] = static_cast<float>(map.values[static_cast<size_t>(j) * width + (width - 1 - x)]);
+    }
+    return image;
+}
+
+// Power per band, summed over the channels: S_l = sum_m |a_lm|^2 over m = -l..l.
+std::vector<double> power_spectrum(const ShCoefficients (&rgb)[3]) {
+    std::vector<double> s(rgb[0].lmax + 1, 0.0);
+    for (const auto& c : rgb)
+        for (int m = 0; m <= c.lmax; ++m)
+            for (int l = m; l <= c.lmax; ++l) s[l] += (m == 0 ? 1.0 : 2.0) * std::norm(c.at(l, m));
+    return s;
+}
+
+// Energy fraction lost when the filter `lambda` is applied at band limit L
+// with the window's taper, relative to the filter applied to every band the
+// input resolves: [sum_{l<=L} (1 - w_l)^2 + sum_{l>L}] lambda_l^2 S_l / sum lambda_l^2 S_l.
+double truncation_error(const std::vector<double>& lambda, const std::vector<double>& power, int lmax, Window window) {
+    const auto w = window_weights(window, lmax);
+    double lost = 0.0, total = 0.0;
+    for (size_t l = 0; l < power.size() && l < lambda.size(); ++l) {
+        const double e = lambda[l] * lambda[l] * power[l];
+        total += e;
+        if (static_cast<int>(l) > lmax) lost += e;
+        else lost += (1.0 - w[l]) * (1.0 - w[l]) * e;
+    }
+    return total > 0.0 ? lost / total : 0.0;
+}
+
+// Smallest band limit whose truncation error meets the tolerance (capped).
+int choose_band(const std::vector<double>& lambda, const std::vector<double>& power, double tolerance, Window window, int cap) {
+    for (int l = 0; l < cap; ++l)
+        if (truncation_error(lambda, power, l, window) <= tolerance) return l;
+    return cap;
+}
+
+// Grid for band limit L: H >= 2L + 2 rows (a power of two, at least 8,
+// at most the input's), W = 2H.
+int grid_height(int lmax, int input_height) {
+    int h = 8;
+    while (h < 2 * lmax + 2) h *= 2;
+    return std::min(h, std::max(8, input_height));
+}
+
+void scale_and_add(Image& into, const Image& from, float scale) {
+    for (size_t i = 0; i < into.rgb.size(); ++i) into.rgb[i] += scale * from.rgb[i];
+}
+
+double min_value(const Image& image) {
+    double m = INFINITY;
+    for (float v : image.rgb) m = std::min(m, static_cast<double>(v));
+    return image.rgb.empty() ? 0.0 : m;
+}
+
+struct PixelRepairs {
+    size_t nonfinite = 0, negative = 0;
+};
+
+PixelRepairs repair_pixels(Image& image, const ConvolveOptions& o) {
+    PixelRepairs r;
+    size_t first = SIZE_MAX;
+    for (size_t i = 0; i < image.rgb.size(); ++i)
+        if (!std::isfinite(image.rgb[i])) {
+            if (first == SIZE_MAX) first = i;
+            ++r.nonfinite;
+        }
+    if (r.nonfinite && o.nonfinite == NonFinitePolicy::Error) {
+        const size_t p = first / 3;
+        throw Error(Error::Kind::BadInput, o.input + ": " + std::to_string(r.nonfinite) + " non-finite (NaN or Inf) values, the first at pixel x=" +
+                                               std::to_string(p % image.width) + " y=" + std::to_string(p / image.width) +
+                                               "; repair them with --fix-nonfinite black|neighbors");
+    }
+    if (r.nonfinite) {
+        const std::vector<float> original = image.rgb;
+        for (size_t i = 0; i < image.rgb.size(); ++i) {
+            if (std::isfinite(original[i])) continue;
+            double sum = 0.0;
+            int count = 0;
+            if (o.nonfinite == NonFinitePolicy::Neighbors) {
+                // Mean of the finite 4-neighbours (wrapping in longitude).
+                const long p = static_cast<long>(i / 3), c = static_cast<long>(i % 3), w = image.width, h = image.height;
+                const long x = p % w, y = p / w;
+                const long nx[4] = {(x + 1) % w, (x + w - 1) % w, x, x}, ny[4] = {y, y, y - 1, y + 1};
+                for (int k = 0; k < 4; ++k) {
+                    if (ny[k] < 0 || ny[k] >= h) continue;
+                    const float v = original[3 * (ny[k] * w + nx[k]) + c];
+                    if (std::isfinite(v)) sum += v, ++count;
+                }
+            }
+            image.rgb[i] = count ? static_cast<float>(sum / count) : 0.0f;
+        }
+    }
+    for (float& v : image.rgb)
+        if (v < 0.0f) {
+            ++r.negative;
+            if (!o.keep_negative) v = 0.0f;
+        }
+    return r;
+}
+
+}  // namespace
+
+const std::set<std::string>& known_outputs() {
+    static const std::set<std::string> names = {"attenuated", "airlight", "fogged", "irradiance", "specular", "basis", "sh", "report"};
+    return names;
+}
+
+std::string specular_name(double exponent) {
+    char buf[64];
+    if (exponent == std::floor(exponent) && exponent < 1e6) std::snprintf(buf, sizeof buf, "specular_s%04d", static_cast<int>(exponent));
+    else std::snprintf(buf, sizeof buf, "specular_s%g", exponent);
+    return buf;
+}
+
+ConvolveResult run_convolve(const ConvolveOptions& o) {
+    const auto t_start = Clock::now();
+    auto progress = [&](const std::string& stage, double f) {
+        if (o.progress) o.progress(stage, f);
+    };
+    auto wants = [&](const char* name) { return o.outputs.count(name) > 0; };
+    if (!(o.tsv >= 0.0) || !std::isfinite(o.tsv)) throw_invalid("--tsv must be finite and >= 0");
+    if (!(o.tolerance > 0.0 && o.tolerance < 1.0)) throw_invalid("--tolerance must lie in (0, 1)");
+    for (const auto& name : o.outputs)
+        if (!known_outputs().count(name)) throw_invalid("--outputs: unknown output '" + name + "'");
+
+    std::ostringstream stages;
+    // 1. Read, to scene-linear.
+    auto t = Clock::now();
+    progress("read", 0.0);
+    ReadInfo info;
+    Image input = read_image(o.input, o.color, info);
+    const PixelRepairs repairs = repair_pixels(input, o);
+    stages << "\"read\": " << num(seconds_since(t));
+
+    std::error_code ec;
+    fs::create_directories(o.output_dir, ec);
+    if (ec || !fs::is_directory(o.output_dir)) throw Error(Error::Kind::OutputFailure, o.output_dir + ": cannot create the output folder: " + ec.message());
+    const fs::path input_path = fs::weakly_canonical(o.input, ec);
+
+    // 2. Analysis once, at the highest band the input resolves exactly (or --lmax).
+    t = Clock::now();
+    progress("analysis", 0.0);
+    const int analysis_lmax = o.lmax >= 0 ? std::min(o.lmax, max_exact_band(input.height)) : max_exact_band(input.height);
+    ShCoefficients input_sh[3];
+    for (int c = 0; c < 3; ++c) {
+        input_sh[c] = sh_analysis(to_ring_map(input, c), analysis_lmax);
+        progress("analysis", (c + 1) / 3.0);
+    }
+    const std::vector<double> power = power_spectrum(input_sh);
+    stages << ", \"analysis\": " << num(seconds_since(t));
+
+    // 3. Kernels. The airlight PSF: exact for this Tsv, or the factorisation.
+    t = Clock::now();
+    const double attenuation = std::exp(-o.tsv);  // eq. 27
+    const std::vector<double> npsf_lambda = zonal_npsf(analysis_lmax);
+    std::vector<double> psf_lambda = o.psf == PsfModel::Exact ? zonal_psf_exact(o.tsv, analysis_lmax) : npsf_lambda;
+    if (o.psf != PsfModel::Exact)
+        for (double& v : psf_lambda) v *= o.tsv * std::exp(-o.tsv);  // eq. 22
+    std::vector<double> fogged_lambda(psf_lambda);  // attenuated + airlight in SH (eq. 26)
+    for (double& v : fogged_lambda) v += attenuation;
+    stages << ", \"kernels\": " << num(seconds_since(t));
+
+    ConvolveResult result;
+    std::vector<std::pair<std::string, Image>> pending;  // written together at the end
+    std::vector<std::pair<std::string, std::string>> kinds;
+
+    auto filtered = [&](const std::vector<double>& lambda, int width, int height, int lmax) {
+        const auto w = window_weights(o.window, lmax);
+        std::vector<double> weighted(lmax + 1);
+        for (int l = 0; l <= lmax; ++l) weighted[l] = (l < static_cast<int>(lambda.size()) ? lambda[l] : 0.0) * w[l];
+        ShCoefficients out[3];
+        for (int c = 0; c < 3; ++c) out[c] = sh_multiply(input_sh[c], weighted, lmax);
+        return synthesize(out, width, height);
+    };
+    auto add_output = [&](const std::string& file, Image image, int lmax, double error, const std::string& kind) {
+        result.outputs.push_back({file, image.width, image.height, lmax, error, min_value(image)});
+        kinds.emplace_back(file, kind);
+        pending.emplace_back(file, std::move(image));
+    };
+    auto product = [](std::vector<double> a, const std::vector<double>& b) {
+        for (size_t l = 0; l < a.size(); ++l) a[l] *= l < b.size() ? b[l] : 0.0;
+        return a;
+    };
+    auto band_for = [&](const std::vector<double>& lambda) {
+        return choose_band(lambda, power, o.tolerance, o.window, analysis_lmax);
+    };
+
+    // 4. Full-resolution outputs.
+    t = Clock::now();
+    progress("airlight", 0.0);
+    const bool need_airlight = wants("airlight") || wants("fogged");
+    if (wants("attenuated")) {
+        Image att = input;
+        for (float& v : att.rgb) v *= static_cast<float>(attenuation);
+        add_output("attenuated.exr", std::move(att), analysis_lmax, 0.0, "attenuated");
+    }
+    if (need_airlight) {
+        // The airlight keeps every band the input resolves by default:
+        // its 1/gamma core makes the spectrum fall only as 1/l.
+        const int l = analysis_lmax;
+        Image air = filtered(psf_lambda, input.width, input.height, l);
+        const double err = truncation_error(psf_lambda, power, l, o.window);
+        if (wants("fogged")) {
+            Image fogged = air;
+            scale_and_add(fogged, input, static_cast<float>(attenuation));
+            add_output("fogged.exr", std::move(fogged), l, err, "fogged");
+        }
+        if (wants("airlight")) add_output("airlight.exr", std::move(air), l, err, "airlight");
+    }
+    stages << ", \"airlight\": " << num(seconds_since(t));
+
+    // 5. Prefiltered lighting: irradiance and Phong lobes of the fogged map.
+    t = Clock::now();
+    const auto cosine = zonal_clamped_cosine(analysis_lmax);
+    ShCoefficients irradiance_sh[3];
+    if (wants("irradiance") || wants("sh")) {
+        progress("irradiance", 0.0);
+        const auto lambda = product(fogged_lambda, cosine);
+        const int l = band_for(lambda);
+        const int h = grid_height(l, input.height);
+        if (wants("irradiance"))
+            add_output("irradiance.exr", filtered(lambda, 2 * h, h, l), l, truncation_error(lambda, power, l, o.window), "irradiance");
+        for (int c = 0; c < 3; ++c) irradiance_sh[c] = sh_multiply(input_sh[c], lambda, std::min(analysis_lmax, std::max(o.sh_bands - 1, 0)));
+    }
+    if (wants("specular")) {
+        for (size_t i = 0; i < o.phong.size(); ++i) {
+            progress("specular", static_cast<double>(i) / o.phong.size());
+            const auto lambda = product(fogged_lambda, zonal_phong(o.phong[i], analysis_lmax));
+            const int l = band_for(lambda);
+            const int h = grid_height(l, input.height);
+            add_output(specular_name(o.phong[i]) + ".exr", filtered(lambda, 2 * h, h, l), l, truncation_error(lambda, power, l, o.window), "specular");
+        }
+    }
+    // Basis for run-time Tsv: the same filters on L and on L conv NPSF (eq. 22):
+    // fogged(T) = e^-T X[L] + T e^-T X[L conv NPSF].
+    if (wants("basis")) {
+        fs::create_directories(fs::path(o.output_dir) / "basis", ec);
+        const std::vector<double> ones(analysis_lmax + 1, 1.0);
+        const int full = analysis_lmax;
+        add_output("basis/npsf.exr", filtered(npsf_lambda, input.width, input.height, full), full, truncation_error(npsf_lambda, power, full, o.window), "basis");
+        auto both = [&](const std::string& stem, const std::vector<double>& lobe) {
+            const int l = band_for(product(fogged_lambda, lobe));
+            const int h = grid_height(l, input.height);
+            add_output("basis/" + stem + "_L.exr", filtered(lobe, 2 * h, h, l), l, truncation_error(lobe, power, l, o.window), "basis");
+            const auto with_npsf = product(npsf_lambda, lobe);
+            add_output("basis/" + stem + "_npsf.exr", filtered(with_npsf, 2 * h, h, l), l, truncation_error(with_npsf, power, l, o.window), "basis");
+        };
+        both("irradiance", cosine);
+        for (double s : o.phong) both(specular_name(s), zonal_phong(s, analysis_lmax));
+    }
+    stages << ", \"prefilter\": " << num(seconds_since(t));
+
+    // 6. Write: every image, then sh.json and report.json.
+    t = Clock::now();
+    Metadata meta;
+    meta.strings = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:psf", to_string(o.psf)}, {"fogmap:window", to_string(o.window)},
+                    {"fogmap:input", o.input}, {"fogmap:colorspace", info.colorspace}, {"oiio:ColorSpace", "Linear Rec.709 (sRGB)"}};
+    meta.floats = {{"fogmap:tsv", static_cast<float>(o.tsv)}};
+    if (o.beta >= 0) meta.floats.push_back({"fogmap:beta", static_cast<float>(o.beta)});
+    if (o.distance >= 0) meta.floats.push_back({"fogmap:distance", static_cast<float>(o.distance)});
+    size_t clamped_half = 0;
+    for (size_t i = 0; i < pending.size(); ++i) {
+        progress("write", static_cast<double>(i) / pending.size());
+        const fs::path target = fs::path(o.output_dir) / pending[i].first;
+        if (fs::weakly_canonical(target, ec) == input_path)
+            throw Error(Error::Kind::OutputFailure, target.string() + ": would overwrite the input; choose another output folder");
+        Metadata m = meta;
+        m.ints.push_back({"fogmap:lmax", result.outputs[i].lmax});
+        m.strings.push_back({"fogmap:output", kinds[i].second});
+        if (kinds[i].second == "irradiance" || pending[i].first.find("irradiance") != std::string::npos)
+            m.strings.push_back({"fogmap:irradiance", "E (irradiance; divide by pi for the radiance of a white Lambertian surface)"});
+        clamped_half += write_exr(target.string(), pending[i].second, m, o.write);
+    }
+
+    auto write_text = [&](const std::string& name, const std::string& text) {
+        const fs::path target = fs::path(o.output_dir) / name;
+        const fs::path temp = fs::path(o.output_dir) / ("." + name + ".tmp");
+        FILE* f = std::fopen(temp.c_str(), "wb");
+        const bool ok = f && std::fwrite(text.data(), 1, text.size(), f) == text.size() && std::fclose(f) == 0;
+        if (!ok) {
+            fs::remove(temp, ec);
+            throw Error(Error::Kind::OutputFailure, target.string() + ": cannot write");
+        }
+        fs::rename(temp, target, ec);
+        if (ec) throw Error(Error::Kind::OutputFailure, target.string() + ": cannot move into place: " + ec.message());
+    };
+    if (wants("sh")) {
+        const int bands = std::min(o.sh_bands, analysis_lmax + 1);
+        ShCoefficients fogged_sh[3];
+        for (int c = 0; c < 3; ++c) fogged_sh[c] = sh_multiply(input_sh[c], fogged_lambda, std::max(bands - 1, 0));
+        auto block = [&](const ShCoefficients (&sh)[3]) {
+            std::vector<double> r = real_sh(sh[0], bands), g = real_sh(sh[1], bands), b = real_sh(sh[2], bands);
+            std::string s = "[";
+            for (size_t i = 0; i < r.size(); ++i) s += (i ? ", " : "") + std::string("[") + num(r[i]) + ", " + num(g[i]) + ", " + num(b[i]) + "]";
+            return s + "]";
+        };
+        std::string json = "{\n  \"convention\": \"real orthonormal SH without Condon-Shortley phase (Y00 = 0.282095, Y1-1 = 0.488603 y, Y10 = 0.488603 z, Y11 = 0.488603 x), ordered l = 0.., m = -l..l, RGB per coefficient\",\n"
+                           "  \"frame\": \"SH x = +Z, y = +X, z = +Y (up) of the OpenEXR lat-long convention\",\n"
+                           "  \"bands\": " + std::to_string(bands) + ",\n  \"tsv\": " + num(o.tsv) + ",\n  \"psf\": \"" + to_string(o.psf) + "\",\n"
+                           "  \"fogged\": " + block(fogged_sh) + ",\n"
+                           "  \"irradiance\": " + block(irradiance_sh) + ",\n  \"irradiance_units\": \"E (divide by pi for the radiance of a white Lambertian surface)\"\n}\n";
+        write_text("sh.json", json);
+    }
+    stages << ", \"write\": " << num(seconds_since(t));
+    result.seconds_total = seconds_since(t_start);
+
+    std::ostringstream report;
+    report << "{\n  \"fogmap_version\": \"" << FOGMAP_VERSION << "\",\n  \"input\": " << json_string(o.input) << ",\n"
+           << "  \"input_size\": [" << input.width << ", " << input.height << "],\n"
+           << "  \"colorspace\": \"" << info.colorspace << "\", \"colorspace_source\": \"" << info.colorspace_source << "\",\n"
+           << "  \"tsv\": " << num(o.tsv) << ", \"psf\": \"" << to_string(o.psf) << "\", \"window\": \"" << to_string(o.window) << "\",\n"
+           << "  \"tolerance\": " << num(o.tolerance) << ", \"analysis_lmax\": " << analysis_lmax << ",\n"
+           << "  \"nonfinite_values\": " << repairs.nonfinite << ", \"negative_values\": " << repairs.negative
+           << ", \"negative_policy\": \"" << (o.keep_negative ? "kept" : "clamped to 0") << "\", \"half_clamped_values\": " << clamped_half << ",\n";
+    if (o.psf != PsfModel::Exact) {
+        // What the factorisation costs on this map: energy and relative L2
+        // error of the factored airlight against the exact one.
+        const auto exact = zonal_psf_exact(o.tsv, analysis_lmax);
+        double diff = 0, norm = 0;
+        for (int l = 0; l <= analysis_lmax; ++l) {
+            diff += std::pow(psf_lambda[l] - exact[l], 2) * power[l];
+            norm += exact[l] * exact[l] * power[l];
+        }
+        report << "  \"factorisation_energy_ratio\": " << num(exact[0] > 0 ? psf_lambda[0] / exact[0] : 1.0)
+               << ", \"factorisation_l2_error\": " << num(norm > 0 ? std::sqrt(diff / norm) : 0.0) << ",\n";
+    }
+    report << "  \"seconds\": {" << stages.str() << ", \"total\": " << num(result.seconds_total) << "},\n  \"outputs\": [";
+    for (size_t i = 0; i < result.outputs.size(); ++i) {
+        const auto& r = result.outputs[i];
+        report << (i ? ",\n    " : "\n    ") << "{\"file\": \"" << r.file << "\", \"size\": [" << r.width << ", " << r.height << "], \"lmax\": " << r.lmax
+               << ", \"truncation_error\": " << num(r.truncation_error) << ", \"min_value\": " << num(r.min_value) << "}";
+    }
+    report << "\n  ],\n  \"warnings\": [";
+    for (size_t i = 0; i < info.warnings.size(); ++i) report << (i ? ", " : "") << json_string(info.warnings[i]);
+    report << "]\n}\n";
+    result.report_json = report.str();
+    if (wants("report")) write_text("report.json", result.report_json);
+    progress("done", 1.0);
+    return result;
+}
+
+}  // namespace fogmap

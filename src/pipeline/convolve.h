@@ -1,0 +1,60 @@
+// The main job: a lat-long map in, fog-convolved and prefiltered maps out
+// (paper section 6.4, eq. 25-27).
+#pragma once
+#include <functional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "core/psf.h"
+#include "core/zonal.h"
+#include "io/image_io.h"
+
+namespace fogmap {
+
+enum class NonFinitePolicy { Error, Black, Neighbors };
+
+struct ConvolveOptions {
+    std::string input;
+    std::string output_dir;
+    double tsv = 0.0;           // optical thickness of the medium to the environment, Tsv = beta D
+    double beta = -1.0;         // recorded in metadata when given (with distance)
+    double distance = -1.0;
+    PsfModel psf = PsfModel::Exact;  // Exact, or Npsf for the paper's factorisation (eq. 22)
+    // attenuated airlight fogged irradiance specular basis sh report
+    std::set<std::string> outputs = {"airlight", "fogged", "irradiance", "specular", "sh", "report"};
+    std::vector<double> phong = {1, 4, 16, 64, 256, 1024};
+    double tolerance = 1e-3;    // allowed fraction of each output's energy lost to band limiting
+    int lmax = -1;              // cap on every band limit; -1 = from the tolerance
+    Window window = Window::Hann;
+    int sh_bands = 3;
+    WriteOptions write;
+    ColorOptions color;
+    NonFinitePolicy nonfinite = NonFinitePolicy::Error;
+    bool keep_negative = false;
+    std::function<void(const std::string& stage, double fraction)> progress;  // may be empty
+};
+
+const std::set<std::string>& known_outputs();
+
+struct OutputRecord {
+    std::string file;      // path relative to the output folder
+    int width = 0, height = 0, lmax = 0;
+    double truncation_error = 0.0;  // estimated energy fraction lost to band limit + window
+    double min_value = 0.0;
+};
+
+struct ConvolveResult {
+    std::vector<OutputRecord> outputs;
+    double seconds_total = 0.0;
+    std::string report_json;  // what report.json holds
+};
+
+// Runs the whole job. Throws Error; on failure no output file is left
+// half-written (each is written to a temporary file and renamed).
+ConvolveResult run_convolve(const ConvolveOptions& options);
+
+// Name of a specular output for exponent s: specular_s0016.
+std::string specular_name(double exponent);
+
+}  // namespace fogmap

@@ -1,0 +1,46 @@
+// Spherical-harmonic analysis and synthesis of lat-long maps. The one place
+// that knows libsharp; another engine can replace it behind this interface.
+#pragma once
+#include <complex>
+#include <vector>
+
+namespace fogmap {
+
+// Complex orthonormal a_lm (Condon-Shortley phase), m >= 0, of one channel,
+// index (l, m) -> m (2 lmax + 3 - m) / 2 + (l - m) (libsharp's triangular layout).
+struct ShCoefficients {
+    int lmax = 0;
+    std::vector<std::complex<double>> alm;
+    std::complex<double>& at(int l, int m) { return alm[index(l, m)]; }
+    std::complex<double> at(int l, int m) const { return alm[index(l, m)]; }
+    size_t index(int l, int m) const { return static_cast<size_t>(m) * (2 * lmax + 3 - m) / 2 + (l - m); }
+    static size_t count(int lmax) { return static_cast<size_t>(lmax + 1) * (lmax + 2) / 2; }
+};
+
+// A lat-long map of one channel in the SH frame: H rings from the north
+// pole (colatitude (j + 0.5) pi / H, the Fejer-1 grid), W pixels per ring
+// at azimuth phi_i = phi0 + 2 pi i / W. Analysis is exact for band limits
+// L <= (H - 1) / 2.
+struct RingMap {
+    int width = 0, height = 0;
+    double phi0 = 0.0;
+    std::vector<double> values;  // row-major, north first
+};
+
+int max_exact_band(int height);  // (H - 1) / 2
+
+ShCoefficients sh_analysis(const RingMap& map, int lmax);
+// Synthesis onto a width x height grid with the given phi0.
+RingMap sh_synthesis(const ShCoefficients& coefficients, int width, int height, double phi0);
+// out_lm = multiplier[l] * in_lm (a zonal filter, by Funk-Hecke).
+ShCoefficients sh_multiply(const ShCoefficients& in, const std::vector<double>& multiplier, int lmax_out);
+
+// Real graphics SH (no Condon-Shortley phase, Y_1,-1 ~ y, Y_10 ~ z, Y_11 ~ x
+// of the SH frame), ordered l = 0.., m = -l..l:
+// c_l0 = a_l0, c_lm = sqrt2 (-1)^m Re a_lm, c_l,-m = -sqrt2 (-1)^m Im a_lm.
+std::vector<double> real_sh(const ShCoefficients& coefficients, int bands);
+
+// Threads used by the transforms (OpenMP inside libsharp).
+void set_sh_threads(int threads);
+
+}  // namespace fogmap
