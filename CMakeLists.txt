@@ -10,7 +10,6 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(FOGMAP_BUILD_TESTS "Build the test suite" ON)
-option(FOGMAP_BUILD_IO "Build the image I/O layer and the convolve pipeline (OpenImageIO, OCIO, libsharp)" ON)
 
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
@@ -40,12 +39,13 @@ pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(OpenMP REQUIRED)
 pkg_check_modules(SHARP REQUIRED IMPORTED_TARGET libsharp)
 pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
+find_package(OpenEXR REQUIRED)
 add_library(fogmap_pipeline STATIC
   src/sh/sh_transform.cpp
   src/io/image_io.cpp
   src/pipeline/convolve.cpp)
 target_link_libraries(fogmap_pipeline PUBLIC fogmap_core
-  PRIVATE PkgConfig::OIIO PkgConfig::SHARP PkgConfig::OCIO OpenMP::OpenMP_CXX fogmap_warnings)
+  PRIVATE PkgConfig::OIIO OpenEXR::OpenEXR PkgConfig::SHARP PkgConfig::OCIO OpenMP::OpenMP_CXX fogmap_warnings)
 target_compile_definitions(fogmap_pipeline PRIVATE FOGMAP_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # --- the fogmap executable ---------------------------------------------------

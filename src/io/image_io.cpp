@@ -1,6 +1,13 @@
 #include "io/image_io.h"
 
 #include <OpenColorIO/OpenColorIO.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenEXR/ImfIntAttribute.h>
+#include <OpenEXR/ImfStringAttribute.h>
 #include <OpenImageIO/imageio.h>
 #include <unistd.h>
 
@@ -114,39 +121,60 @@ Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& i
     return image;
 }
 
+namespace {
+
+Imf::Compression exr_compression(const std::string& name) {
+    static const std::pair<const char*, Imf::Compression> table[] = {
+        {"none", Imf::NO_COMPRESSION}, {"rle", Imf::RLE_COMPRESSION},   {"zips", Imf::ZIPS_COMPRESSION}, {"zip", Imf::ZIP_COMPRESSION},
+        {"piz", Imf::PIZ_COMPRESSION},  {"pxr24", Imf::PXR24_COMPRESSION}, {"b44", Imf::B44_COMPRESSION},   {"b44a", Imf::B44A_COMPRESSION},
+        {"dwaa", Imf::DWAA_COMPRESSION}, {"dwab", Imf::DWAB_COMPRESSION}};
+    for (const auto& [n, c] : table)
+        if (name == n) return c;
+    fail(Error::Kind::InvalidArgument, "--compression: unknown EXR compression '" + name + "'");
+}
+
+}  // namespace
+
+// EXRs are written with OpenEXR itself: OpenImageIO stores an "envmap"
+// attribute as a plain int, and engines look for the typed Envmap one.
 size_t write_exr(const std::string& path, const Image& image, const Metadata& metadata, const WriteOptions& options) {
     const fs::path target(path);
     const fs::path temp = target.parent_path() / ("." + target.stem().string() + ".tmp-" + std::to_string(getpid()) + ".exr");
-    OIIO::ImageSpec spec(image.width, image.height, 3, options.half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
-    spec.channelnames = {"R", "G", "B"};
-    spec.attribute("compression", options.compression);
-    spec.attribute("envmap", 0);  // OpenEXR's Envmap attribute: 0 = ENVMAP_LATLONG
-    for (const auto& [k, v] : metadata.strings) spec.attribute(k, v);
-    for (const auto& [k, v] : metadata.floats) spec.attribute(k, v);
-    for (const auto& [k, v] : metadata.ints) spec.attribute(k, v);
+    Imf::Header header(image.width, image.height);
+    header.compression() = exr_compression(options.compression);
+    Imf::addEnvmap(header, Imf::ENVMAP_LATLONG);
+    for (const auto& [k, v] : metadata.strings) header.insert(k, Imf::StringAttribute(v));
+    for (const auto& [k, v] : metadata.floats) header.insert(k, Imf::FloatAttribute(v));
+    for (const auto& [k, v] : metadata.ints) header.insert(k, Imf::IntAttribute(v));
+    const Imf::PixelType type = options.half ? Imf::HALF : Imf::FLOAT;
+    for (const char* c : {"R", "G", "B"}) header.channels().insert(c, Imf::Channel(type));
 
     // Half: clamp to its largest finite value rather than write Inf.
     size_t clamped = 0;
-    const std::vector<float>* pixels = &image.rgb;
-    std::vector<float> limited;
+    std::vector<half> halves;
     if (options.half) {
-        limited = image.rgb;
-        for (float& v : limited)
+        halves.resize(image.rgb.size());
+        for (size_t i = 0; i < image.rgb.size(); ++i) {
+            float v = image.rgb[i];
             if (v > 65504.0f) v = 65504.0f, ++clamped;
             else if (v < -65504.0f) v = -65504.0f, ++clamped;
-        pixels = &limited;
+            halves[i] = half(v);
+        }
     }
-    auto out = OIIO::ImageOutput::create(temp.string());
-    if (!out) fail(Error::Kind::OutputFailure, path + ": cannot create an EXR writer: " + OIIO::geterror());
-    const bool ok = out->open(temp.string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, pixels->data()) && out->close();
     std::error_code ec;
-    if (!ok) {
-        const std::string why = out->geterror();
-        out.reset();
+    try {
+        Imf::OutputFile file(temp.c_str(), header);
+        Imf::FrameBuffer frame;
+        const size_t step = options.half ? sizeof(half) : sizeof(float);
+        char* base = options.half ? reinterpret_cast<char*>(halves.data()) : reinterpret_cast<char*>(const_cast<float*>(image.rgb.data()));
+        for (int c = 0; c < 3; ++c)
+            frame.insert(c == 0 ? "R" : c == 1 ? "G" : "B", Imf::Slice(type, base + c * step, 3 * step, 3 * step * image.width));
+        file.setFrameBuffer(frame);
+        file.writePixels(image.height);
+    } catch (const std::exception& e) {
         fs::remove(temp, ec);
-        fail(Error::Kind::OutputFailure, path + ": cannot write: " + why);
+        fail(Error::Kind::OutputFailure, path + ": cannot write: " + e.what());
     }
-    out.reset();
     fs::rename(temp, target, ec);
     if (ec) {
         fs::remove(temp, ec);

@@ -1,0 +1,177 @@
+// The convolve pipeline end to end, on maps the tests make themselves.
+#include <gtest/gtest.h>
+
+#include <OpenImageIO/imageio.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "core/zonal.h"
+#include "pipeline/convolve.h"
+
+namespace fs = std::filesystem;
+using namespace fogmap;
+constexpr double kPi = std::numbers::pi;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+    fs::path p = fs::temp_directory_path() / ("fogmap_test_" + std::to_string(getpid()) + "_" + name);
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p;
+}
+
+// Writes a float RGB EXR whose pixel (x, y) is f(direction) in OpenEXR's
+// lat-long convention (longitude pi - 2 pi (x + .5)/W, latitude pi/2 - pi (y + .5)/H).
+template <class F>
+std::string write_map(const fs::path& dir, const std::string& name, int w, int h, F f) {
+    std::vector<float> px(static_cast<size_t>(w) * h * 3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const double lon = kPi - 2 * kPi * (x + 0.5) / w, lat = kPi / 2 - kPi * (y + 0.5) / h;
+            const double d[3] = {std::sin(lon) * std::cos(lat), std::sin(lat), std::cos(lon) * std::cos(lat)};
+            const float v = static_cast<float>(f(d));
+            for (int c = 0; c < 3; ++c) px[3 * (static_cast<size_t>(y) * w + x) + c] = v;
+        }
+    const std::string path = (dir / name).string();
+    auto out = OIIO::ImageOutput::create(path);
+    OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::FLOAT);
+    EXPECT_TRUE(out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data()) && out->close());
+    return path;
+}
+
+std::vector<float> read_pixels(const std::string& path, int& w, int& h) {
+    auto in = OIIO::ImageInput::open(path);
+    EXPECT_TRUE(in) << path;
+    w = in->spec().width;
+    h = in->spec().height;
+    std::vector<float> px(static_cast<size_t>(w) * h * 3);
+    in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, px.data());
+    return px;
+}
+
+std::string slurp(const fs::path& p) {
+    std::ifstream f(p);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+}  // namespace
+
+// White furnace: constant radiance 1 in, so the airlight is the PSF's
+// integral Lambda_0 everywhere, fogged = e^-T + Lambda_0, the normalised
+// Phong maps equal fogged, and irradiance = pi * fogged (E of uniform radiance).
+TEST(Convolve, WhiteFurnace) {
+    const fs::path dir = scratch("furnace");
+    ConvolveOptions o;
+    o.input = write_map(dir, "white.exr", 64, 32, [](const double*) { return 1.0; });
+    o.output_dir = (dir / "out").string();
+    o.tsv = 0.7;
+    o.phong = {1, 16};
+    run_convolve(o);
+    const double lambda0 = zonal_psf_exact(0.7, 0)[0], fogged = std::exp(-0.7) + lambda0;
+    const std::pair<const char*, double> expected[] = {{"airlight.exr", lambda0}, {"fogged.exr", fogged}, {"irradiance.exr", kPi * fogged},
+                                                       {"specular_s0001.exr", fogged}, {"specular_s0016.exr", fogged}};
+    for (const auto& [file, value] : expected) {
+        int w, h;
+        for (float v : read_pixels((dir / "out" / file).string(), w, h)) ASSERT_NEAR(v / value, 1.0, 1e-5) << file;
+    }
+}
+
+// With Tsv = 0 fogged is the input; sh.json then holds the map's own real SH.
+// L = z (longitude 0, the SH frame's x) has c_11 = sqrt(4 pi / 3) and nothing else.
+TEST(Convolve, ShJsonConventionAndClearDay) {
+    const fs::path dir = scratch("sh");
+    ConvolveOptions o;
+    o.input = write_map(dir, "z.exr", 64, 32, [](const double* d) { return d[2]; });
+    o.output_dir = (dir / "out").string();
+    o.tsv = 0.0;
+    o.keep_negative = true;
+    o.outputs = {"fogged", "sh"};
+    run_convolve(o);
+    const std::string json = slurp(dir / "out" / "sh.json");
+    const auto at = json.find("\"fogged\": [[");
+    ASSERT_NE(at, std::string::npos);
+    std::string line = json.substr(at + 10, json.find('\n', at) - at - 10);
+    for (char& c : line)
+        if (c == '[' || c == ']' || c == ',') c = ' ';
+    std::stringstream ss(line);
+    std::vector<double> red;
+    for (double r, g, b; ss >> r >> g >> b;) red.push_back(r);
+    ASSERT_EQ(red.size(), 9u);
+    for (int i = 0; i < 9; ++i) EXPECT_NEAR(red[i], i == 3 ? std::sqrt(4 * kPi / 3) : 0.0, 1e-6) << i;
+    int w, h;
+    const auto in = read_pixels(o.input, w, h), out = read_pixels((dir / "out" / "fogged.exr").string(), w, h);
+    for (size_t i = 0; i < in.size(); ++i) ASSERT_NEAR(out[i], in[i], 1e-6);
+}
+
+// The same input and options give the same bits at any thread count.
+TEST(Convolve, DeterministicAcrossThreadCounts) {
+    const fs::path dir = scratch("threads");
+    const std::string exe = FOGMAP_EXE;
+    const std::string in = write_map(dir, "lobe.exr", 128, 64, [](const double* d) { return std::exp(8 * (d[0] - 1)) * 500 + 0.1; });
+    for (int t : {1, 2})
+        ASSERT_EQ(std::system((exe + " convolve " + in + " -o " + (dir / ("t" + std::to_string(t))).string() + " --tsv 1.3 -q --threads " + std::to_string(t)).c_str()), 0);
+    for (const char* f : {"fogged.exr", "irradiance.exr", "specular_s0064.exr"})
+        EXPECT_EQ(slurp(dir / "t1" / f), slurp(dir / "t2" / f)) << f;
+}
+
+// DESIGN.md fact 4: a sun of 33952 (city.exr). With the default window every
+// output stays non-negative without clamping.
+TEST(Convolve, BrightSunStaysNonNegative) {
+    const fs::path city = fs::path(FOGMAP_SHARED_HDRI) / "city.exr";
+    if (!fs::exists(city)) GTEST_SKIP() << "no " << city;
+    const fs::path dir = scratch("city");
+    ConvolveOptions o;
+    o.input = city.string();
+    o.output_dir = (dir / "out").string();
+    o.tsv = 0.5;
+    const ConvolveResult r = run_convolve(o);
+    for (const auto& out : r.outputs) EXPECT_GE(out.min_value, 0.0) << out.file;
+}
+
+// Bad input: a clear message, its exit code, and no output file left behind.
+TEST(Convolve, BadInputsFailCleanly) {
+    const fs::path dir = scratch("bad");
+    const std::string exe = FOGMAP_EXE;
+    auto run = [&](const std::string& args) {
+        const int status = std::system((exe + " " + args + " 2>" + (dir / "err.txt").string()).c_str());
+        return std::pair<int, std::string>{WEXITSTATUS(status), slurp(dir / "err.txt")};
+    };
+    const std::string square = write_map(dir, "square.exr", 32, 32, [](const double*) { return 1.0; });
+    auto [rc1, err1] = run("convolve " + square + " -o " + (dir / "o1").string() + " --tsv 1");
+    EXPECT_EQ(rc1, 4);
+    EXPECT_NE(err1.find("square.exr: is 32x32"), std::string::npos) << err1;
+    EXPECT_TRUE(!fs::exists(dir / "o1") || fs::is_empty(dir / "o1"));
+
+    const std::string nan = write_map(dir, "nan.exr", 32, 16, [](const double* d) { return d[1] > 0.99 ? NAN : 1.0; });
+    auto [rc2, err2] = run("convolve " + nan + " -o " + (dir / "o2").string() + " --tsv 1");
+    EXPECT_EQ(rc2, 4);
+    EXPECT_NE(err2.find("non-finite"), std::string::npos) << err2;
+    EXPECT_NE(err2.find("first at pixel x="), std::string::npos) << err2;
+    EXPECT_TRUE(!fs::exists(dir / "o2") || fs::is_empty(dir / "o2"));
+    auto [rc3, err3] = run("convolve " + nan + " -o " + (dir / "o3").string() + " --tsv 1 --fix-nonfinite neighbors -q");
+    EXPECT_EQ(rc3, 0) << err3;
+
+    auto [rc4, err4] = run("convolve " + (dir / "missing.exr").string() + " -o " + (dir / "o4").string() + " --tsv 1");
+    EXPECT_EQ(rc4, 3);
+    EXPECT_NE(err4.find("missing.exr: no such file"), std::string::npos) << err4;
+
+    auto [rc5, err5] = run("convolve " + square + " -o " + (dir / "o5").string());
+    EXPECT_EQ(rc5, 2);
+    EXPECT_NE(err5.find("--tsv"), std::string::npos) << err5;
+
+    const std::string good = write_map(dir, "good.exr", 32, 16, [](const double*) { return 1.0; });
+    std::ofstream(dir / "file_in_the_way") << "x";
+    auto [rc6, err6] = run("convolve " + good + " -o " + (dir / "file_in_the_way").string() + " --tsv 1");
+    EXPECT_EQ(rc6, 5) << err6;
+
+    auto [rc7, err7] = run("convolve " + good + " -o " + (dir / "o7").string() + " --tsv 1 --window boxcar");
+    EXPECT_EQ(rc7, 2);
+    EXPECT_NE(err7.find("--window"), std::string::npos) << err7;
+}
