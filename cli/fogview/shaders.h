@@ -1,0 +1,196 @@
+// GLSL of fogview. Engine programmers: the environment shader shows how
+// fogmap's maps are used, the point-light shader is the paper's figure 13
+// with fogmap's stable, table-based airlight.
+#pragma once
+
+namespace fogview {
+
+// A full-screen triangle; each fragment reconstructs its world-space ray.
+inline const char* kFullscreenVertex = R"(#version 410 core
+out vec2 ndc;
+void main() {
+    vec2 p = vec2((gl_VertexID == 1) ? 3.0 : -1.0, (gl_VertexID == 2) ? 3.0 : -1.0);
+    ndc = p;
+    gl_Position = vec4(p, 0.0, 1.0);
+}
+)";
+
+// Shared: camera rays, lat-long lookup in OpenEXR's convention (+y up,
+// longitude 0 = +z, pi/2 = +x, column x at longitude pi - 2 pi (x+.5)/W),
+// ray-sphere and ray-plane hits, display transform.
+inline const char* kCommon = R"(
+const float PI = 3.14159265358979;
+uniform mat4 inv_view_proj;
+uniform vec3 eye;
+uniform float exposure;
+uniform int linear_output;   // 1: write scene-linear radiance (EXR screenshots)
+
+vec3 camera_ray(vec2 ndc) {
+    vec4 p = inv_view_proj * vec4(ndc, 1.0, 1.0);
+    return normalize(p.xyz / p.w - eye);
+}
+
+vec2 latlong_uv(vec3 d) {
+    float lon = atan(d.x, d.z);
+    float lat = asin(clamp(d.y, -1.0, 1.0));
+    return vec2((PI - lon) / (2.0 * PI), (0.5 * PI - lat) / PI);
+}
+
+// Smallest positive t of a ray hitting a sphere, or -1.
+float hit_sphere(vec3 o, vec3 d, vec4 sphere) {
+    vec3 oc = o - sphere.xyz;
+    float b = dot(oc, d), c = dot(oc, oc) - sphere.w * sphere.w;
+    float disc = b * b - c;
+    if (disc < 0.0) return -1.0;
+    float s = sqrt(disc);
+    float t = -b - s;
+    if (t > 1e-4) return t;
+    t = -b + s;
+    return t > 1e-4 ? t : -1.0;
+}
+
+vec3 display(vec3 c) {
+    if (linear_output == 1) return c;
+    c = max(c * exposure, 0.0);
+    // sRGB encoding (the display transform used without an OCIO config).
+    vec3 lo = 12.92 * c, hi = 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055;
+    return clamp(mix(lo, hi, step(vec3(0.0031308), c)), 0.0, 1.0);
+}
+)";
+
+// Environment mode (paper section 6.4): background and a row of spheres,
+// lit by the fogged lighting. With basis maps the fog follows T live:
+// X(T) = e^-T X[L] + T e^-T X[L conv NPSF] (eq. 22).
+inline const char* kEnvironmentFragment = R"(
+in vec2 ndc;
+out vec4 color;
+uniform sampler2D bg_a, bg_b;        // basis: L and L conv NPSF; fixed: fogged and unused
+uniform sampler2D irr_a, irr_b;
+uniform sampler2D spec_a[4], spec_b[4];
+uniform int use_basis;
+uniform float T;
+uniform int model;                   // 0 clear day, 1 OpenGL exponential fog, 2 this model
+uniform vec3 fog_color;              // OpenGL fog: mean radiance of the fogged environment
+uniform float fog_scene_scale;       // OpenGL fog: T per scene unit for the spheres
+uniform vec4 spheres[5];
+uniform int sphere_count;
+
+vec3 combine(sampler2D a, sampler2D b, vec2 uv, float t) {
+    if (use_basis == 0) return texture(a, uv).rgb;
+    return exp(-t) * texture(a, uv).rgb + t * exp(-t) * texture(b, uv).rgb;
+}
+
+vec3 specular(int i, vec2 uv, float t) {
+    // Sampler arrays need constant indices in GLSL 4.1.
+    if (i == 0) return combine(spec_a[0], spec_b[0], uv, t);
+    if (i == 1) return combine(spec_a[1], spec_b[1], uv, t);
+    if (i == 2) return combine(spec_a[2], spec_b[2], uv, t);
+    return combine(spec_a[3], spec_b[3], uv, t);
+}
+
+void main() {
+    vec3 d = camera_ray(ndc);
+    float t_fog = (model == 0) ? 0.0 : T;     // clear day: T = 0
+    float light_t = (model == 1) ? 0.0 : t_fog;  // OpenGL fog lights with clear-day maps
+    float best = 1e30;
+    int hit = -1;
+    for (int i = 0; i < sphere_count; ++i) {
+        float t = hit_sphere(eye, d, spheres[i]);
+        if (t > 0.0 && t < best) { best = t; hit = i; }
+    }
+    vec3 c;
+    float fog_factor;
+    if (hit < 0) {
+        c = combine(bg_a, bg_b, latlong_uv(d), light_t);
+        fog_factor = exp(-T);
+    } else {
+        vec3 p = eye + best * d, n = normalize(p - spheres[hit].xyz);
+        if (hit == 0) {
+            c = combine(irr_a, irr_b, latlong_uv(n), light_t) / PI;  // white Lambertian: E / pi
+        } else {
+            c = specular(hit - 1, latlong_uv(reflect(d, n)), light_t);  // normalised Phong, ks = 1
+        }
+        fog_factor = exp(-fog_scene_scale * best);
+    }
+    if (model == 1) c = mix(fog_color, c, fog_factor);  // glFog: f c + (1 - f) fog colour
+    color = vec4(display(c), 1.0);
+}
+)";
+
+// Point-light mode (paper section 5, eq. 19, figure 13): spheres on a
+// plane, isotropic point lights with glows, surfaces by eq. 17-18.
+inline const char* kPointFragment = R"(
+in vec2 ndc;
+out vec4 color;
+uniform sampler2D air_table;         // R(x, y), see AirlightTable in src/core/airlight.h
+uniform vec2 air_size;               // (ny, nx): texture width, height
+uniform sampler2D g0_table, gn_table;  // e^T G(T, theta), see SurfaceTables
+uniform vec2 g_size;                 // (ntheta, nt)
+uniform float g_tmax;
+uniform int light_count;
+uniform vec3 light_pos[8];
+uniform vec3 light_rgb[8];
+uniform float beta, kd, ks, phong_n;
+uniform vec4 spheres[3];
+
+// Texel centres of a node-aligned table: coordinate s in [0, 1] -> (s (n-1) + .5) / n.
+vec2 node_uv(vec2 s, vec2 n) { return (clamp(s, 0.0, 1.0) * (n - 1.0) + 0.5) / n; }
+
+// Airlight for Tvp = inf at unit I0 (eq. 12 in fogmap's stable form):
+// beta e^-T R delta / (4 pi D sin g (1 + rho)), rho = T tan(g/2) delta.
+float airlight_inf(vec3 from, vec3 d, vec3 light) {
+    vec3 to = light - from;
+    float dist = length(to);
+    to /= dist;
+    float s = length(cross(d, to)), c = dot(d, to);
+    float g = max(atan(s, c), 1e-6), delta = atan(s, -c);
+    float T = beta * dist;
+    float half_delta = 0.5 * delta;
+    float cot_delta = half_delta < 1e-4 ? 2.0 : 2.0 * half_delta * cos(half_delta) / sin(half_delta);
+    float rho = T * cot_delta;
+    float r = texture(air_table, node_uv(vec2(g / PI, sqrt(rho / (1.0 + rho))), air_size)).r;
+    return beta * exp(-T) * r * delta / (4.0 * PI * dist * max(s, 1e-6) * (1.0 + rho));
+}
+
+float g_lookup(sampler2D table, float T, float theta) {
+    return exp(-T) * texture(table, node_uv(vec2(theta / PI, sqrt(T / g_tmax)), g_size)).r;
+}
+
+float angle(vec3 a, vec3 b) { return atan(length(cross(a, b)), dot(a, b)); }
+
+void main() {
+    vec3 d = camera_ray(ndc);
+    float best = 1e30;
+    vec3 n = vec3(0.0);
+    if (d.y < 0.0) { best = -eye.y / d.y; n = vec3(0.0, 1.0, 0.0); }   // the plane y = 0
+    for (int i = 0; i < 3; ++i) {
+        float t = hit_sphere(eye, d, spheres[i]);
+        if (t > 0.0 && t < best) { best = t; n = normalize(eye + t * d - spheres[i].xyz); }
+    }
+    bool surface = best < 1e29;
+    vec3 p = eye + best * d;
+    vec3 glow = vec3(0.0), lp = vec3(0.0);
+    for (int i = 0; i < light_count; ++i) {
+        // Airlight along the ray (eq. 11): all of it, less what lies beyond the
+        // surface, La(Tvp) = La_inf(V) - e^-Tvp La_inf(P).
+        float la = airlight_inf(eye, d, light_pos[i]);
+        if (surface) la = max(0.0, la - exp(-beta * best) * airlight_inf(p, d, light_pos[i]));
+        glow += la * light_rgb[i];
+        if (surface) {
+            vec3 to = light_pos[i] - p;
+            float dsp = length(to);
+            to /= dsp;
+            float tsp = beta * dsp, direct = exp(-tsp) / (dsp * dsp);
+            float theta_s = angle(n, to), theta_r = angle(reflect(d, n), to);
+            float air = beta / (2.0 * PI * dsp);                          // b^2 / (2 pi Tsp)
+            float diffuse = kd * (direct * max(cos(theta_s), 0.0) + air * g_lookup(g0_table, tsp, theta_s));  // eq. 17
+            float spec = ks * (direct * pow(max(cos(theta_r), 0.0), phong_n) + air * g_lookup(gn_table, tsp, theta_r));  // eq. 18
+            lp += (diffuse + spec) * light_rgb[i];
+        }
+    }
+    vec3 c = glow + (surface ? exp(-beta * best) * lp : vec3(0.0));  // eq. 19
+    color = vec4(display(c), 1.0);
+}
+)";
+
+}  // namespace fogview
