@@ -24,4 +24,18 @@ gtest_discover_tests(fogmap_pipeline_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEO
 
 # Every option that --help lists is documented in the man page.
 add_test(NAME docs.man_page_lists_every_option COMMAND ${CMAKE_COMMAND}
-  -DFOGMAP=$<TARGET_FILE:fogmap> -DMAN=${PROJECT_SOURCE_DIR}/man/fogmap.1 -P ${CMAKE_CURRENT_SOURCE_DIR}/man_page.cmake)
+  -DFOGMAP=$<TARGET_FILE:fogmap> -DMAN=${PROJECT_SOURCE_DIR}/man/fogmap.1
+  -DVIEWER=$<TARGET_FILE:fogview> -DVIEWER_MAN=${PROJECT_SOURCE_DIR}/man/fogview.1 -P ${CMAKE_CURRENT_SOURCE_DIR}/man_page.cmake)
+
+# fogview's screenshots against the CPU, in a virtual X server.
+if(FOGMAP_BUILD_VIEWER)
+  find_program(XVFB_RUN xvfb-run REQUIRED)
+  add_executable(fogview_tests test_fogview.cpp ${PROJECT_SOURCE_DIR}/cli/fogview/environment.cpp)
+  target_link_libraries(fogview_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO)
+  target_compile_definitions(fogview_tests PRIVATE
+    FOGVIEW_EXE="$<TARGET_FILE:fogview>"
+    FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
+  add_dependencies(fogview_tests fogview)
+  add_test(NAME fogview.screenshots COMMAND ${XVFB_RUN} -a -s "-screen 0 640x480x24" $<TARGET_FILE:fogview_tests>)
+  set_tests_properties(fogview.screenshots PROPERTIES TIMEOUT 600)
+endif()

@@ -71,6 +71,7 @@ const std::vector<OptionSpec>& options() {
         {"lights", "X,Y,Z,I;...", "points mode: light positions and intensities (default: four lamps)"},
         {"screenshot", "FILE", "render one frame offscreen to FILE (.png display-referred, .exr scene-linear) and exit"},
         {"size", "WxH", "window or screenshot size (default 1280x720)"},
+        {"time-frames", "N", "with --screenshot: render N frames first and print the median frame time"},
         {"help", "", "show this help", "h"},
         {"version", "", "print the version"},
     };
@@ -499,6 +500,19 @@ int run(const std::vector<std::string>& argv) {
         glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, color, 0);
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) throw std::runtime_error("float framebuffer incomplete");
         const bool linear = fs::path(screenshot).extension() == ".exr";
+        if (auto frames = a.integer("time-frames")) {
+            if (*frames < 1 || *frames > 100000) fogmap::throw_invalid("--time-frames must lie in [1, 100000]");
+            std::vector<double> ms;
+            for (int i = 0; i < *frames; ++i) {
+                const auto t0 = std::chrono::steady_clock::now();
+                render(width, height, linear);
+                glFinish();
+                ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+            }
+            std::sort(ms.begin(), ms.end());
+            std::printf("fogview: %d frames at %dx%d: median %.2f ms (%.1f fps), min %.2f ms, max %.2f ms; renderer %s\n", *frames, width, height,
+                        ms[ms.size() / 2], 1000.0 / ms[ms.size() / 2], ms.front(), ms.back(), reinterpret_cast<const char*>(glGetString(GL_RENDERER)));
+        }
         render(width, height, linear);
         glFinish();
         write_screenshot(screenshot, width, height, linear);
