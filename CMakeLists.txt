@@ -43,13 +43,15 @@ find_package(OpenEXR REQUIRED)
 add_library(fogmap_pipeline STATIC
   src/sh/sh_transform.cpp
   src/io/image_io.cpp
-  src/pipeline/convolve.cpp)
+  src/pipeline/latlong_sh.cpp
+  src/pipeline/convolve.cpp
+  src/pipeline/bench.cpp)
 target_link_libraries(fogmap_pipeline PUBLIC fogmap_core
   PRIVATE PkgConfig::OIIO OpenEXR::OpenEXR PkgConfig::SHARP PkgConfig::OCIO OpenMP::OpenMP_CXX fogmap_warnings)
 target_compile_definitions(fogmap_pipeline PRIVATE FOGMAP_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # --- the fogmap executable ---------------------------------------------------
-add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp)
+add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp cli/cmd_bench.cpp)
 target_link_libraries(fogmap PRIVATE fogmap_pipeline fogmap_warnings)
 install(DIRECTORY data/ocio DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
 install(TARGETS fogmap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -39,3 +39,8 @@ if(FOGMAP_BUILD_VIEWER)
   add_test(NAME fogview.screenshots COMMAND ${XVFB_RUN} -a -s "-screen 0 640x480x24" $<TARGET_FILE:fogview_tests>)
   set_tests_properties(fogview.screenshots PROPERTIES TIMEOUT 600)
 endif()
+
+# fogmap bench --quick checks its own claims (error falls with lmax, the fast
+# airlight bound, exact beats npsf away from Tsv = 1) and exits 7 if one fails.
+add_test(NAME bench.quick COMMAND $<TARGET_FILE:fogmap> bench --quick -q -o ${CMAKE_CURRENT_BINARY_DIR}/bench-quick)
+set_tests_properties(bench.quick PROPERTIES TIMEOUT 300)

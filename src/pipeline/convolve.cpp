@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "fogmap_version.h"
+#include "pipeline/latlong_sh.h"
 #include "sh/sh_transform.h"
 #include "util/json.h"
 
@@ -26,75 +27,6 @@ std::string num(double v) {
     char buf[40];
     std::snprintf(buf, sizeof buf, "%.9g", std::isfinite(v) ? v : 0.0);
     return buf;
-}
-
-// Image <-> SH frame. The SH frame has z = +y (up), x = +z (longitude 0),
-// y = +x; its azimuth is OpenEXR's longitude, which decreases to the right
-// (column x is at longitude pi - 2 pi (x + 0.5) / W), so rings are stored
-// right to left with phi0 = -pi + pi / W.
-RingMap to_ring_map(const Image& image, int channel) {
-    RingMap map;
-    map.width = image.width;
-    map.height = image.height;
-    map.phi0 = -kPi + kPi / image.width;
-    map.values.resize(image.pixels());
-    for (int j = 0; j < image.height; ++j)
-        for (int i = 0; i < image.width; ++i)
-            map.values[static_cast<size_t>(j) * image.width + i] = image.rgb[3 * (static_cast<size_t>(j) * image.width + (image.width - 1 - i)) + channel];
-    return map;
-}
-
-Image synthesize(const ShCoefficients (&rgb)[3], int width, int height) {
-    Image image;
-    image.width = width;
-    image.height = height;
-    image.rgb.resize(image.pixels() * 3);
-    for (int c = 0; c < 3; ++c) {
-        const RingMap map = sh_synthesis(rgb[c], width, height, -kPi + kPi / width);
-        for (int j = 0; j < height; ++j)
-            for (int x = 0; x < width; ++x)
-                image.rgb[3 * (static_cast<size_t>(j) * width + x) + c] = static_cast<float>(map.values[static_cast<size_t>(j) * width + (width - 1 - x)]);
-    }
-    return image;
-}
-
-// Power per band, summed over the channels: S_l = sum_m |a_lm|^2 over m = -l..l.
-std::vector<double> power_spectrum(const ShCoefficients (&rgb)[3]) {
-    std::vector<double> s(rgb[0].lmax + 1, 0.0);
-    for (const auto& c : rgb)
-        for (int m = 0; m <= c.lmax; ++m)
-            for (int l = m; l <= c.lmax; ++l) s[l] += (m == 0 ? 1.0 : 2.0) * std::norm(c.at(l, m));
-    return s;
-}
-
-// Energy fraction lost when the filter `lambda` is applied at band limit L
-// with the window's taper, relative to the filter applied to every band the
-// input resolves: [sum_{l<=L} (1 - w_l)^2 + sum_{l>L}] lambda_l^2 S_l / sum lambda_l^2 S_l.
-double truncation_error(const std::vector<double>& lambda, const std::vector<double>& power, int lmax, Window window) {
-    const auto w = window_weights(window, lmax);
-    double lost = 0.0, total = 0.0;
-    for (size_t l = 0; l < power.size() && l < lambda.size(); ++l) {
-        const double e = lambda[l] * lambda[l] * power[l];
-        total += e;
-        if (static_cast<int>(l) > lmax) lost += e;
-        else lost += (1.0 - w[l]) * (1.0 - w[l]) * e;
-    }
-    return total > 0.0 ? lost / total : 0.0;
-}
-
-// Smallest band limit whose truncation error meets the tolerance (capped).
-int choose_band(const std::vector<double>& lambda, const std::vector<double>& power, double tolerance, Window window, int cap) {
-    for (int l = 0; l < cap; ++l)
-        if (truncation_error(lambda, power, l, window) <= tolerance) return l;
-    return cap;
-}
-
-// Grid for band limit L: H >= 2L + 2 rows (a power of two, at least 8,
-// at most the input's), W = 2H.
-int grid_height(int lmax, int input_height) {
-    int h = 8;
-    while (h < 2 * lmax + 2) h *= 2;
-    return std::min(h, std::max(8, input_height));
 }
 
 void scale_and_add(Image& into, const Image& from, float scale) {
@@ -198,7 +130,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     const int analysis_lmax = o.lmax >= 0 ? std::min(o.lmax, max_exact_band(input.height)) : max_exact_band(input.height);
     ShCoefficients input_sh[3];
     for (int c = 0; c < 3; ++c) {
-        input_sh[c] = sh_analysis(to_ring_map(input, c), analysis_lmax);
+        input_sh[c] = analyse_channel(input, c, analysis_lmax);
         progress("analysis", (c + 1) / 3.0);
     }
     const std::vector<double> power = power_spectrum(input_sh);
@@ -220,12 +152,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     std::vector<std::pair<std::string, std::string>> kinds;
 
     auto filtered = [&](const std::vector<double>& lambda, int width, int height, int lmax) {
-        const auto w = window_weights(o.window, lmax);
-        std::vector<double> weighted(lmax + 1);
-        for (int l = 0; l <= lmax; ++l) weighted[l] = (l < static_cast<int>(lambda.size()) ? lambda[l] : 0.0) * w[l];
-        ShCoefficients out[3];
-        for (int c = 0; c < 3; ++c) out[c] = sh_multiply(input_sh[c], weighted, lmax);
-        return synthesize(out, width, height);
+        return filter_image(input_sh, lambda, o.window, lmax, width, height);
     };
     auto add_output = [&](const std::string& file, Image image, int lmax, double error, const std::string& kind) {
         result.outputs.push_back({file, image.width, image.height, lmax, error, min_value(image)});

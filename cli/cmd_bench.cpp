@@ -1,0 +1,68 @@
+// fogmap bench: speed against error (see src/pipeline/bench.h).
+#include <iostream>
+
+#include "args.h"
+#include "commands.h"
+#include "core/error.h"
+#include "exit_codes.h"
+#include "io/image_io.h"
+#include "pipeline/bench.h"
+
+namespace fogmap::cli {
+namespace {
+
+const std::vector<OptionSpec>& bench_options() {
+    static const std::vector<OptionSpec> spec = {
+        {"output", "DIR", "folder for bench.csv, bench.md and bench.svg; required", "o"},
+        {"quick", "", "small maps and settings, under a minute; exits 7 if a claim fails"},
+        {"repeats", "N", "timing runs per measurement, median reported (default 5, 3 with --quick)"},
+        {"no-bundled", "", "leave out the bundled sample map"},
+        {"quiet", "", "no progress on stderr", "q"},
+        {"help", "", "show this help", "h"},
+    };
+    return spec;
+}
+
+}  // namespace
+
+std::string bench_help() {
+    return "usage: fogmap bench [INPUT...] [--quick] -o DIR\n\n"
+           "Measures speed against error on the given maps, the bundled one and synthetic hard cases\n"
+           "(a one-pixel sun of 1e5 on black, a white furnace, a sharp bright horizon, a 16x8 map):\n"
+           "the airlight over band limits, windows and PSF models against a direct quadrature of the\n"
+           "exact PSF; prefiltered maps against their full-band versions; SH stages against libsharp\n"
+           "called directly and I/O against plain OpenImageIO; point-light formulations and F tables.\n"
+           "Writes bench.csv, bench.md and bench.svg into DIR and prints the recommendations.\n\n"
+           "options:\n" + format_options(bench_options());
+}
+
+int run_bench_command(const std::vector<std::string>& args) {
+    const ParsedArgs a = parse_args(args, bench_options());
+    if (a.has("help")) {
+        std::cout << bench_help();
+        return kExitOk;
+    }
+    if (!a.value("output")) throw_invalid("-o/--output DIR is required");
+    BenchOptions o;
+    o.inputs = a.positional();
+    o.output_dir = *a.value("output");
+    o.quick = a.has("quick");
+    o.repeats = a.integer("repeats").value_or(o.quick ? 3 : 5);
+    if (o.repeats < 1 || o.repeats > 1000) throw_invalid("--repeats must lie in [1, 1000]");
+    o.verbose = !a.has("quiet");
+    if (!a.has("no-bundled")) {
+        const std::string config = bundled_ocio_config();  // .../data/ocio/config.ocio or .../share/fogmap/ocio/config.ocio
+        const std::string data = config.empty() ? "" : config.substr(0, config.size() - std::string("ocio/config.ocio").size());
+        o.bundled = data.empty() ? "" : data + "city.exr";
+    }
+    const BenchResult r = run_bench(o);
+    const auto cut = r.markdown.find("## All measurements");
+    std::cout << r.markdown.substr(0, cut) << "\nAll rows: " << o.output_dir << "/bench.md, bench.csv; plot: " << o.output_dir << "/bench.svg\n";
+    if (!r.failed_checks.empty()) {
+        for (const auto& f : r.failed_checks) std::cerr << "fogmap bench: check failed: " << f << "\n";
+        return 7;
+    }
+    return kExitOk;
+}
+
+}  // namespace fogmap::cli

@@ -1,0 +1,34 @@
+// fogmap bench: speed against error, on the user's maps, the bundled one
+// and synthetic hard cases.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace fogmap {
+
+struct BenchOptions {
+    std::vector<std::string> inputs;  // user maps (the bundled one is always added)
+    std::string bundled;              // path of data/city.exr, "" to skip
+    std::string output_dir;
+    bool quick = false;               // small maps, few settings, < 1 minute; checks its claims
+    int repeats = 5;                  // timing runs per measurement (median)
+    bool verbose = true;              // progress on stderr
+};
+
+struct BenchRow {
+    std::string map, family, setting;
+    double seconds = 0.0;        // median wall time of the measured stage(s)
+    double rel_l2 = 0.0, max_rel = 0.0, most_negative = 0.0;
+    double baseline_ratio = 0.0; // time over a baseline run in the same process (libsharp, OIIO), 0 = none
+    std::string note;
+};
+
+struct BenchResult {
+    std::vector<BenchRow> rows;
+    std::vector<std::string> failed_checks;  // --quick's assertions that did not hold
+    std::string markdown;
+};
+
+BenchResult run_bench(const BenchOptions& options);
+
+}  // namespace fogmap

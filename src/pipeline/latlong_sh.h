@@ -1,0 +1,38 @@
+// Lat-long images in the SH frame, and the band-limit rule shared by
+// convolve and bench.
+#pragma once
+#include <vector>
+
+#include "core/zonal.h"
+#include "io/image_io.h"
+#include "sh/sh_transform.h"
+
+namespace fogmap {
+
+// The SH frame has z = +y (up), x = +z (longitude 0), y = +x; its azimuth
+// is OpenEXR's longitude, which decreases to the right (column x is at
+// longitude pi - 2 pi (x + 0.5) / W), so rings run right to left with
+// phi0 = -pi + pi / W.
+RingMap to_ring_map(const Image& image, int channel);
+ShCoefficients analyse_channel(const Image& image, int channel, int lmax);
+Image synthesize(const ShCoefficients (&rgb)[3], int width, int height);
+
+// Power per band, summed over the channels: S_l = sum_m |a_lm|^2, m = -l..l.
+std::vector<double> power_spectrum(const ShCoefficients (&rgb)[3]);
+
+// Energy fraction lost when the filter `lambda` is applied at band limit
+// L with the window's taper, relative to the filter applied to every band
+// the input resolves: [sum_{l<=L} (1 - w_l)^2 + sum_{l>L}] lambda_l^2 S_l / sum lambda_l^2 S_l.
+double truncation_error(const std::vector<double>& lambda, const std::vector<double>& power, int lmax, Window window);
+
+// The band-limit rule: the smallest L whose truncation error meets the tolerance (capped).
+int choose_band(const std::vector<double>& lambda, const std::vector<double>& power, double tolerance, Window window, int cap);
+
+// Grid for band limit L: H >= 2L + 2 rows (a power of two, at least 8, at
+// most the input's), W = 2H.
+int grid_height(int lmax, int input_height);
+
+// out_lm = lambda_l w_l in_lm up to lmax, for the three channels, synthesized on width x height.
+Image filter_image(const ShCoefficients (&input)[3], const std::vector<double>& lambda, Window window, int lmax, int width, int height);
+
+}  // namespace fogmap
