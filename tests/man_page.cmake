@@ -18,4 +18,5 @@ endfunction()
 
 check_documented(${MAN} ${FOGMAP} kernel)
 check_documented(${MAN} ${FOGMAP} convolve)
+check_documented(${MAN} ${FOGMAP} bench)
 check_documented(${VIEWER_MAN} ${VIEWER})

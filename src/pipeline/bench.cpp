@@ -45,6 +45,7 @@ constexpr double kPi = std::numbers::pi;
 using Clock = std::chrono::steady_clock;
 
 double median_seconds(int repeats, const std::function<void()>& fn) {
+    fn();  // warm-up: first-touch allocations and caches are not the stage's cost
     std::vector<double> t;
     for (int i = 0; i < repeats; ++i) {
         const auto t0 = Clock::now();
@@ -202,10 +203,12 @@ std::string svg_plot(const std::map<std::string, std::vector<std::pair<double, d
     std::ostringstream s;
     s << "<text x='" << ox + W / 2 << "' y='" << oy + 18 << "' text-anchor='middle' font-size='14'>" << title << "</text>\n";
     s << "<rect x='" << px(x0) << "' y='" << py(y1) << "' width='" << px(x1) - px(x0) << "' height='" << py(y0) - py(y1) << "' fill='none' stroke='black'/>\n";
-    for (double d = x0; d <= x1 * 1.0001; d *= 10)
+    const double x_step = std::pow(10.0, std::ceil((std::log10(x1) - std::log10(x0)) / 8));
+    const double y_step = std::pow(10.0, std::ceil((std::log10(y1) - std::log10(y0)) / 8));
+    for (double d = x0; d <= x1 * 1.0001; d *= x_step)
         s << "<line x1='" << px(d) << "' y1='" << py(y0) << "' x2='" << px(d) << "' y2='" << py(y0) + 5 << "' stroke='black'/><text x='" << px(d) << "' y='" << py(y0) + 18
           << "' text-anchor='middle' font-size='11'>" << fmt(d, "%g") << "</text>\n";
-    for (double d = y0; d <= y1 * 1.0001; d *= 10)
+    for (double d = y0; d <= y1 * 1.0001; d *= y_step)
         s << "<line x1='" << px(x0) - 5 << "' y1='" << py(d) << "' x2='" << px(x0) << "' y2='" << py(d) << "' stroke='black'/><text x='" << px(x0) - 8 << "' y='" << py(d) + 4
           << "' text-anchor='end' font-size='11'>" << fmt(d, "%g") << "</text>\n";
     s << "<text x='" << ox + W / 2 << "' y='" << oy + H - 12 << "' text-anchor='middle' font-size='12'>" << x_label << "</text>\n";
@@ -510,10 +513,17 @@ BenchResult run_bench(const BenchOptions& o) {
     md << "## Recommended settings\n\n| map | tolerance (rel L2) | cheapest setting | time (s) | rel L2 | most negative |\n| --- | --- | --- | --- | --- | --- |\n";
     for (const auto& [name, img] : maps)
         for (double tol : {1e-1, 3e-2, 1e-2}) {
+            if (name == "large") break;  // timing only
+            // Cheapest = the smallest band that meets the tolerance without a
+            // negative pixel (time grows with the band; differences between
+            // windows at one band are noise), then the default window.
+            auto band = [](const BenchRow& r) { return std::stoi(r.setting.substr(r.setting.find(' ') + 1)); };
+            auto window_rank = [](const BenchRow& r) { return r.family.find("hann") != std::string::npos ? 0 : r.family.find("lanczos") != std::string::npos ? 1 : 2; };
             const BenchRow* best = nullptr;
             for (const auto& r : rows)
-                if (r.map == name && r.family.rfind("airlight", 0) == 0 && r.rel_l2 <= tol && r.most_negative >= -1e-6 * (1 + r.max_rel) &&
-                    (!best || r.seconds < best->seconds))
+                if (r.map == name && r.family.rfind("airlight", 0) == 0 && r.family.find("(timing)") == std::string::npos && r.rel_l2 <= tol &&
+                    r.most_negative >= 0.0 &&
+                    (!best || band(r) < band(*best) || (band(r) == band(*best) && window_rank(r) < window_rank(*best))))
                     best = &r;
             md << "| " << name << " | " << fmt(tol) << " | " << (best ? best->family + ", " + best->setting : "none meets it") << " | "
                << (best ? fmt(best->seconds) : "-") << " | " << (best ? fmt(best->rel_l2) : "-") << " | " << (best ? fmt(best->most_negative) : "-") << " |\n";
@@ -541,7 +551,8 @@ BenchResult run_bench(const BenchOptions& o) {
         std::ofstream(fs::path(o.output_dir) / "bench.md") << result.markdown;
     }
     {
-        const std::string plot_map = maps.size() > 4 ? maps[4].first : maps[0].first;
+        // The plot shows the first real map (the bundled one), else the horizon.
+        const std::string plot_map = files.empty() ? "horizon" : fs::path(files.front()).stem().string();
         std::map<std::string, std::vector<std::pair<double, double>>> sh_curves, point_curves;
         for (const auto& r : rows) {
             if (r.map == plot_map && (r.family.rfind("airlight", 0) == 0 || r.family == "irradiance hann" || r.family == "specular s64 hann"))
