@@ -16,6 +16,11 @@ find_package(PkgConfig REQUIRED)
 
 add_library(fogmap_warnings INTERFACE)
 target_compile_options(fogmap_warnings INTERFACE -Wall -Wextra -Wpedantic)
+# GCC 12 reports a false -Wrestrict inside libstdc++ for "literal" + std::string
+# (GCC bug 105329); it is fixed in GCC 13.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(fogmap_warnings INTERFACE -Wno-restrict)
+endif()
 
 configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/fogmap_version.h @ONLY)
 

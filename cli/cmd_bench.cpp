@@ -1,4 +1,5 @@
 // fogmap bench: speed against error (see src/pipeline/bench.h).
+#include <cstdio>
 #include <iostream>
 
 #include "args.h"
@@ -57,7 +58,12 @@ int run_bench_command(const std::vector<std::string>& args) {
     }
     const BenchResult r = run_bench(o);
     const auto cut = r.markdown.find("## All measurements");
-    std::cout << r.markdown.substr(0, cut) << "\nAll rows: " << o.output_dir << "/bench.md, bench.csv; plot: " << o.output_dir << "/bench.svg\n";
+    std::cout << r.markdown.substr(0, cut);
+    std::cout << "## Baselines (same process)\n\n";
+    for (const auto& row : r.rows)
+        if (row.baseline_ratio > 0)
+            std::printf("- %s, %s (%s): %.3g s, %.2fx %s\n", row.map.c_str(), row.family.c_str(), row.setting.c_str(), row.seconds, row.baseline_ratio, row.note.c_str());
+    std::cout << "\nAll rows: " << o.output_dir << "/bench.md, bench.csv; plot: " << o.output_dir << "/bench.svg\n";
     if (!r.failed_checks.empty()) {
         for (const auto& f : r.failed_checks) std::cerr << "fogmap bench: check failed: " << f << "\n";
         return 7;

@@ -175,3 +175,63 @@ TEST(Convolve, BadInputsFailCleanly) {
     EXPECT_EQ(rc7, 2);
     EXPECT_NE(err7.find("--window"), std::string::npos) << err7;
 }
+
+// An 8-bit PNG is sRGB by default: 128/255 decodes to 0.2158605 (the sRGB
+// EOTF), which at Tsv = 0 comes out unchanged. --colorspace overrides it.
+TEST(Convolve, EightBitInputIsDecodedFromSrgb) {
+    const fs::path dir = scratch("png");
+    const std::string png = (dir / "grey.png").string();
+    std::vector<unsigned char> px(32 * 16 * 3, 128);
+    auto out = OIIO::ImageOutput::create(png);
+    OIIO::ImageSpec spec(32, 16, 3, OIIO::TypeDesc::UINT8);
+    ASSERT_TRUE(out->open(png, spec) && out->write_image(OIIO::TypeDesc::UINT8, px.data()) && out->close());
+    const double srgb = std::pow((128 / 255.0 + 0.055) / 1.055, 2.4);
+    for (const std::string colorspace : {"", "Raw"}) {
+        ConvolveOptions o;
+        o.input = png;
+        o.output_dir = (dir / ("out" + colorspace)).string();
+        o.tsv = 0.0;
+        o.outputs = {"fogged"};
+        o.color.colorspace = colorspace;
+        run_convolve(o);
+        int w, h;
+        const double expected = colorspace.empty() ? srgb : 128 / 255.0;
+        for (float v : read_pixels((dir / ("out" + colorspace) / "fogged.exr").string(), w, h)) ASSERT_NEAR(v, expected, 1e-5) << colorspace;
+    }
+}
+
+// --half clamps values beyond 65504 (never Inf) and counts them.
+TEST(Convolve, HalfOutputClampsAndCounts) {
+    const fs::path dir = scratch("half");
+    ConvolveOptions o;
+    o.input = write_map(dir, "bright.exr", 32, 16, [](const double* d) { return d[1] > 0.9 ? 1e6 : 1.0; });
+    o.output_dir = (dir / "out").string();
+    o.tsv = 0.1;
+    o.outputs = {"fogged", "report"};
+    o.write.half = true;
+    const ConvolveResult r = run_convolve(o);
+    EXPECT_NE(r.report_json.find("\"half_clamped_values\": "), std::string::npos);
+    EXPECT_EQ(r.report_json.find("\"half_clamped_values\": 0,"), std::string::npos) << r.report_json;
+    int w, h;
+    for (float v : read_pixels((dir / "out" / "fogged.exr").string(), w, h)) ASSERT_TRUE(std::isfinite(v) && v <= 65504.0f);
+}
+
+// Several inputs: one subfolder each; an input inside the output folder
+// under an output's name is refused before anything is written.
+TEST(Convolve, BatchSubfoldersAndInputProtection) {
+    const fs::path dir = scratch("batch");
+    const std::string exe = FOGMAP_EXE;
+    const std::string a = write_map(dir, "a.exr", 32, 16, [](const double*) { return 1.0; });
+    const std::string b = write_map(dir, "b.exr", 32, 16, [](const double*) { return 2.0; });
+    ASSERT_EQ(std::system((exe + " convolve " + a + " " + b + " -o " + (dir / "out").string() + " --tsv 1 -q").c_str()), 0);
+    EXPECT_TRUE(fs::exists(dir / "out" / "a" / "fogged.exr"));
+    EXPECT_TRUE(fs::exists(dir / "out" / "b" / "fogged.exr"));
+
+    fs::create_directories(dir / "inplace");
+    const std::string victim = write_map(dir / "inplace", "fogged.exr", 32, 16, [](const double*) { return 3.0; });
+    const std::string before = slurp(victim);
+    const int status = std::system((exe + " convolve " + victim + " -o " + (dir / "inplace").string() + " --tsv 1 -q 2>/dev/null").c_str());
+    EXPECT_EQ(WEXITSTATUS(status), 5);
+    EXPECT_EQ(slurp(victim), before);
+    EXPECT_FALSE(fs::exists(dir / "inplace" / "airlight.exr"));
+}

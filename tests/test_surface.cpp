@@ -39,7 +39,7 @@ static double lpa_brute(double dsp, double beta, double theta, double n) {
 // Table-based Lp,a within 1% of brute force for Tsp in [0.05, 10],
 // theta in [0, pi/2], n in {1, 10, 20, 100}.
 TEST(Surface, TableAirlightMatchesBruteForceHemisphere) {
-    for (double n : {10.0, 20.0, 100.0}) {
+    for (double n : {1.0, 10.0, 20.0, 100.0}) {
         const SurfaceTables tables(n);
         for (double tsp : {0.05, 0.7, 3.0, 10.0})
             for (double theta : {0.0, 0.4, 1.1, kPi / 2}) {

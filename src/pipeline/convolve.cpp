@@ -241,12 +241,17 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     meta.floats = {{"fogmap:tsv", static_cast<float>(o.tsv)}};
     if (o.beta >= 0) meta.floats.push_back({"fogmap:beta", static_cast<float>(o.beta)});
     if (o.distance >= 0) meta.floats.push_back({"fogmap:distance", static_cast<float>(o.distance)});
+    // Refuse before writing anything if an output would replace the input.
+    for (const std::string name : {"sh.json", "report.json"})
+        if (fs::weakly_canonical(fs::path(o.output_dir) / name, ec) == input_path)
+            throw Error(Error::Kind::OutputFailure, (fs::path(o.output_dir) / name).string() + ": would overwrite the input; choose another output folder");
+    for (const auto& [file, image] : pending)
+        if (fs::weakly_canonical(fs::path(o.output_dir) / file, ec) == input_path)
+            throw Error(Error::Kind::OutputFailure, (fs::path(o.output_dir) / file).string() + ": would overwrite the input; choose another output folder");
     size_t clamped_half = 0;
     for (size_t i = 0; i < pending.size(); ++i) {
         progress("write", static_cast<double>(i) / pending.size());
         const fs::path target = fs::path(o.output_dir) / pending[i].first;
-        if (fs::weakly_canonical(target, ec) == input_path)
-            throw Error(Error::Kind::OutputFailure, target.string() + ": would overwrite the input; choose another output folder");
         Metadata m = meta;
         m.ints.push_back({"fogmap:lmax", result.outputs[i].lmax});
         m.strings.push_back({"fogmap:output", kinds[i].second});
