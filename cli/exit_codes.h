@@ -1,5 +1,6 @@
 // Exit codes of every fogmap command (documented in man/fogmap.1).
 #pragma once
+#include "core/error.h"
 
 namespace fogmap::cli {
 enum ExitCode : int {
@@ -10,4 +11,15 @@ enum ExitCode : int {
     kExitBadInput = 4,    // an input whose content is unusable (shape, NaN, cube map...)
     kExitOutput = 5,      // an output that cannot be written
 };
+
+// The exit code of a library error.
+inline int exit_code_for(Error::Kind kind) {
+    switch (kind) {
+        case Error::Kind::InvalidArgument: return kExitUsage;
+        case Error::Kind::UnreadableInput: return kExitUnreadable;
+        case Error::Kind::BadInput: return kExitBadInput;
+        case Error::Kind::OutputFailure: return kExitOutput;
+    }
+    return kExitInternal;
+}
 }  // namespace fogmap::cli

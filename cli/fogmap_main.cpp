@@ -20,17 +20,6 @@ const char* kUsage =
     "  fogmap <command> --help   options of one command\n"
     "  fogmap --version          print the version\n";
 
-int exit_code_for(fogmap::Error::Kind kind) {
-    using K = fogmap::Error::Kind;
-    switch (kind) {
-        case K::InvalidArgument: return fogmap::cli::kExitUsage;
-        case K::UnreadableInput: return fogmap::cli::kExitUnreadable;
-        case K::BadInput: return fogmap::cli::kExitBadInput;
-        case K::OutputFailure: return fogmap::cli::kExitOutput;
-    }
-    return fogmap::cli::kExitInternal;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -53,7 +42,7 @@ int main(int argc, char** argv) {
         return fogmap::cli::kExitUsage;
     } catch (const fogmap::Error& e) {
         std::cerr << "fogmap " << command << ": " << e.what() << "\n";
-        return exit_code_for(e.kind());
+        return fogmap::cli::exit_code_for(e.kind());
     } catch (const std::exception& e) {
         std::cerr << "fogmap " << command << ": internal error: " << e.what() << "\n";
         return fogmap::cli::kExitInternal;

@@ -298,7 +298,10 @@ void panel(ViewState& s, const EnvironmentMaps* maps, double frame_ms) {
     ImGui::Begin("fogview");
     ImGui::Text("frame %.2f ms (%.0f fps)", frame_ms, 1000.0 / std::max(frame_ms, 1e-3));
     int mode = s.mode == ViewState::Mode::Environment ? 0 : 1;
-    if (maps) ImGui::RadioButton("environment (1)", &mode, 0), ImGui::SameLine();
+    if (maps) {
+        ImGui::RadioButton("environment (1)", &mode, 0);
+        ImGui::SameLine();
+    }
     ImGui::RadioButton("point lights (2)", &mode, 1);
     s.mode = mode == 0 && maps ? ViewState::Mode::Environment : ViewState::Mode::Points;
     ImGui::SliderFloat("exposure (+/-)", &s.exposure, 0.01f, 16.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
@@ -595,13 +598,7 @@ int main(int argc, char** argv) {
         return fogview::run(std::vector<std::string>(argv + 1, argv + argc));
     } catch (const fogmap::Error& e) {
         std::cerr << "fogview: " << e.what() << "\n";
-        switch (e.kind()) {
-            case Error::Kind::InvalidArgument: return kExitUsage;
-            case Error::Kind::UnreadableInput: return kExitUnreadable;
-            case Error::Kind::BadInput: return kExitBadInput;
-            case Error::Kind::OutputFailure: return kExitOutput;
-        }
-        return kExitInternal;
+        return exit_code_for(e.kind());
     } catch (const std::exception& e) {
         std::cerr << "fogview: " << e.what() << "\n";
         return kExitInternal;

@@ -21,22 +21,16 @@
 #include <string>
 #include <vector>
 
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/quadrature.h"
+#include "core/table2d.h"
 
 namespace fogmap {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-// pi - double(pi): restores the digits of pi - gamma lost when gamma ~ pi.
-constexpr double kPiLow = 1.2246467991473532e-16;
-
-// pi - gamma without losing the low digits.
-double supplement(double gamma) { return (kPi - gamma) + kPiLow; }
-
-// sin(gamma) from whichever of gamma and pi - gamma is smaller.
-double stable_sin(double gamma) { return gamma <= kPi / 2 ? std::sin(gamma) : std::sin(supplement(gamma)); }
 
 }  // namespace
 
@@ -164,13 +158,7 @@ AirlightTable::AirlightTable(int nx, int ny) : nx_(nx), ny_(ny) {
     });
 }
 
-double AirlightTable::ratio(double x, double y) const {
-    const double fx = std::clamp(x, 0.0, 1.0) * (nx_ - 1), fy = std::clamp(y, 0.0, 1.0) * (ny_ - 1);
-    const int i = std::min(static_cast<int>(fx), nx_ - 2), j = std::min(static_cast<int>(fy), ny_ - 2);
-    const double ax = fx - i, ay = fy - j;
-    auto at = [this](int a, int b) { return static_cast<double>(samples_[static_cast<size_t>(a) * ny_ + b]); };
-    return (1 - ax) * ((1 - ay) * at(i, j) + ay * at(i, j + 1)) + ax * ((1 - ay) * at(i + 1, j) + ay * at(i + 1, j + 1));
-}
+double AirlightTable::ratio(double x, double y) const { return bilinear_lookup(samples_, nx_, ny_, x, y); }
 
 double AirlightTable::infinite(double tsv, double gamma, double dsv, double beta, double i0) const {
     gamma = std::clamp(gamma, kMinGamma, kPi);

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "core/airlight.h"
+#include "core/angles.h"
 #include "core/error.h"
 
 namespace fogmap {
@@ -12,9 +13,6 @@ namespace {
 void check(double gamma, double tsv) {
     if (!(gamma >= 0.0 && gamma <= std::numbers::pi)) throw_invalid("PSF: gamma must lie in [0, pi]");
     if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid("PSF: Tsv must be finite and >= 0");
-}
-double sin_of(double gamma) {
-    return gamma <= std::numbers::pi / 2 ? std::sin(gamma) : std::sin((std::numbers::pi - gamma) + 1.2246467991473532e-16);
 }
 }  // namespace
 
@@ -28,7 +26,7 @@ double psf_exact_times_sin(double gamma, double tsv) {
 double npsf_times_sin(double gamma) { return psf_exact_times_sin(gamma, 1.0) * std::numbers::e; }
 
 double psf_exact(double gamma, double tsv) {
-    return psf_exact_times_sin(gamma, tsv) / sin_of(std::max(gamma, kMinGamma));
+    return psf_exact_times_sin(gamma, tsv) / stable_sin(std::max(gamma, kMinGamma));
 }
 
 double npsf(double gamma) { return psf_exact(gamma, 1.0) * std::numbers::e; }

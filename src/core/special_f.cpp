@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/quadrature.h"
+#include "core/table2d.h"
 
 namespace fogmap {
 
@@ -44,13 +45,10 @@ FTable::FTable(int nu, int nv, double umax, Interpolation interpolation)
 }
 
 double FTable::operator()(double u, double v) const {
-    const double x = std::clamp(u / umax_, 0.0, 1.0) * (nu_ - 1);
-    const double y = std::clamp(v / (std::numbers::pi / 2), 0.0, 1.0) * (nv_ - 1);
-    auto at = [this](int i, int j) { return static_cast<double>(samples_[static_cast<size_t>(i) * nv_ + j]); };
-    if (interpolation_ == Interpolation::Nearest) return at(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)));
-    const int i = std::min(static_cast<int>(x), nu_ - 2), j = std::min(static_cast<int>(y), nv_ - 2);
-    const double fx = x - i, fy = y - j;
-    return (1 - fx) * ((1 - fy) * at(i, j) + fy * at(i, j + 1)) + fx * ((1 - fy) * at(i + 1, j) + fy * at(i + 1, j + 1));
+    const double x = u / umax_, y = v / (std::numbers::pi / 2);
+    if (interpolation_ == Interpolation::Bilinear) return bilinear_lookup(samples_, nu_, nv_, x, y);
+    const long i = std::lround(std::clamp(x, 0.0, 1.0) * (nu_ - 1)), j = std::lround(std::clamp(y, 0.0, 1.0) * (nv_ - 1));
+    return samples_[static_cast<size_t>(i) * nv_ + j];
 }
 
 }  // namespace fogmap

@@ -7,6 +7,7 @@
 #include "core/airlight.h"
 #include "core/error.h"
 #include "core/parallel.h"
+#include "core/table2d.h"
 #include "core/zonal.h"
 
 namespace fogmap {
@@ -19,7 +20,8 @@ std::vector<double> airlight_kernel_spectrum(double tsp, int lmax) {
     return zonal_multipliers([tsp](double g) { return airlight_integral_infinite(tsp, std::max(g, kMinGamma)); }, lmax);
 }
 
-// e^T G(T, theta) from the two spectra.
+// e^T G(T, theta) from the two spectra (Funk-Hecke): the lobe's multipliers
+// act as the weights of the kernel's series.
 double sum_series(const std::vector<double>& kernel, const std::vector<double>& lobe, double theta) {
     return zonal_reconstruct(kernel, lobe, theta);
 }
@@ -63,13 +65,7 @@ SurfaceTables::SurfaceTables(double phong_exponent, int nt, int ntheta, double t
 }
 
 double SurfaceTables::lookup(const std::vector<float>& table, double tsp, double theta) const {
-    const double fx = std::sqrt(std::clamp(tsp / tmax_, 0.0, 1.0)) * (nt_ - 1);
-    const double fy = std::clamp(theta / kPi, 0.0, 1.0) * (ntheta_ - 1);
-    const int i = std::min(static_cast<int>(fx), nt_ - 2), j = std::min(static_cast<int>(fy), ntheta_ - 2);
-    const double ax = fx - i, ay = fy - j;
-    auto at = [&](int a, int b) { return static_cast<double>(table[static_cast<size_t>(a) * ntheta_ + b]); };
-    const double scaled = (1 - ax) * ((1 - ay) * at(i, j) + ay * at(i, j + 1)) + ax * ((1 - ay) * at(i + 1, j) + ay * at(i + 1, j + 1));
-    return std::exp(-tsp) * scaled;
+    return std::exp(-tsp) * bilinear_lookup(table, nt_, ntheta_, std::sqrt(std::clamp(tsp / tmax_, 0.0, 1.0)), theta / kPi);
 }
 
 SurfaceRadiance surface_radiance(const SurfacePoint& p, const SurfaceTables& tables) {

@@ -87,13 +87,12 @@ std::vector<double> zonal_cosine_power(double exponent, int lmax) {
     // I_l = integral_0^1 x^s P_l(x) dx: I_0 = 1/(s+1), I_1 = 1/(s+2),
     // I_l = (s - l + 2)/(s + l + 1) I_{l-2} (from the Legendre recurrence
     // and integration by parts).
-    std::vector<double> lambda(lmax + 1);
+    std::vector<double> integral(lmax + 1);
     const double s = exponent;
-    for (int l = 0; l <= lmax; ++l) {
-        double i_l = l == 0 ? 1.0 / (s + 1.0) : l == 1 ? 1.0 / (s + 2.0) : (s - l + 2.0) / (s + l + 1.0) * lambda[l - 2] / (2.0 * kPi);
-        lambda[l] = 2.0 * kPi * i_l;
-    }
-    return lambda;
+    for (int l = 0; l <= lmax; ++l)
+        integral[l] = l == 0 ? 1.0 / (s + 1.0) : l == 1 ? 1.0 / (s + 2.0) : (s - l + 2.0) / (s + l + 1.0) * integral[l - 2];
+    for (double& v : integral) v *= 2.0 * kPi;
+    return integral;
 }
 
 std::vector<double> zonal_clamped_cosine(int lmax) { return zonal_cosine_power(1.0, lmax); }
