@@ -24,6 +24,7 @@
 #include "core/airlight.h"
 #include "core/error.h"
 #include "core/surface.h"
+#include "display_transform.h"
 #include "environment.h"
 #include "fogmap_version.h"
 #include "shaders.h"
@@ -61,7 +62,10 @@ const std::vector<OptionSpec>& options() {
         {"tsv", "T", "environment mode: optical thickness (default: fogged.exr's; 0.5 for an input map)"},
         {"model", "NAME", "environment mode: clear, glfog or paper (default)"},
         {"split", "", "environment mode: clear day | OpenGL fog | this model side by side"},
-        {"exposure", "E", "exposure multiplier before the sRGB display transform (default 1)"},
+        {"exposure", "E", "exposure multiplier before the display transform (default 1)"},
+        {"ocio-config", "FILE", "OpenColorIO config of the display transform (default: $OCIO, else fogmap's bundled one)"},
+        {"display", "NAME", "OCIO display (default: the config's default)"},
+        {"view", "NAME", "OCIO view (default: the display's default)"},
         {"camera", "YAW,PITCH,DIST", "orbit camera in degrees and scene units"},
         {"target", "X,Y,Z", "point the camera orbits"},
         {"beta", "B", "points mode: scattering coefficient (default 0.15)"},
@@ -96,7 +100,7 @@ std::vector<float> parse_floats(const std::string& flag, const std::string& text
     return v;
 }
 
-GLuint compile(const char* fragment_body) {
+GLuint compile(const std::string& display_glsl, const char* fragment_body) {
     auto stage = [](GLenum type, const std::string& source) {
         GLuint s = glCreateShader(type);
         const char* text = source.c_str();
@@ -113,7 +117,7 @@ GLuint compile(const char* fragment_body) {
     };
     GLuint program = glCreateProgram();
     glAttachShader(program, stage(GL_VERTEX_SHADER, kFullscreenVertex));
-    glAttachShader(program, stage(GL_FRAGMENT_SHADER, std::string("#version 410 core\n") + kCommon + fragment_body));
+    glAttachShader(program, stage(GL_FRAGMENT_SHADER, std::string("#version 410 core\n") + display_glsl + kCommon + fragment_body));
     glLinkProgram(program);
     GLint ok = 0;
     glGetProgramiv(program, GL_LINK_STATUS, &ok);
@@ -197,8 +201,8 @@ void set_camera(GLuint program, const ViewState& s, float aspect, bool linear) {
     glUniform1i(glGetUniformLocation(program, "linear_output"), linear ? 1 : 0);
 }
 
-void draw_environment(GLuint program, const EnvironmentMaps& maps, const EnvironmentGpu& gpu, const ViewState& s, int x0, int y0, int w, int h,
-                      int model, bool linear) {
+void draw_environment(GLuint program, const DisplayTransform& display, const EnvironmentMaps& maps, const EnvironmentGpu& gpu, const ViewState& s,
+                      int x0, int y0, int w, int h, int model, bool linear) {
     glViewport(x0, y0, w, h);
     glUseProgram(program);
     set_camera(program, s, static_cast<float>(w) / h, linear);
@@ -228,10 +232,11 @@ void draw_environment(GLuint program, const EnvironmentMaps& maps, const Environ
     const float spheres[5][4] = {{-4.4f, 0, 0, 1}, {-2.2f, 0, 0, 1}, {0, 0, 0, 1}, {2.2f, 0, 0, 1}, {4.4f, 0, 0, 1}};
     glUniform4fv(glGetUniformLocation(program, "spheres"), 5, &spheres[0][0]);
     glUniform1i(glGetUniformLocation(program, "sphere_count"), 1 + count);
+    display.bind(program, 16);
     glDrawArrays(GL_TRIANGLES, 0, 3);
 }
 
-void draw_points(GLuint program, PointGpu& gpu, const ViewState& s, int w, int h, bool linear) {
+void draw_points(GLuint program, const DisplayTransform& display, PointGpu& gpu, const ViewState& s, int w, int h, bool linear) {
     gpu.ensure(s.phong_n);
     glViewport(0, 0, w, h);
     glUseProgram(program);
@@ -254,6 +259,7 @@ void draw_points(GLuint program, PointGpu& gpu, const ViewState& s, int w, int h
     glUniform1f(glGetUniformLocation(program, "phong_n"), s.phong_n);
     const float spheres[3][4] = {{-2.5f, 1, 0, 1}, {0, 1, 0, 1}, {2.5f, 1, 0, 1}};
     glUniform4fv(glGetUniformLocation(program, "spheres"), 3, &spheres[0][0]);
+    display.bind(program, 16);
     glDrawArrays(GL_TRIANGLES, 0, 3);
 }
 
@@ -294,7 +300,7 @@ std::vector<Light> default_lights() {
     return {{{-4.0f, 2.5f, 2.5f}, {30, 24, 16}}, {{3.5f, 3.0f, -2.0f}, {16, 22, 30}}, {{0.0f, 4.0f, -5.0f}, {25, 25, 25}}, {{1.5f, 1.2f, 3.0f}, {30, 18, 10}}};
 }
 
-void panel(ViewState& s, const EnvironmentMaps* maps, double frame_ms) {
+void panel(ViewState& s, const EnvironmentMaps* maps, const std::string& display_name, double frame_ms) {
     ImGui::Begin("fogview");
     ImGui::Text("frame %.2f ms (%.0f fps)", frame_ms, 1000.0 / std::max(frame_ms, 1e-3));
     int mode = s.mode == ViewState::Mode::Environment ? 0 : 1;
@@ -305,6 +311,7 @@ void panel(ViewState& s, const EnvironmentMaps* maps, double frame_ms) {
     ImGui::RadioButton("point lights (2)", &mode, 1);
     s.mode = mode == 0 && maps ? ViewState::Mode::Environment : ViewState::Mode::Points;
     ImGui::SliderFloat("exposure (+/-)", &s.exposure, 0.01f, 16.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
+    ImGui::TextUnformatted(display_name.c_str());
     if (s.mode == ViewState::Mode::Environment && maps) {
         if (maps->has_basis) {
             ImGui::SliderFloat("Tsv ([ ])", &s.tsv, 0.0f, 10.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
@@ -457,7 +464,8 @@ int run(const std::vector<std::string>& argv) {
     GLuint vao;
     glGenVertexArrays(1, &vao);
     glBindVertexArray(vao);
-    const GLuint env_program = compile(kEnvironmentFragment), point_program = compile(kPointFragment);
+    const DisplayTransform display(a.value("ocio-config").value_or(""), a.value("display").value_or(""), a.value("view").value_or(""));
+    const GLuint env_program = compile(display.glsl(), kEnvironmentFragment), point_program = compile(display.glsl(), kPointFragment);
 
     EnvironmentGpu env{};
     if (maps) {
@@ -484,11 +492,11 @@ int run(const std::vector<std::string>& argv) {
         glClearColor(0, 0, 0, 1);
         glClear(GL_COLOR_BUFFER_BIT);
         if (s.mode == ViewState::Mode::Points || !maps) {
-            draw_points(point_program, points, s, w, h, linear);
+            draw_points(point_program, display, points, s, w, h, linear);
         } else if (s.split) {
-            for (int m = 0; m < 3; ++m) draw_environment(env_program, *maps, env, s, m * w / 3, 0, (m + 1) * w / 3 - m * w / 3, h, m, linear);
+            for (int m = 0; m < 3; ++m) draw_environment(env_program, display, *maps, env, s, m * w / 3, 0, (m + 1) * w / 3 - m * w / 3, h, m, linear);
         } else {
-            draw_environment(env_program, *maps, env, s, 0, 0, w, h, s.model, linear);
+            draw_environment(env_program, display, *maps, env, s, 0, 0, w, h, s.model, linear);
         }
     };
 
@@ -571,7 +579,7 @@ int run(const std::vector<std::string>& argv) {
             if (scroll != 0) s.distance = std::clamp(s.distance * std::pow(0.9f, scroll), 1.5f, 200.0f);
         }
         scroll = 0;
-        panel(s, maps.get(), frame_ms);
+        panel(s, maps.get(), display.description(), frame_ms);
         int fw, fh;
         glfwGetFramebufferSize(window, &fw, &fh);
         if (fw > 0 && fh > 0) render(fw, fh, false);

@@ -49,12 +49,12 @@ float hit_sphere(vec3 o, vec3 d, vec4 sphere) {
     return t > 1e-4 ? t : -1.0;
 }
 
+// Exposure, then the display transform: OpenColorIO's OCIODisplay (see
+// display_transform.cpp) for the config's display and view.
 vec3 display(vec3 c) {
     if (linear_output == 1) return c;
     c = max(c * exposure, 0.0);
-    // sRGB encoding (the display transform used without an OCIO config).
-    vec3 lo = 12.92 * c, hi = 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055;
-    return clamp(mix(lo, hi, step(vec3(0.0031308), c)), 0.0, 1.0);
+    return clamp(OCIODisplay(vec4(c, 1.0)).rgb, 0.0, 1.0);
 }
 )";
 
