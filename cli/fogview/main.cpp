@@ -541,6 +541,7 @@ int run(const std::vector<std::string>& argv) {
     glfwSetScrollCallback(window, [](GLFWwindow*, double, double dy) { scroll += static_cast<float>(dy); });
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini left in the working folder
     ImGui_ImplGlfw_InitForOpenGL(window, true);
     ImGui_ImplOpenGL3_Init("#version 410 core");
     const ViewState initial = s;
