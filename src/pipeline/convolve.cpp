@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <numbers>
 #include <sstream>
 
 #include "core/error.h"
@@ -17,8 +16,6 @@ namespace fs = std::filesystem;
 
 namespace fogmap {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
