@@ -174,6 +174,19 @@ TEST(Convolve, BadInputsFailCleanly) {
     auto [rc7, err7] = run("convolve " + good + " -o " + (dir / "o7").string() + " --tsv 1 --window boxcar");
     EXPECT_EQ(rc7, 2);
     EXPECT_NE(err7.find("--window"), std::string::npos) << err7;
+
+    // A cube map (OpenEXR envmap = cube) is refused by its attribute.
+    const std::string cube = (dir / "cube.exr").string();
+    {
+        std::vector<float> px(16 * 96 * 3, 1.0f);
+        OIIO::ImageSpec spec(16, 96, 3, OIIO::TypeDesc::FLOAT);
+        spec.attribute("textureformat", "CubeFace Environment");
+        auto out = OIIO::ImageOutput::create(cube);
+        ASSERT_TRUE(out->open(cube, spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data()) && out->close());
+    }
+    auto [rc8, err8] = run("convolve " + cube + " -o " + (dir / "o8").string() + " --tsv 1");
+    EXPECT_EQ(rc8, 4);
+    EXPECT_NE(err8.find("is a cube map"), std::string::npos) << err8;
 }
 
 // An 8-bit PNG is sRGB by default: 128/255 decodes to 0.2158605 (the sRGB
