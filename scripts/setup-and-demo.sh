@@ -10,4 +10,5 @@ build/fogmap convolve data/city.exr -o out/city --tsv 0.5
 echo
 echo "Results are in out/city/: fogged.exr is the map seen through fog (Tsv = 0.5),"
 echo "airlight.exr its glow, irradiance.exr and specular_s*.exr the prefiltered lighting,"
-echo "report.json what was done and what it cost. View them with any EXR viewer."
+echo "report.json what was done and what it cost. View them with any EXR viewer, or on"
+echo "spheres with: build/fogview out/city   (build/fogview data/city.exr adds a live Tsv slider)."
