@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/zonal.h"
+#include "image_files.h"
 #include "pipeline/convolve.h"
 
 namespace fs = std::filesystem;
@@ -25,33 +26,13 @@ fs::path scratch(const std::string& name) {
     return p;
 }
 
-// Writes a float RGB EXR whose pixel (x, y) is f(direction) in OpenEXR's
-// lat-long convention (longitude pi - 2 pi (x + .5)/W, latitude pi/2 - pi (y + .5)/H).
-template <class F>
-std::string write_map(const fs::path& dir, const std::string& name, int w, int h, F f) {
-    std::vector<float> px(static_cast<size_t>(w) * h * 3);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const double lon = kPi - 2 * kPi * (x + 0.5) / w, lat = kPi / 2 - kPi * (y + 0.5) / h;
-            const double d[3] = {std::sin(lon) * std::cos(lat), std::sin(lat), std::cos(lon) * std::cos(lat)};
-            const float v = static_cast<float>(f(d));
-            for (int c = 0; c < 3; ++c) px[3 * (static_cast<size_t>(y) * w + x) + c] = v;
-        }
-    const std::string path = (dir / name).string();
-    auto out = OIIO::ImageOutput::create(path);
-    OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::FLOAT);
-    EXPECT_TRUE(out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data()) && out->close());
-    return path;
-}
+using test::write_latlong;
 
 std::vector<float> read_pixels(const std::string& path, int& w, int& h) {
-    auto in = OIIO::ImageInput::open(path);
-    EXPECT_TRUE(in) << path;
-    w = in->spec().width;
-    h = in->spec().height;
-    std::vector<float> px(static_cast<size_t>(w) * h * 3);
-    in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, px.data());
-    return px;
+    Image img = test::read_rgb(path);
+    w = img.width;
+    h = img.height;
+    return img.rgb;
 }
 
 std::string slurp(const fs::path& p) {
@@ -69,7 +50,7 @@ std::string slurp(const fs::path& p) {
 TEST(Convolve, WhiteFurnace) {
     const fs::path dir = scratch("furnace");
     ConvolveOptions o;
-    o.input = write_map(dir, "white.exr", 64, 32, [](const double*) { return 1.0; });
+    o.input = write_latlong(dir, "white.exr", 64, 32, [](const double*) { return 1.0; });
     o.output_dir = (dir / "out").string();
     o.tsv = 0.7;
     o.phong = {1, 16};
@@ -88,7 +69,7 @@ TEST(Convolve, WhiteFurnace) {
 TEST(Convolve, ShJsonConventionAndClearDay) {
     const fs::path dir = scratch("sh");
     ConvolveOptions o;
-    o.input = write_map(dir, "z.exr", 64, 32, [](const double* d) { return d[2]; });
+    o.input = write_latlong(dir, "z.exr", 64, 32, [](const double* d) { return d[2]; });
     o.output_dir = (dir / "out").string();
     o.tsv = 0.0;
     o.keep_negative = true;
@@ -114,7 +95,7 @@ TEST(Convolve, ShJsonConventionAndClearDay) {
 TEST(Convolve, DeterministicAcrossThreadCounts) {
     const fs::path dir = scratch("threads");
     const std::string exe = FOGMAP_EXE;
-    const std::string in = write_map(dir, "lobe.exr", 128, 64, [](const double* d) { return std::exp(8 * (d[0] - 1)) * 500 + 0.1; });
+    const std::string in = write_latlong(dir, "lobe.exr", 128, 64, [](const double* d) { return std::exp(8 * (d[0] - 1)) * 500 + 0.1; });
     for (int t : {1, 2})
         ASSERT_EQ(std::system((exe + " convolve " + in + " -o " + (dir / ("t" + std::to_string(t))).string() + " --tsv 1.3 -q --threads " + std::to_string(t)).c_str()), 0);
     for (const char* f : {"fogged.exr", "irradiance.exr", "specular_s0064.exr"})
@@ -143,13 +124,13 @@ TEST(Convolve, BadInputsFailCleanly) {
         const int status = std::system((exe + " " + args + " 2>" + (dir / "err.txt").string()).c_str());
         return std::pair<int, std::string>{WEXITSTATUS(status), slurp(dir / "err.txt")};
     };
-    const std::string square = write_map(dir, "square.exr", 32, 32, [](const double*) { return 1.0; });
+    const std::string square = write_latlong(dir, "square.exr", 32, 32, [](const double*) { return 1.0; });
     auto [rc1, err1] = run("convolve " + square + " -o " + (dir / "o1").string() + " --tsv 1");
     EXPECT_EQ(rc1, 4);
     EXPECT_NE(err1.find("square.exr: is 32x32"), std::string::npos) << err1;
     EXPECT_TRUE(!fs::exists(dir / "o1") || fs::is_empty(dir / "o1"));
 
-    const std::string nan = write_map(dir, "nan.exr", 32, 16, [](const double* d) { return d[1] > 0.99 ? NAN : 1.0; });
+    const std::string nan = write_latlong(dir, "nan.exr", 32, 16, [](const double* d) { return d[1] > 0.99 ? NAN : 1.0; });
     auto [rc2, err2] = run("convolve " + nan + " -o " + (dir / "o2").string() + " --tsv 1");
     EXPECT_EQ(rc2, 4);
     EXPECT_NE(err2.find("non-finite"), std::string::npos) << err2;
@@ -166,7 +147,7 @@ TEST(Convolve, BadInputsFailCleanly) {
     EXPECT_EQ(rc5, 2);
     EXPECT_NE(err5.find("--tsv"), std::string::npos) << err5;
 
-    const std::string good = write_map(dir, "good.exr", 32, 16, [](const double*) { return 1.0; });
+    const std::string good = write_latlong(dir, "good.exr", 32, 16, [](const double*) { return 1.0; });
     std::ofstream(dir / "file_in_the_way") << "x";
     auto [rc6, err6] = run("convolve " + good + " -o " + (dir / "file_in_the_way").string() + " --tsv 1");
     EXPECT_EQ(rc6, 5) << err6;
@@ -217,7 +198,7 @@ TEST(Convolve, EightBitInputIsDecodedFromSrgb) {
 TEST(Convolve, HalfOutputClampsAndCounts) {
     const fs::path dir = scratch("half");
     ConvolveOptions o;
-    o.input = write_map(dir, "bright.exr", 32, 16, [](const double* d) { return d[1] > 0.9 ? 1e6 : 1.0; });
+    o.input = write_latlong(dir, "bright.exr", 32, 16, [](const double* d) { return d[1] > 0.9 ? 1e6 : 1.0; });
     o.output_dir = (dir / "out").string();
     o.tsv = 0.1;
     o.outputs = {"fogged", "report"};
@@ -234,14 +215,14 @@ TEST(Convolve, HalfOutputClampsAndCounts) {
 TEST(Convolve, BatchSubfoldersAndInputProtection) {
     const fs::path dir = scratch("batch");
     const std::string exe = FOGMAP_EXE;
-    const std::string a = write_map(dir, "a.exr", 32, 16, [](const double*) { return 1.0; });
-    const std::string b = write_map(dir, "b.exr", 32, 16, [](const double*) { return 2.0; });
+    const std::string a = write_latlong(dir, "a.exr", 32, 16, [](const double*) { return 1.0; });
+    const std::string b = write_latlong(dir, "b.exr", 32, 16, [](const double*) { return 2.0; });
     ASSERT_EQ(std::system((exe + " convolve " + a + " " + b + " -o " + (dir / "out").string() + " --tsv 1 -q").c_str()), 0);
     EXPECT_TRUE(fs::exists(dir / "out" / "a" / "fogged.exr"));
     EXPECT_TRUE(fs::exists(dir / "out" / "b" / "fogged.exr"));
 
     fs::create_directories(dir / "inplace");
-    const std::string victim = write_map(dir / "inplace", "fogged.exr", 32, 16, [](const double*) { return 3.0; });
+    const std::string victim = write_latlong(dir / "inplace", "fogged.exr", 32, 16, [](const double*) { return 3.0; });
     const std::string before = slurp(victim);
     const int status = std::system((exe + " convolve " + victim + " -o " + (dir / "inplace").string() + " --tsv 1 -q 2>/dev/null").c_str());
     EXPECT_EQ(WEXITSTATUS(status), 5);

@@ -12,6 +12,7 @@
 #include "../cli/fogview/environment.h"
 #include "core/airlight.h"
 #include "core/surface.h"
+#include "image_files.h"
 #include "pipeline/convolve.h"
 
 namespace fs = std::filesystem;
@@ -42,12 +43,13 @@ std::array<double, 3> centre_pixel(const std::string& args, int size = 33) {
     const fs::path shot = maps_dir() / ("shot_" + std::to_string(std::hash<std::string>{}(args)) + ".exr");
     const std::string cmd = std::string(FOGVIEW_EXE) + " " + args + " --size " + std::to_string(size) + "x" + std::to_string(size) + " --screenshot " + shot.string();
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
-    auto in = OIIO::ImageInput::open(shot.string());
-    EXPECT_TRUE(in) << shot;
-    std::vector<float> px(static_cast<size_t>(size) * size * 3);
-    in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, px.data());
+    const fogmap::Image img = test::read_rgb(shot.string());
+    if (img.width != size || img.height != size) {
+        ADD_FAILURE() << shot << " is not " << size << "x" << size;
+        return {0, 0, 0};
+    }
     const size_t c = 3 * (static_cast<size_t>(size / 2) * size + size / 2);
-    return {px[c], px[c + 1], px[c + 2]};
+    return {img.rgb[c], img.rgb[c + 1], img.rgb[c + 2]};
 }
 
 // The orbit camera of fogview: eye = target + dist (cos p sin y, sin p, cos p cos y).
@@ -56,15 +58,7 @@ void forward(double yaw_deg, double pitch_deg, double d[3]) {
     d[0] = -std::cos(p) * std::sin(y), d[1] = -std::sin(p), d[2] = -std::cos(p) * std::cos(y);
 }
 
-fogmap::Image load(const fs::path& p) {
-    auto in = OIIO::ImageInput::open(p.string());
-    fogmap::Image img;
-    img.width = in->spec().width;
-    img.height = in->spec().height;
-    img.rgb.resize(img.pixels() * 3);
-    in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, img.rgb.data());
-    return img;
-}
+fogmap::Image load(const fs::path& p) { return test::read_rgb(p.string()); }
 
 }  // namespace
 

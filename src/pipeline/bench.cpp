@@ -56,13 +56,6 @@ double median_seconds(int repeats, const std::function<void()>& fn) {
     return t[t.size() / 2];
 }
 
-struct Direction {
-    double x, y, z;
-};
-Direction pixel_direction(int x, int y, int w, int h) {
-    const double lon = kPi - 2 * kPi * (x + 0.5) / w, lat = kPi / 2 - kPi * (y + 0.5) / h;
-    return {std::sin(lon) * std::cos(lat), std::sin(lat), std::cos(lon) * std::cos(lat)};
-}
 
 // Synthetic hard cases.
 Image synthetic(const std::string& name, int w, int h) {
@@ -70,10 +63,10 @@ Image synthetic(const std::string& name, int w, int h) {
     img.width = w;
     img.height = h;
     img.rgb.assign(img.pixels() * 3, 0.0f);
-    const Direction sun = pixel_direction(w * 3 / 8, h / 3, w, h);
+    const Direction sun = latlong_direction(w * 3 / 8, h / 3, w, h);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
-            const Direction d = pixel_direction(x, y, w, h);
+            const Direction d = latlong_direction(x, y, w, h);
             float v = 0.0f;
             if (name == "furnace") v = 1.0f;
             else if (name == "horizon" || name == "tiny" || name == "large") v = d.y > 0 ? 10.0f : 0.2f;  // a sharp bright horizon
@@ -114,7 +107,7 @@ double angle_between(const Direction& a, const Direction& b) {
 // 512 azimuths), 4x4 sub-samples within 16 pixel heights, centre beyond.
 std::array<double, 3> direct_airlight(const Image& img, const PsfTable& psf, int xo, int yo) {
     const int w = img.width, h = img.height;
-    const Direction o = pixel_direction(xo, yo, w, h);
+    const Direction o = latlong_direction(xo, yo, w, h);
     std::array<double, 3> sum{0, 0, 0};
     const double dlat = kPi / h, dlon = 2 * kPi / w, near = 16 * dlat;
     for (int y = 0; y < h; ++y) {
@@ -135,7 +128,7 @@ std::array<double, 3> direct_airlight(const Image& img, const PsfTable& psf, int
                 }
                 weight = s * 2 * kPi / m;
             } else {
-                const double g = angle_between(o, pixel_direction(x, y, w, h));
+                const double g = angle_between(o, latlong_direction(x, y, w, h));
                 if (g < near) {
                     weight = 0;
                     for (int sy = 0; sy < 4; ++sy)

@@ -20,6 +20,11 @@ RingMap to_ring_map(const Image& image, int channel) {
     return map;
 }
 
+Direction latlong_direction(int x, int y, int width, int height) {
+    const double lon = kPi - 2 * kPi * (x + 0.5) / width, lat = kPi / 2 - kPi * (y + 0.5) / height;
+    return {std::sin(lon) * std::cos(lat), std::sin(lat), std::cos(lon) * std::cos(lat)};
+}
+
 ShCoefficients analyse_channel(const Image& image, int channel, int lmax) { return sh_analysis(to_ring_map(image, channel), lmax); }
 
 Image synthesize(const ShCoefficients (&rgb)[3], int width, int height) {
