@@ -6,6 +6,7 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenEXR/ImfThreading.h>
 #include <OpenEXR/ImfIntAttribute.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenImageIO/imageio.h>
@@ -17,6 +18,7 @@
 #include <memory>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace OCIO = OCIO_NAMESPACE;
 namespace fs = std::filesystem;
@@ -147,6 +149,9 @@ size_t write_exr(const std::string& path, const Image& image, const Metadata& me
     for (const auto& [k, v] : metadata.floats) header.insert(k, Imf::FloatAttribute(v));
     for (const auto& [k, v] : metadata.ints) header.insert(k, Imf::IntAttribute(v));
     const Imf::PixelType type = options.half ? Imf::HALF : Imf::FLOAT;
+    // OpenEXR compresses line blocks on its own thread pool; the bytes do
+    // not depend on the thread count.
+    if (Imf::globalThreadCount() != thread_count()) Imf::setGlobalThreadCount(thread_count());
     for (const char* c : {"R", "G", "B"}) header.channels().insert(c, Imf::Channel(type));
 
     // Half: clamp to its largest finite value rather than write Inf.
