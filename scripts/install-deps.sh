@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config
-  libopenimageio-dev openimageio-tools libopenexr-dev libopencolorio-dev
+  libopenimageio-dev libopenexr-dev libopencolorio-dev
   libsharp-dev
   libglm-dev libglfw3-dev libepoxy-dev libimgui-dev
   libgtest-dev
