@@ -10,7 +10,7 @@ packages=(
   libsharp-dev
   libglm-dev libglfw3-dev libepoxy-dev libimgui-dev
   libgtest-dev
-  xvfb xauth libgl1-mesa-dri
+  xvfb xauth libgl1-mesa-dri libglx-mesa0
 )
 
 missing=()
