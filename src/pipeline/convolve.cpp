@@ -177,7 +177,8 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         // The airlight keeps every band the input resolves by default:
         // its 1/gamma core makes the spectrum fall only as 1/l.
         const int l = analysis_lmax;
-        Image air = filtered(psf_lambda, input.width, input.height, l);
+        Image air = filter_image(input_sh, psf_lambda, o.window, l, input.width, input.height,
+                                 [&](int c) { progress("airlight", (c + 1) / 3.0); });
         const double err = truncation_error(psf_lambda, power, l, o.window);
         if (wants("fogged")) {
             Image fogged = air;

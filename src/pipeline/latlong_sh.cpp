@@ -27,7 +27,7 @@ Direction latlong_direction(int x, int y, int width, int height) {
 
 ShCoefficients analyse_channel(const Image& image, int channel, int lmax) { return sh_analysis(to_ring_map(image, channel), lmax); }
 
-Image synthesize(const ShCoefficients (&rgb)[3], int width, int height) {
+Image synthesize(const ShCoefficients (&rgb)[3], int width, int height, const std::function<void(int)>& on_channel) {
     Image image;
     image.width = width;
     image.height = height;
@@ -37,6 +37,7 @@ Image synthesize(const ShCoefficients (&rgb)[3], int width, int height) {
         for (int j = 0; j < height; ++j)
             for (int x = 0; x < width; ++x)
                 image.rgb[3 * (static_cast<size_t>(j) * width + x) + c] = static_cast<float>(map.values[static_cast<size_t>(j) * width + (width - 1 - x)]);
+        if (on_channel) on_channel(c);
     }
     return image;
 }
@@ -73,13 +74,14 @@ int grid_height(int lmax, int input_height) {
     return std::min(h, std::max(8, input_height));
 }
 
-Image filter_image(const ShCoefficients (&input)[3], const std::vector<double>& lambda, Window window, int lmax, int width, int height) {
+Image filter_image(const ShCoefficients (&input)[3], const std::vector<double>& lambda, Window window, int lmax, int width, int height,
+                   const std::function<void(int)>& on_channel) {
     const auto w = window_weights(window, lmax);
     std::vector<double> weighted(lmax + 1);
     for (int l = 0; l <= lmax; ++l) weighted[l] = (l < static_cast<int>(lambda.size()) ? lambda[l] : 0.0) * w[l];
     ShCoefficients out[3];
     for (int c = 0; c < 3; ++c) out[c] = sh_multiply(input[c], weighted, lmax);
-    return synthesize(out, width, height);
+    return synthesize(out, width, height, on_channel);
 }
 
 }  // namespace fogmap

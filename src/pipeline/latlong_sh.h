@@ -1,6 +1,7 @@
 // Lat-long images in the SH frame, and the band-limit rule shared by
 // convolve and bench.
 #pragma once
+#include <functional>
 #include <vector>
 
 #include "core/zonal.h"
@@ -23,7 +24,8 @@ struct Direction {
 };
 Direction latlong_direction(int x, int y, int width, int height);
 ShCoefficients analyse_channel(const Image& image, int channel, int lmax);
-Image synthesize(const ShCoefficients (&rgb)[3], int width, int height);
+// on_channel(c), if given, is called as each channel is done (progress).
+Image synthesize(const ShCoefficients (&rgb)[3], int width, int height, const std::function<void(int)>& on_channel = {});
 
 // Power per band, summed over the channels: S_l = sum_m |a_lm|^2, m = -l..l.
 std::vector<double> power_spectrum(const ShCoefficients (&rgb)[3]);
@@ -41,6 +43,7 @@ int choose_band(const std::vector<double>& lambda, const std::vector<double>& po
 int grid_height(int lmax, int input_height);
 
 // out_lm = lambda_l w_l in_lm up to lmax, for the three channels, synthesized on width x height.
-Image filter_image(const ShCoefficients (&input)[3], const std::vector<double>& lambda, Window window, int lmax, int width, int height);
+Image filter_image(const ShCoefficients (&input)[3], const std::vector<double>& lambda, Window window, int lmax, int width, int height,
+                   const std::function<void(int)>& on_channel = {});
 
 }  // namespace fogmap
