@@ -24,8 +24,6 @@ const std::vector<OptionSpec>& bench_options() {
     return spec;
 }
 
-}  // namespace
-
 std::string bench_help() {
     return "usage: fogmap bench [INPUT...] [--quick] -o DIR\n\n"
            "Measures speed against error on the given maps, the bundled one and synthetic hard cases\n"
@@ -36,6 +34,8 @@ std::string bench_help() {
            "Writes bench.csv, bench.md and bench.svg into DIR and prints the recommendations.\n\n"
            "options:\n" + format_options(bench_options());
 }
+
+}  // namespace
 
 int run_bench_command(const std::vector<std::string>& args) {
     const ParsedArgs a = parse_args(args, bench_options());

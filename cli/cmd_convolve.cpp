@@ -60,8 +60,6 @@ std::set<std::string> parse_outputs(const std::string& list) {
     return out;
 }
 
-}  // namespace
-
 std::string convolve_help() {
     return "usage: fogmap convolve INPUT... -o DIR (--tsv T | --beta B --distance D) [options]\n\n"
            "Reads lat-long HDR environment maps and writes, into DIR, the map seen through fog\n"
@@ -70,6 +68,8 @@ std::string convolve_help() {
            "subfolder each, named after the input.\n\n"
            "options:\n" + format_options(convolve_options());
 }
+
+}  // namespace
 
 int run_convolve_command(const std::vector<std::string>& args) {
     const ParsedArgs a = parse_args(args, convolve_options());

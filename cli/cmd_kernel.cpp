@@ -112,8 +112,6 @@ int run_accuracy(const ParsedArgs& a) {
     return kExitOk;
 }
 
-}  // namespace
-
 std::string kernel_help() {
     return "usage: fogmap kernel --tsv T [--psf exact|npsf|factored] [--lmax L] [--gamma g1,g2,...] [--format json|csv]\n"
            "       fogmap kernel --kernel cosine [--lmax L]\n"
@@ -124,6 +122,8 @@ std::string kernel_help() {
            "or the airlight of one ray by the reference, fast and paper formulations.\n\n"
            "options:\n" + format_options(kernel_options());
 }
+
+}  // namespace
 
 int run_kernel(const std::vector<std::string>& args) {
     const ParsedArgs a = parse_args(args, kernel_options());

@@ -275,9 +275,7 @@ void write_screenshot(const std::string& path, int w, int h, bool linear) {
             for (int c = 0; c < 3; ++c) image.rgb[3 * (static_cast<size_t>(y) * w + x) + c] = rgba[4 * (static_cast<size_t>(h - 1 - y) * w + x) + c];
     const fs::path target(path), temp = target.parent_path() / ("." + target.filename().string() + ".tmp" + target.extension().string());
     if (linear) {
-        fogmap::Metadata meta;
-        meta.strings = {{"fogview:content", "scene-linear radiance"}};
-        // write_exr sets envmap=latlong, which a screenshot is not; use OIIO.
+        // fogmap's write_exr sets envmap=latlong, which a screenshot is not; use OIIO.
         auto out = OIIO::ImageOutput::create(temp.string());
         OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::FLOAT);
         spec.attribute("compression", "zip");

@@ -20,11 +20,8 @@ std::vector<double> airlight_kernel_spectrum(double tsp, int lmax) {
     return zonal_multipliers([tsp](double g) { return airlight_integral_infinite(tsp, std::max(g, kMinGamma)); }, lmax);
 }
 
-// e^T G(T, theta) from the two spectra (Funk-Hecke): the lobe's multipliers
-// act as the weights of the kernel's series.
-double sum_series(const std::vector<double>& kernel, const std::vector<double>& lobe, double theta) {
-    return zonal_reconstruct(kernel, lobe, theta);
-}
+// e^T G(T, theta) is the kernel's series with the lobe's multipliers as
+// its weights (Funk-Hecke): zonal_reconstruct(kernel, lobe, theta).
 
 void check_exponent(double n) {
     if (!(n >= 0.0) || !std::isfinite(n)) throw_invalid("Phong exponent must be finite and >= 0");
@@ -36,7 +33,7 @@ double g_series(double tsp, double theta, double n, int lmax) {
     check_exponent(n);
     const auto kernel = airlight_kernel_spectrum(tsp, lmax);
     const auto lobe = zonal_cosine_power(n, lmax);
-    return std::exp(-tsp) * std::max(0.0, sum_series(kernel, lobe, std::clamp(theta, 0.0, kPi)));
+    return std::exp(-tsp) * std::max(0.0, zonal_reconstruct(kernel, lobe, std::clamp(theta, 0.0, kPi)));
 }
 
 SurfaceTables::SurfaceTables(double phong_exponent, int nt, int ntheta, double tmax)
@@ -58,8 +55,8 @@ SurfaceTables::SurfaceTables(double phong_exponent, int nt, int ntheta, double t
         for (int j = 0; j < ntheta; ++j) {
             const double theta = kPi * j / (ntheta - 1);
             const size_t k = static_cast<size_t>(i) * ntheta + j;
-            g0_[k] = static_cast<float>(std::max(0.0, sum_series(kernel, lobe0, theta)));
-            gn_[k] = static_cast<float>(std::max(0.0, sum_series(kernel, loben, theta)));
+            g0_[k] = static_cast<float>(std::max(0.0, zonal_reconstruct(kernel, lobe0, theta)));
+            gn_[k] = static_cast<float>(std::max(0.0, zonal_reconstruct(kernel, loben, theta)));
         }
     });
 }

@@ -215,7 +215,6 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     // fogged(T) = e^-T X[L] + T e^-T X[L conv NPSF].
     if (wants("basis")) {
         fs::create_directories(fs::path(o.output_dir) / "basis", ec);
-        const std::vector<double> ones(analysis_lmax + 1, 1.0);
         const int full = analysis_lmax;
         add_output("basis/L.exr", Image(input), full, 0.0, "basis");
         add_output("basis/npsf.exr", filtered(npsf_lambda, input.width, input.height, full), full, truncation_error(npsf_lambda, power, full, o.window), "basis");
