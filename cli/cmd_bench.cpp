@@ -27,7 +27,8 @@ const std::vector<OptionSpec>& bench_options() {
 std::string bench_help() {
     return "usage: fogmap bench [INPUT...] [--quick] -o DIR\n\n"
            "Measures speed against error on the given maps, the bundled one and synthetic hard cases\n"
-           "(a one-pixel sun of 1e5 on black, a white furnace, a sharp bright horizon, a 16x8 map):\n"
+           "(a one-pixel sun of 1e5 on black, a white furnace, a sharp bright horizon, a 16x8 map and,\n"
+           "without --quick, an 8192x4096 one):\n"
            "the airlight over band limits, windows and PSF models against a direct quadrature of the\n"
            "exact PSF; prefiltered maps against their full-band versions; SH stages against libsharp\n"
            "called directly and I/O against plain OpenImageIO; point-light formulations and F tables.\n"
