@@ -32,6 +32,9 @@ add_library(fogmap_core STATIC
   src/core/psf.cpp
   src/core/zonal.cpp
   src/core/surface.cpp
+  src/core/kernel.cpp
+  src/core/latlong.cpp
+  src/core/direct.cpp
   src/core/parallel.cpp)
 target_include_directories(fogmap_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 find_package(Threads REQUIRED)
@@ -49,6 +52,7 @@ add_library(fogmap_pipeline STATIC
   src/sh/sh_transform.cpp
   src/io/image_io.cpp
   src/pipeline/latlong_sh.cpp
+  src/pipeline/split.cpp
   src/pipeline/convolve.cpp
   src/pipeline/bench.cpp)
 target_link_libraries(fogmap_pipeline PUBLIC fogmap_core

@@ -30,7 +30,8 @@ const std::vector<OptionSpec>& convolve_options() {
         {"psf", "MODEL", "exact (default: the exact PSF for this Tsv) or npsf (the paper's factorisation, eq. 22)"},
         {"outputs", "LIST", "comma list of attenuated,airlight,fogged,irradiance,specular,basis,sh,report (default all but attenuated,basis)"},
         {"phong", "S1,S2,...", "Phong exponents of the specular maps (default 1,4,16,64,256,1024)"},
-        {"tolerance", "X", "energy fraction each output may lose to band limiting (default 1e-3)"},
+        {"method", "NAME", "split (default: exact near field and bright sources, SH for the rest) or sh (SH alone)"},
+        {"tolerance", "X", "split: per-pixel bound |out - truth| <= X (|truth| + 1e-3 mean); sh: energy fraction lost (default 1e-3)"},
         {"lmax", "L", "cap on every band limit (default: from --tolerance and the input's resolution)"},
         {"window", "NAME", "band-limit taper: hann (default), lanczos or none"},
         {"sh-bands", "N", "SH bands in sh.json, 1..16 (default 3: 9 coefficients)"},
@@ -108,6 +109,7 @@ int run_convolve_command(const std::vector<std::string>& args) {
         for (double s : o.phong)
             if (!(s >= 0.0 && s <= 1e6)) throw_invalid("--phong: exponents must lie in [0, 1e6]");
     }
+    if (auto v = a.value("method")) o.method = parse_method(*v);
     if (auto v = a.number("tolerance")) {
         if (!(*v > 0.0 && *v < 1.0)) throw_invalid("--tolerance must lie in (0, 1)");
         o.tolerance = *v;

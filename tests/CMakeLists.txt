@@ -44,3 +44,9 @@ endif()
 # airlight bound, exact beats npsf away from Tsv = 1) and exits 7 if one fails.
 add_test(NAME bench.quick COMMAND $<TARGET_FILE:fogmap> bench --quick -q -o ${CMAKE_CURRENT_BINARY_DIR}/bench-quick)
 set_tests_properties(bench.quick PROPERTIES TIMEOUT 300)
+
+# Every default output against the brute-force per-pixel truth (slow: a few minutes of brute force).
+add_executable(fogmap_split_tests test_split.cpp)
+target_link_libraries(fogmap_split_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO)
+target_compile_definitions(fogmap_split_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
+gtest_discover_tests(fogmap_split_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200)

@@ -5,14 +5,10 @@
 #include <utility>
 #include <vector>
 
+#include "core/image.h"
+
 namespace fogmap {
 
-// Interleaved float RGB, row-major, top row first.
-struct Image {
-    int width = 0, height = 0;
-    std::vector<float> rgb;
-    size_t pixels() const { return static_cast<size_t>(width) * height; }
-};
 
 struct ColorOptions {
     std::string colorspace;   // input colour space; empty = from metadata or bit depth

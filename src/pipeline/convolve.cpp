@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/kernel.h"
+#include "pipeline/split.h"
 #include "fogmap_version.h"
 #include "pipeline/latlong_sh.h"
 #include "sh/sh_transform.h"
@@ -84,6 +86,14 @@ PixelRepairs repair_pixels(Image& image, const ConvolveOptions& o) {
 
 }  // namespace
 
+Method parse_method(const std::string& name) {
+    if (name == "split") return Method::Split;
+    if (name == "sh") return Method::Sh;
+    throw_invalid("--method: expected split or sh, got '" + name + "'");
+}
+
+const char* to_string(Method method) { return method == Method::Split ? "split" : "sh"; }
+
 const std::set<std::string>& known_outputs() {
     static const std::set<std::string> names = {"attenuated", "airlight", "fogged", "irradiance", "specular", "basis", "sh", "report"};
     return names;
@@ -152,7 +162,14 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         return filter_image(input_sh, lambda, o.window, lmax, width, height);
     };
     auto add_output = [&](const std::string& file, Image image, int lmax, double error, const std::string& kind) {
-        result.outputs.push_back({file, image.width, image.height, lmax, error, min_value(image)});
+        OutputRecord record;
+        record.file = file;
+        record.width = image.width;
+        record.height = image.height;
+        record.lmax = lmax;
+        record.truncation_error = error;
+        record.min_value = min_value(image);
+        result.outputs.push_back(record);
         kinds.emplace_back(file, kind);
         pending.emplace_back(file, std::move(image));
     };
@@ -173,7 +190,25 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         for (float& v : att.rgb) v *= static_cast<float>(attenuation);
         add_output("attenuated.exr", std::move(att), analysis_lmax, 0.0, "attenuated");
     }
-    if (need_airlight) {
+    const bool split = o.method == Method::Split;
+    const bool need_prefilter = wants("irradiance") || wants("specular");
+    Image fogged_map;  // what the prefiltered outputs of the split method see
+    if (split && (need_airlight || need_prefilter)) {
+        const ZonalKernel psf = o.psf == PsfModel::Exact ? psf_kernel(o.tsv) : psf_factored_kernel(o.tsv);
+        AirlightResult air = airlight_split(input, psf, analysis_lmax, {[&](double f) { progress("airlight", f); }});
+        Image fogged = std::move(air.image);
+        Image airlight;
+        if (wants("airlight")) airlight = fogged;
+        for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(attenuation) * input.rgb[i];
+        auto add_air = [&](const std::string& file, Image image, const std::string& kind) {
+            add_output(file, std::move(image), air.lmax, air.far_error, kind);
+            result.outputs.back().method = "split";
+            result.outputs.back().estimated_error = air.far_error;
+        };
+        if (wants("fogged")) add_air("fogged.exr", fogged, "fogged");
+        if (wants("airlight")) add_air("airlight.exr", std::move(airlight), "airlight");
+        fogged_map = std::move(fogged);
+    } else if (need_airlight) {
         // The airlight keeps every band the input resolves by default:
         // its 1/gamma core makes the spectrum fall only as 1/l.
         const int l = analysis_lmax;
@@ -191,6 +226,19 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
 
     // 5. Prefiltered lighting: irradiance and Phong lobes of the fogged map.
     t = Clock::now();
+    auto add_prefiltered = [&](const std::string& file, const ZonalKernel& lobe, const std::string& kind) {
+        PrefilterResult r = prefilter_split(fogged_map, lobe, o.tolerance, analysis_lmax, o.min_prefilter_height);
+        const int w = r.image.width, h = r.image.height;
+        add_output(file, std::move(r.image), r.lmax, r.estimated_error, kind);
+        OutputRecord& rec = result.outputs.back();
+        rec.method = r.method;
+        rec.estimated_error = r.estimated_error;
+        rec.bright_pixels = r.bright_pixels;
+        if (!r.met)
+            result.warnings.push_back(file + ": the input's " + std::to_string(analysis_lmax) + " bands do not reach --tolerance " + num(o.tolerance) +
+                                      " at every pixel; estimated error " + num(r.estimated_error) + " of the bound (" + std::to_string(w) + "x" +
+                                      std::to_string(h) + ")");
+    };
     const auto cosine = zonal_clamped_cosine(analysis_lmax);
     ShCoefficients irradiance_sh[3];
     if (wants("irradiance") || wants("sh")) {
@@ -198,13 +246,18 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         const auto lambda = product(fogged_lambda, cosine);
         const int l = band_for(lambda);
         const int h = grid_height(l, input.height);
-        if (wants("irradiance"))
+        if (wants("irradiance") && split) add_prefiltered("irradiance.exr", cosine_kernel(), "irradiance");
+        else if (wants("irradiance"))
             add_output("irradiance.exr", filtered(lambda, 2 * h, h, l), l, truncation_error(lambda, power, l, o.window), "irradiance");
         for (int c = 0; c < 3; ++c) irradiance_sh[c] = sh_multiply(input_sh[c], lambda, std::min(analysis_lmax, std::max(o.sh_bands - 1, 0)));
     }
     if (wants("specular")) {
         for (size_t i = 0; i < o.phong.size(); ++i) {
             progress("specular", static_cast<double>(i) / o.phong.size());
+            if (split) {
+                add_prefiltered(specular_name(o.phong[i]) + ".exr", phong_kernel(o.phong[i]), "specular");
+                continue;
+            }
             const auto lambda = product(fogged_lambda, zonal_phong(o.phong[i], analysis_lmax));
             const int l = band_for(lambda);
             const int h = grid_height(l, input.height);
@@ -293,7 +346,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     report << "{\n  \"fogmap_version\": \"" << FOGMAP_VERSION << "\",\n  \"input\": " << json_string(o.input) << ",\n"
            << "  \"input_size\": [" << input.width << ", " << input.height << "],\n"
            << "  \"colorspace\": \"" << info.colorspace << "\", \"colorspace_source\": \"" << info.colorspace_source << "\",\n"
-           << "  \"tsv\": " << num(o.tsv) << ", \"psf\": \"" << to_string(o.psf) << "\", \"window\": \"" << to_string(o.window) << "\",\n"
+           << "  \"tsv\": " << num(o.tsv) << ", \"psf\": \"" << to_string(o.psf) << "\", \"method\": \"" << to_string(o.method) << "\", \"window\": \"" << to_string(o.window) << "\",\n"
            << "  \"tolerance\": " << num(o.tolerance) << ", \"analysis_lmax\": " << analysis_lmax << ",\n"
            << "  \"nonfinite_values\": " << repairs.nonfinite << ", \"negative_values\": " << repairs.negative
            << ", \"negative_policy\": \"" << (o.keep_negative ? "kept" : "clamped to 0") << "\", \"half_clamped_values\": " << clamped_half << ",\n";
@@ -313,10 +366,15 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     for (size_t i = 0; i < result.outputs.size(); ++i) {
         const auto& r = result.outputs[i];
         report << (i ? ",\n    " : "\n    ") << "{\"file\": \"" << r.file << "\", \"size\": [" << r.width << ", " << r.height << "], \"lmax\": " << r.lmax
-               << ", \"truncation_error\": " << num(r.truncation_error) << ", \"min_value\": " << num(r.min_value) << "}";
+               << ", \"truncation_error\": " << num(r.truncation_error) << ", \"min_value\": " << num(r.min_value);
+        if (!r.method.empty())
+            report << ", \"method\": \"" << r.method << "\", \"estimated_error\": " << num(r.estimated_error) << ", \"bright_pixels\": " << r.bright_pixels;
+        report << "}";
     }
     report << "\n  ],\n  \"warnings\": [";
-    for (size_t i = 0; i < info.warnings.size(); ++i) report << (i ? ", " : "") << json_string(info.warnings[i]);
+    std::vector<std::string> warnings = info.warnings;
+    warnings.insert(warnings.end(), result.warnings.begin(), result.warnings.end());
+    for (size_t i = 0; i < warnings.size(); ++i) report << (i ? ", " : "") << json_string(warnings[i]);
     report << "]\n}\n";
     result.report_json = report.str();
     if (wants("report")) write_text("report.json", result.report_json);

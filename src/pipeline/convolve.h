@@ -14,6 +14,14 @@ namespace fogmap {
 
 enum class NonFinitePolicy { Error, Black, Neighbors };
 
+// split: exact pixel-space treatment of the near field and of bright sources,
+// SH for the rest (docs/design.md section 8), right at every pixel.
+// sh: every output through SH alone at a band from the energy tolerance
+// (the earlier method, kept for comparison).
+enum class Method { Split, Sh };
+Method parse_method(const std::string& name);
+const char* to_string(Method method);
+
 struct ConvolveOptions {
     std::string input;
     std::string output_dir;
@@ -24,7 +32,11 @@ struct ConvolveOptions {
     // attenuated airlight fogged irradiance specular basis sh report
     std::set<std::string> outputs = {"airlight", "fogged", "irradiance", "specular", "sh", "report"};
     std::vector<double> phong = {1, 4, 16, 64, 256, 1024};
-    double tolerance = 1e-3;    // allowed fraction of each output's energy lost to band limiting
+    Method method = Method::Split;
+    // split: per-pixel bound |out - truth| <= X (|truth| + 1e-3 mean(truth));
+    // sh: allowed fraction of each output's energy lost to band limiting.
+    double tolerance = 1e-3;
+    int min_prefilter_height = 32;  // smallest irradiance/specular map (rows)
     int lmax = -1;              // cap on every band limit; -1 = from the tolerance
     Window window = Window::Hann;
     int sh_bands = 3;
@@ -42,12 +54,16 @@ struct OutputRecord {
     int width = 0, height = 0, lmax = 0;
     double truncation_error = 0.0;  // estimated energy fraction lost to band limit + window
     double min_value = 0.0;
+    std::string method;             // split, stencil or sh
+    double estimated_error = -1.0;  // split: per-pixel error estimate relative to the bound (-1: none)
+    size_t bright_pixels = 0;
 };
 
 struct ConvolveResult {
     std::vector<OutputRecord> outputs;
     double seconds_total = 0.0;
     std::string report_json;  // what report.json holds
+    std::vector<std::string> warnings;
 };
 
 // Runs the whole job. Throws Error; on failure no output file is left

@@ -37,6 +37,19 @@ struct AlmLayout {
 
 int max_exact_band(int height) { return std::max(0, (height - 1) / 2); }
 
+std::vector<double> ring_weights(int height, int width) {
+    // Fejer's first rule on theta_j = (j + 1/2) pi / n:
+    // w_j = (2/n) [1 - 2 sum_{k=1}^{n/2} cos(2 k theta_j) / (4 k^2 - 1)].
+    std::vector<double> w(height);
+    for (int j = 0; j < height; ++j) {
+        const double theta = (j + 0.5) * M_PI / height;
+        double s = 0.0;
+        for (int k = 1; k <= height / 2; ++k) s += std::cos(2.0 * k * theta) / (4.0 * k * k - 1.0);
+        w[j] = 2.0 / height * (1.0 - 2.0 * s) * 2.0 * M_PI / width;
+    }
+    return w;
+}
+
 ShCoefficients sh_analysis(const RingMap& map, int lmax) {
     if (map.width < 1 || map.height < 1 || map.values.size() != static_cast<size_t>(map.width) * map.height)
         throw_invalid("SH analysis: map size mismatch");
@@ -49,6 +62,41 @@ ShCoefficients sh_analysis(const RingMap& map, int lmax) {
     void* alm_ptr = out.alm.data();
     const void* map_ptr = map.values.data();
     sharp_execute(SHARP_MAP2ALM, 0, &alm_ptr, const_cast<void**>(&map_ptr), geometry.info, layout.info, SHARP_DP, nullptr, nullptr);
+    return out;
+}
+
+ShCoefficients sh_analysis_cells(const RingMap& map, int lmax) {
+    if (map.width < 1 || map.height < 1 || map.values.size() != static_cast<size_t>(map.width) * map.height)
+        throw_invalid("SH analysis: map size mismatch");
+    const int rings = 2 * map.height;
+    std::vector<int> nph(rings, map.width), stride(rings, 1);
+    std::vector<ptrdiff_t> ofs(rings);
+    std::vector<double> phi0(rings, map.phi0), theta(rings), weight(rings);
+    for (int j = 0; j < map.height; ++j) {
+        const double u0 = std::cos((j + 1.0) * M_PI / map.height), u1 = std::cos(j * M_PI / map.height);
+        const double mid = 0.5 * (u0 + u1), half = 0.5 * (u1 - u0);
+        for (int k = 0; k < 2; ++k) {
+            const int r = 2 * j + k;
+            ofs[r] = static_cast<ptrdiff_t>(j) * map.width;  // both nodes read row j
+            theta[r] = std::acos(mid + (k ? 1.0 : -1.0) * half / std::sqrt(3.0));
+            weight[r] = half * 2.0 * M_PI / map.width;
+        }
+    }
+    sharp_geom_info* geometry = nullptr;
+    sharp_make_geom_info(rings, nph.data(), ofs.data(), stride.data(), phi0.data(), theta.data(), weight.data(), &geometry);
+    ShCoefficients out;
+    out.lmax = lmax;
+    out.alm.assign(ShCoefficients::count(lmax), {0.0, 0.0});
+    AlmLayout layout(lmax);
+    void* alm_ptr = out.alm.data();
+    const void* map_ptr = map.values.data();
+    sharp_execute(SHARP_MAP2ALM, 0, &alm_ptr, const_cast<void**>(&map_ptr), geometry, layout.info, SHARP_DP, nullptr, nullptr);
+    sharp_destroy_geom_info(geometry);
+    // The azimuthal box: the mean of e^{-i m phi} over a pixel is sinc(m pi / W).
+    for (int m = 1; m <= lmax; ++m) {
+        const double x = m * M_PI / map.width, sinc = std::sin(x) / x;
+        for (int l = m; l <= lmax; ++l) out.at(l, m) *= sinc;
+    }
     return out;
 }
 

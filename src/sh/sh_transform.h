@@ -29,7 +29,16 @@ struct RingMap {
 
 int max_exact_band(int height);  // (H - 1) / 2
 
+// The quadrature weight libsharp's analysis gives each pixel of ring j
+// (Fejer's first rule times 2 pi / W): a_lm = sum_j,i weight_j f_ji Y*_lm.
+std::vector<double> ring_weights(int height, int width);
+
 ShCoefficients sh_analysis(const RingMap& map, int lmax);
+// The map taken as constant over each pixel (ring j spans colatitude
+// [j, j+1] pi / H, pixel i spans 2 pi / W in azimuth):
+// a_lm = sum_p f_p integral_p Y*_lm d omega, exactly in azimuth (a sinc(m pi / W)
+// factor) and by 2-point Gauss in cos(theta) per ring (error ~ (l pi / H)^4).
+ShCoefficients sh_analysis_cells(const RingMap& map, int lmax);
 // Synthesis onto a width x height grid with the given phi0.
 RingMap sh_synthesis(const ShCoefficients& coefficients, int width, int height, double phi0);
 // out_lm = multiplier[l] * in_lm (a zonal filter, by Funk-Hecke).

@@ -1,0 +1,163 @@
+#include "core/direct.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/parallel.h"
+
+namespace fogmap {
+namespace {
+constexpr double kPi = std::numbers::pi;
+
+struct Tap {
+    int row;     // input row
+    int offset;  // input column minus output column, in [0, W)
+    double weight;
+};
+
+// Columns d (0 <= d <= W/2) whose centre lies within `radius` of a point at
+// latitude lat_o, for an input row at latitude lat_p: the largest |d|.
+// From cos(angle) = sin a sin b + cos a cos b cos(dlon).
+int max_column_offset(double lat_o, double lat_p, double radius, int width) {
+    const double denom = std::cos(lat_o) * std::cos(lat_p);
+    const double rhs = denom > 1e-300 ? (std::cos(radius) - std::sin(lat_o) * std::sin(lat_p)) / denom : -2.0;
+    if (rhs <= -1.0) return width / 2;
+    if (rhs > 1.0) return -1;
+    return std::min(width / 2, static_cast<int>(std::floor(std::acos(rhs) * width / (2.0 * kPi) + 1e-9)));
+}
+
+// Visits the (row, offset) pairs of one output row's disc of `radius`.
+template <class F>
+void for_each_tap(const LatLongGrid& g, int y, double radius, const F& visit) {
+    const double lat_o = g.lat_of_row_edge(y + 0.5);
+    for (int row = 0; row < g.height; ++row) {
+        const double lat_p = g.lat_of_row_edge(row + 0.5);
+        if (std::abs(lat_p - lat_o) > radius) continue;
+        const int dmax = max_column_offset(lat_o, lat_p, radius, g.width);
+        if (dmax < 0) continue;
+        if (2 * dmax + 1 >= g.width) {
+            for (int d = 0; d < g.width; ++d) visit(row, d);
+        } else {
+            for (int d = -dmax; d <= dmax; ++d) visit(row, (d + g.width) % g.width);
+        }
+    }
+}
+
+std::vector<Tap> build_stencil(const LatLongGrid& g, int y, const ZonalKernel& kernel, const NearField& near) {
+    std::vector<Tap> taps;
+    const Vec3 o = g.centre(0, y);
+    for_each_tap(g, y, near.radius, [&](int row, int offset) {
+        const Cell cell = pixel_cell(g, offset, row);
+        double w = cell_integral(kernel, o, cell);
+        if (near.far) w -= cell_integral(*near.far, o, cell);
+        taps.push_back({row, offset, w});
+    });
+    return taps;
+}
+}  // namespace
+
+size_t stencil_taps(int width, int height, double radius) {
+    const LatLongGrid g{width, height};
+    size_t n = 0;
+    for (int y = 0; y < height; ++y) for_each_tap(g, y, radius, [&](int, int) { ++n; });
+    return n;
+}
+
+Image stencil_convolve(const Image& input, const ZonalKernel& kernel, const NearField& near) {
+    const LatLongGrid g{input.width, input.height};
+    const int w = input.width, h = input.height;
+    // The stencils of the northern rows; row h-1-y mirrors row y.
+    const int north = (h + 1) / 2;
+    std::vector<std::vector<Tap>> stencils(north);
+    parallel_for(north, [&](int y) { stencils[y] = build_stencil(g, y, kernel, near); });
+
+    Image out;
+    out.width = w;
+    out.height = h;
+    out.rgb.assign(input.rgb.size(), 0.0f);
+    const size_t stride = 3 * static_cast<size_t>(w);
+    parallel_for(h, [&](int y) {
+        const bool mirrored = y >= north;
+        const std::vector<Tap>& taps = stencils[mirrored ? h - 1 - y : y];
+        std::vector<double> acc(stride, 0.0);
+        for (const Tap& t : taps) {
+            const int row = mirrored ? h - 1 - t.row : t.row;
+            const float* in = input.rgb.data() + row * stride;
+            const size_t shift = 3 * static_cast<size_t>(t.offset), split = stride - shift;
+            const double wt = t.weight;
+            // out(x) += w L(x + offset), wrapping in longitude: two runs.
+            for (size_t k = 0; k < split; ++k) acc[k] += wt * in[k + shift];
+            for (size_t k = split; k < stride; ++k) acc[k] += wt * in[k - split];
+        }
+        float* o = out.rgb.data() + y * stride;
+        for (size_t k = 0; k < stride; ++k) o[k] = static_cast<float>(acc[k]);
+    });
+    return out;
+}
+
+void scatter_bright(const std::vector<BrightPixel>& pixels, int width, int height, const ZonalKernel& kernel, Image& out) {
+    if (pixels.empty()) return;
+    const LatLongGrid in{width, height}, og{out.width, out.height};
+    const KernelFeatures& f = kernel.features();
+    const bool cosine = kernel.name() == "cosine";
+    struct Source {
+        Cell cell;
+        Vec3 centre, moment;  // moment = integral of omega over the cell
+        double lat, radius;
+        double rgb[3];
+    };
+    std::vector<Source> sources;
+    sources.reserve(pixels.size());
+    for (const BrightPixel& p : pixels) {
+        Source s;
+        s.cell = pixel_cell(in, p.x, p.y);
+        s.centre = in.centre(p.x, p.y);
+        s.moment = cell_vector_integral(s.cell);
+        s.lat = in.lat_of_row_edge(p.y + 0.5);
+        s.radius = 0.0;
+        for (double u : {s.cell.u0, s.cell.u1})
+            for (double l : {s.cell.lon0, s.cell.lon1}) {
+                const double c = std::sqrt(std::max(0.0, 1.0 - u * u));
+                s.radius = std::max(s.radius, angle_between(s.centre, {std::sin(l) * c, u, std::cos(l) * c}));
+            }
+        for (int c = 0; c < 3; ++c) s.rgb[c] = p.rgb[c];
+        sources.push_back(s);
+    }
+    const size_t stride = 3 * static_cast<size_t>(out.width);
+    parallel_for(out.height, [&](int y) {
+        const double lat_o = og.lat_of_row_edge(y + 0.5);
+        std::vector<double> acc(stride, 0.0);
+        for (const Source& s : sources) {
+            const double reach = f.support + s.radius;
+            if (std::abs(lat_o - s.lat) > reach) continue;
+            // Output columns within reach of the source: |lon_o - lon_s| <= dlon.
+            const double denom = std::cos(lat_o) * std::cos(s.lat);
+            const double rhs = reach >= kPi ? -2.0 : denom > 1e-300 ? (std::cos(reach) - std::sin(lat_o) * std::sin(s.lat)) / denom : -2.0;
+            if (rhs > 1.0) continue;
+            const double lon_s = std::atan2(s.centre.x, s.centre.z);
+            int x0 = 0, x1 = out.width - 1;
+            if (rhs > -1.0) {
+                const double dlon = std::acos(rhs);
+                // Column x has centre longitude pi - 2 pi (x + 0.5) / W.
+                const double xc = (kPi - lon_s) * out.width / (2.0 * kPi) - 0.5, dx = dlon * out.width / (2.0 * kPi);
+                x0 = static_cast<int>(std::floor(xc - dx)) - 1;
+                x1 = static_cast<int>(std::ceil(xc + dx)) + 1;
+                if (x1 - x0 + 1 >= out.width) x0 = 0, x1 = out.width - 1;
+            }
+            for (int xx = x0; xx <= x1; ++xx) {
+                const int x = ((xx % out.width) + out.width) % out.width;
+                const Vec3 axis = og.centre(x, y);
+                const double d = angle_between(axis, s.centre);
+                if (d - s.radius > f.support) continue;
+                // Wholly above the horizon of the axis: the clamped cosine is linear there.
+                const double w = cosine && d + s.radius < kPi / 2 ? dot(axis, s.moment) : cell_integral(kernel, axis, s.cell);
+                for (int c = 0; c < 3; ++c) acc[3 * x + c] += w * s.rgb[c];
+            }
+        }
+        float* o = out.rgb.data() + y * stride;
+        for (size_t k = 0; k < stride; ++k) o[k] += static_cast<float>(acc[k]);
+    });
+}
+
+}  // namespace fogmap

@@ -1,0 +1,43 @@
+// Zonal convolution in pixel space, exact for a map taken as constant over
+// each pixel (docs/design.md section 8): the near field of every pixel as a
+// per-row stencil, and the bright pixels of a map scattered onto any grid.
+#pragma once
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "core/image.h"
+#include "core/kernel.h"
+#include "core/latlong.h"
+
+namespace fogmap {
+
+// The near field, on the input's own grid. For output pixel o and every
+// input pixel p whose centre lies within `radius` of o's centre, adds
+//     L_p [ integral over p of K(angle(o, omega)) d omega  -  subtract(p, o) ]
+// where subtract(p, o) = integral over p of far(angle(o, omega)) d omega is
+// what an SH pass with the band-limited far kernel already gave that pixel
+// (no `far` when there is no SH pass). A lat-long grid is
+// invariant under rotation in longitude, so the weights depend only on the
+// output row and the offset: one stencil per row, mirrored north-south.
+struct NearField {
+    double radius = 0.0;
+    std::optional<ZonalKernel> far;
+};
+Image stencil_convolve(const Image& input, const ZonalKernel& kernel, const NearField& near);
+
+// Number of taps the stencil of `radius` has on this grid (for planning).
+size_t stencil_taps(int width, int height, double radius);
+
+// A pixel of a map to be convolved exactly (the compact bright part).
+struct BrightPixel {
+    int x, y;
+    float rgb[3];
+};
+
+// Adds to `out` (a lat-long grid of any size) the convolution of the given
+// pixels of a width x height input with the kernel, each pixel's value taken
+// as constant over its cell: sum_p L_p integral_p K(angle(o, omega)) d omega.
+void scatter_bright(const std::vector<BrightPixel>& pixels, int width, int height, const ZonalKernel& kernel, Image& out);
+
+}  // namespace fogmap

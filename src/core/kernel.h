@@ -1,0 +1,85 @@
+// One concept for every filter fogmap applies: a zonal kernel K(gamma), a
+// function of the angle to its axis only, with the zonal multipliers that
+// apply it to spherical harmonics (Funk-Hecke, docs/design.md section 1):
+//     Lambda_l = 2 pi integral_0^pi K(gamma) P_l(cos gamma) sin(gamma) dgamma.
+// The CLI, the pipeline, the bench and the tests all build kernels from one
+// registry, by a spec string such as "psf:tsv=0.5" or "phong:s=64".
+#pragma once
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace fogmap {
+
+// What the pixel-space integrator must know about a kernel's shape so that
+// it resolves it (src/core/latlong.h, cell_integral).
+struct KernelFeatures {
+    double core = 0.0;       // K ~ core / gamma as gamma -> 0 (0: bounded)
+    double kink = -1.0;      // angle of a kink in K (clamped cosine: pi/2), < 0 if none
+    double width = 0.0;      // angular scale of the narrowest feature at gamma = 0 (0: none)
+    double support = 0.0;    // K(gamma) = 0 (or below 1e-12 of its peak) beyond this angle
+};
+
+class ZonalKernel {
+public:
+    using Value = std::function<double(double gamma)>;
+    using Multipliers = std::function<std::vector<double>(int lmax)>;
+
+    ZonalKernel(std::string name, std::vector<std::pair<std::string, double>> params, Value value, Multipliers multipliers,
+                KernelFeatures features);
+
+    const std::string& name() const { return name_; }
+    const std::vector<std::pair<std::string, double>>& params() const { return params_; }
+    // "name:key=value,..." (what parse accepts).
+    std::string spec() const;
+    // K(gamma) for gamma in [0, pi]; finite for gamma > 0.
+    double value(double gamma) const { return value_(gamma); }
+    // Lambda_0..lmax.
+    std::vector<double> multipliers(int lmax) const { return multipliers_(lmax); }
+    const KernelFeatures& features() const { return features_; }
+
+private:
+    std::string name_;
+    std::vector<std::pair<std::string, double>> params_;
+    Value value_;
+    Multipliers multipliers_;
+    KernelFeatures features_;
+};
+
+struct KernelInfo {
+    std::string name;
+    std::string params;       // "tsv" or "s" or ""
+    std::string description;
+};
+
+// The registry: psf (exact airlight PSF, eq. 20), psf-factored (eq. 22),
+// npsf (eq. 21), cosine (clamped cosine, irradiance), phong (normalised lobe).
+const std::vector<KernelInfo>& kernel_registry();
+
+// Builds a kernel from "name" or "name:key=value,...". Throws Error
+// (InvalidArgument) naming the spec for an unknown name or a bad parameter.
+ZonalKernel make_kernel(const std::string& spec);
+
+// Direct constructors (what make_kernel dispatches to).
+ZonalKernel psf_kernel(double tsv);
+ZonalKernel psf_factored_kernel(double tsv);
+ZonalKernel npsf_kernel();
+ZonalKernel cosine_kernel();
+ZonalKernel phong_kernel(double exponent);
+
+// A fast, accurate K(gamma) for the airlight kernels: gamma K(gamma), which is
+// bounded and smooth in log gamma, tabulated on 2048 nodes of log gamma in
+// [1e-9, pi] and interpolated by cubic Lagrange (relative error < 1e-9).
+class LogGammaTable {
+public:
+    explicit LogGammaTable(const std::function<double(double)>& kernel);
+    double operator()(double gamma) const;
+
+private:
+    double t0_, dt_;
+    std::vector<double> g_times_k_;
+};
+
+}  // namespace fogmap

@@ -1,0 +1,97 @@
+#include "core/latlong.h"
+
+#include <algorithm>
+#include <numbers>
+
+namespace fogmap {
+namespace {
+constexpr double kPi = std::numbers::pi;
+
+// Gauss-Legendre nodes and weights on [-1, 1], 3 and 4 points.
+constexpr double kG3x[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
+constexpr double kG3w[3] = {0.5555555555555556, 0.8888888888888888, 0.5555555555555556};
+constexpr double kG4x[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526};
+constexpr double kG4w[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461, 0.3478548451374538};
+
+Vec3 cell_point(double u, double lon) {
+    const double c = std::sqrt(std::max(0.0, 1.0 - u * u));
+    return {std::sin(lon) * c, u, std::cos(lon) * c};
+}
+
+template <int N>
+double gauss_cell(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell, const double (&x)[N], const double (&w)[N]) {
+    const double hu = 0.5 * (cell.u1 - cell.u0), mu = 0.5 * (cell.u1 + cell.u0);
+    const double hl = 0.5 * (cell.lon1 - cell.lon0), ml = 0.5 * (cell.lon1 + cell.lon0);
+    double sin_lon[N], cos_lon[N];
+    for (int j = 0; j < N; ++j) {
+        sin_lon[j] = std::sin(ml + hl * x[j]);
+        cos_lon[j] = std::cos(ml + hl * x[j]);
+    }
+    double sum = 0.0;
+    for (int i = 0; i < N; ++i) {
+        const double u = mu + hu * x[i], c = std::sqrt(std::max(0.0, 1.0 - u * u));
+        double row = 0.0;
+        for (int j = 0; j < N; ++j) row += w[j] * kernel.value(angle_between(axis, {sin_lon[j] * c, u, cos_lon[j] * c}));
+        sum += w[i] * row;
+    }
+    return sum * hu * hl;
+}
+
+double integrate(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell, int depth) {
+    const KernelFeatures& f = kernel.features();
+    const double um = 0.5 * (cell.u0 + cell.u1), lm = 0.5 * (cell.lon0 + cell.lon1);
+    const Vec3 centre = cell_point(um, lm);
+    double r = 0.0;  // angular radius: the farthest corner (or edge midpoint, for cells at a pole)
+    for (double u : {cell.u0, cell.u1})
+        for (double l : {cell.lon0, lm, cell.lon1}) r = std::max(r, angle_between(centre, cell_point(u, l)));
+    const double d = angle_between(axis, centre);
+    if (d - r > f.support) return 0.0;
+    const bool split = (f.core > 0.0 && d < 2.5 * r && depth < 16) || (f.kink >= 0.0 && std::abs(d - f.kink) < r && depth < 8) ||
+                       (f.width > 0.0 && r > 0.3 * f.width && d - r < 8.0 * f.width && depth < 10) ||
+                       (f.support < kPi && d + r > f.support && d - r < f.support && depth < 6);
+    if (split) {
+        const Cell parts[4] = {{cell.u0, um, cell.lon0, lm}, {cell.u0, um, lm, cell.lon1}, {um, cell.u1, cell.lon0, lm}, {um, cell.u1, lm, cell.lon1}};
+        double sum = 0.0;
+        for (const Cell& p : parts) sum += integrate(kernel, axis, p, depth + 1);
+        return sum;
+    }
+    // Far from every feature the kernel is nearly linear over the cell:
+    // the midpoint rule's error is ~ (r / scale)^2 / 6 of the cell's value.
+    const double scale = std::min({d, f.width > 0.0 ? f.width : 1.0, f.kink >= 0.0 ? std::abs(d - f.kink) : 1.0,
+                                   f.support < kPi ? std::abs(f.support - d) : 1.0});
+    if (r < 0.02 * scale) return kernel.value(d) * (cell.u1 - cell.u0) * (cell.lon1 - cell.lon0);
+    if (d > 6.0 * r) return gauss_cell(kernel, axis, cell, kG3x, kG3w);
+    return gauss_cell(kernel, axis, cell, kG4x, kG4w);
+}
+}  // namespace
+
+double angle_between(const Vec3& a, const Vec3& b) {
+    const Vec3 c{a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+    return std::atan2(std::sqrt(c.x * c.x + c.y * c.y + c.z * c.z), dot(a, b));
+}
+
+Vec3 direction(double lon, double lat) { return {std::sin(lon) * std::cos(lat), std::sin(lat), std::cos(lon) * std::cos(lat)}; }
+
+double LatLongGrid::lon_of_column_edge(double x) const { return kPi - 2.0 * kPi * x / width; }
+double LatLongGrid::lat_of_row_edge(double y) const { return kPi / 2 - kPi * y / height; }
+Vec3 LatLongGrid::centre(int x, int y) const { return direction(lon_of_column_edge(x + 0.5), lat_of_row_edge(y + 0.5)); }
+double LatLongGrid::cell_solid_angle(int y) const {
+    return 2.0 * kPi / width * (std::sin(lat_of_row_edge(y)) - std::sin(lat_of_row_edge(y + 1)));
+}
+
+Vec3 latlong_centre(int x, int y, int width, int height) { return LatLongGrid{width, height}.centre(x, y); }
+
+Cell pixel_cell(const LatLongGrid& grid, int x, int y) {
+    return {std::sin(grid.lat_of_row_edge(y + 1)), std::sin(grid.lat_of_row_edge(y)), grid.lon_of_column_edge(x + 1), grid.lon_of_column_edge(x)};
+}
+
+double cell_integral(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell) { return integrate(kernel, axis, cell, 0); }
+
+Vec3 cell_vector_integral(const Cell& c) {
+    // omega = (sin lon sqrt(1-u^2), u, cos lon sqrt(1-u^2)), d omega = du dlon.
+    auto s = [](double u) { return 0.5 * (u * std::sqrt(std::max(0.0, 1.0 - u * u)) + std::asin(std::clamp(u, -1.0, 1.0))); };
+    const double su = s(c.u1) - s(c.u0);
+    return {(std::cos(c.lon0) - std::cos(c.lon1)) * su, 0.5 * (c.u1 * c.u1 - c.u0 * c.u0) * (c.lon1 - c.lon0), (std::sin(c.lon1) - std::sin(c.lon0)) * su};
+}
+
+}  // namespace fogmap

@@ -1,0 +1,52 @@
+// The lat-long pixel grid, in one place (docs/design.md section 6).
+//
+// A W x H map: pixel (x, y) covers longitude [pi - 2 pi (x+1)/W, pi - 2 pi x/W]
+// and latitude [pi/2 - pi (y+1)/H, pi/2 - pi y/H]; its centre is the
+// direction (sin lon cos lat, sin lat, cos lon cos lat): +y up, longitude 0
+// = +z, pi/2 = +x, the axes of OpenEXR's LatLongMap, with samples at pixel
+// centres (as renderers such as Blender and Cycles read them).
+#pragma once
+#include <cmath>
+
+#include "core/kernel.h"
+
+namespace fogmap {
+
+struct Vec3 {
+    double x, y, z;
+};
+inline double dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+// The angle between unit vectors, accurate near 0 and pi (atan2 of |a x b| and a.b).
+double angle_between(const Vec3& a, const Vec3& b);
+
+struct LatLongGrid {
+    int width = 0, height = 0;
+    double lon_of_column_edge(double x) const;  // x in [0, W]
+    double lat_of_row_edge(double y) const;     // y in [0, H]
+    Vec3 centre(int x, int y) const;
+    // Solid angle of a pixel of row y: (2 pi / W)(sin lat_top - sin lat_bottom).
+    double cell_solid_angle(int y) const;
+};
+
+Vec3 direction(double lon, double lat);
+// Centre of pixel (x, y) of a width x height map.
+Vec3 latlong_centre(int x, int y, int width, int height);
+
+// A lat-long cell: sin(latitude) in [u0, u1], longitude in [lon0, lon1];
+// its solid-angle measure is du dlon.
+struct Cell {
+    double u0, u1, lon0, lon1;
+};
+Cell pixel_cell(const LatLongGrid& grid, int x, int y);
+
+// integral over the cell of K(angle(axis, omega)) d omega, to a relative
+// error of about 1e-6: Gauss-Legendre in (u, lon), with the cell split in
+// four wherever the kernel has a feature the rule would not resolve (the
+// 1/gamma core near the axis, a kink, a lobe narrower than the cell).
+double cell_integral(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell);
+
+// integral over the cell of omega d omega, in closed form: with it, the
+// clamped cosine over a cell wholly above the horizon of n is n . V.
+Vec3 cell_vector_integral(const Cell& cell);
+
+}  // namespace fogmap

@@ -1,0 +1,210 @@
+#include "pipeline/split.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/direct.h"
+#include "core/latlong.h"
+#include "core/zonal.h"
+#include "pipeline/latlong_sh.h"
+#include "sh/sh_transform.h"
+
+namespace fogmap {
+namespace {
+constexpr double kPi = std::numbers::pi;
+
+// C-infinity step, 0 for t <= 0, 1 for t >= 1.
+double smooth_step(double t) {
+    if (t <= 0.0) return 0.0;
+    if (t >= 1.0) return 1.0;
+    const double a = std::exp(-1.0 / t), b = std::exp(-1.0 / (1.0 - t));
+    return a / (a + b);
+}
+
+// Flat-top taper: 1 up to L/2, then cos^2 to 0 at L + 1. It leaves every
+// band below L/2 as it is (docs/design.md section 8).
+std::vector<double> flat_top(int lmax) {
+    std::vector<double> w(lmax + 1, 1.0);
+    for (int l = 0; l <= lmax; ++l) {
+        const double t = (l - 0.5 * lmax) / (0.5 * lmax + 1.0);
+        if (t > 0.0) w[l] = std::pow(std::cos(0.5 * kPi * t), 2);
+    }
+    return w;
+}
+
+// SH analysis of one channel of the pixel-constant map (the truth's own
+// reading of the input): a_lm = sum_p f_p integral_p Y*_lm d omega, so the SH
+// pass applies sum_p f_p integral_p K_L(angle) d omega (docs/design.md section 8).
+ShCoefficients analyse_cells(const Image& image, int channel, int lmax) { return sh_analysis_cells(to_ring_map(image, channel), lmax); }
+
+Image apply(const ShCoefficients (&sh)[3], const std::vector<double>& lambda, int lmax, int width, int height) {
+    ShCoefficients out[3];
+    for (int c = 0; c < 3; ++c) out[c] = sh_multiply(sh[c], lambda, lmax);
+    return synthesize(out, width, height);
+}
+
+int grid_rows(int lmax, int min_height, int input_height) {
+    int h = std::max(8, min_height);
+    while (h < 2 * lmax + 2) h *= 2;
+    return std::min(h, input_height);
+}
+
+double luminance(const float* rgb) { return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]; }
+}  // namespace
+
+void sphere_mean(const Image& image, double mean[3]) {
+    const LatLongGrid g{image.width, image.height};
+    double sum[3] = {0, 0, 0};
+    for (int y = 0; y < image.height; ++y) {
+        double row[3] = {0, 0, 0};
+        for (int x = 0; x < image.width; ++x)
+            for (int c = 0; c < 3; ++c) row[c] += image.rgb[3 * (static_cast<size_t>(y) * image.width + x) + c];
+        for (int c = 0; c < 3; ++c) sum[c] += row[c] * g.cell_solid_angle(y);
+    }
+    for (int c = 0; c < 3; ++c) mean[c] = sum[c] / (4.0 * kPi);
+}
+
+AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress) {
+    AirlightResult r;
+    r.lmax = lmax;
+    if (psf.features().core == 0.0) {  // Tsv = 0 (beta = 0): exactly no airlight
+        r.image = Image{input.width, input.height, std::vector<float>(input.rgb.size(), 0.0f)};
+        return r;
+    }
+    // Transition end gamma_b = 19 / (L + 1): 12 pixels when L = H/2. With it
+    // the far kernel's band-limited form is within 6e-4 of K beyond 1.5 gamma_b
+    // (measured for Tsv 0.1-10, H 64-4096; the bench and tests check it).
+    const double gb = std::min(kPi, 19.0 / (lmax + 1.0));
+    r.near_radius = std::min(kPi, 1.5 * gb);
+    auto far_times_sin = [&](double g) { return psf.value(g) * std::sin(g) * smooth_step(g / gb); };
+    std::vector<double> lambda = zonal_multipliers(far_times_sin, lmax);
+    const std::vector<double> taper = flat_top(lmax);
+    for (int l = 0; l <= lmax; ++l) lambda[l] *= taper[l];
+    const std::vector<double> ones(lmax + 1, 1.0);
+    progress(0.1);
+
+    // K_far,L on a fine grid over the near disc (it is band-limited at L:
+    // linear interpolation at 64 nodes per wavelength is exact to ~1e-4 of its
+    // curvature term, far below what the stencil needs).
+    const int nodes = 4096;
+    const double step = (r.near_radius + 4.0 * kPi / input.height) / (nodes - 1);
+    std::vector<double> far_table(nodes);
+    for (int i = 0; i < nodes; ++i) far_table[i] = zonal_reconstruct(lambda, ones, i * step);
+    auto far = [&far_table, step, nodes](double g) {
+        const double t = g / step;
+        const int i = std::min(static_cast<int>(t), nodes - 2);
+        return far_table[i] + (t - i) * (far_table[i + 1] - far_table[i]);
+    };
+    // What the far field still misses beyond the near disc, relative to K.
+    for (double g = r.near_radius; g < kPi; g += kPi / (8.0 * (lmax + 1))) {
+        const double k = psf.value(g);
+        if (k > 0.0) r.far_error = std::max(r.far_error, std::abs(zonal_reconstruct(lambda, ones, g) - k) / k);
+    }
+    progress(0.2);
+
+    ShCoefficients sh[3];
+    for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(input, c, lmax);
+    Image far_image = apply(sh, lambda, lmax, input.width, input.height);
+    progress(0.5);
+
+    NearField near;
+    near.radius = r.near_radius;
+    near.far = ZonalKernel("far", {}, far, {}, KernelFeatures{0.0, -1.0, 0.0, kPi});
+    Image near_image = stencil_convolve(input, psf, near);
+    for (size_t i = 0; i < far_image.rgb.size(); ++i) far_image.rgb[i] += near_image.rgb[i];
+    r.image = std::move(far_image);
+    progress(1.0);
+    return r;
+}
+
+PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
+                                const SplitProgress& progress) {
+    PrefilterResult result;
+    double mean[3];
+    sphere_mean(map, mean);
+    const double mean_lum = 0.2126 * mean[0] + 0.7152 * mean[1] + 0.0722 * mean[2];
+    // The band the lobe needs: beyond it every multiplier is below 1e-3 X of Lambda_0.
+    const std::vector<double> spectrum = lobe.multipliers(std::max(8 * cap, 64));
+    int needed = static_cast<int>(spectrum.size()) - 1;
+    while (needed > 0 && std::abs(spectrum[needed]) < 1e-3 * tolerance * spectrum[0]) --needed;
+
+    if (needed > cap && lobe.features().kink < 0.0) {
+        // A lobe narrower than the input's bands: exact pixel sums at the input's resolution.
+        NearField near;
+        near.radius = std::min(kPi, lobe.features().support + 2.0 * kPi / map.height);
+        result.image = stencil_convolve(map, lobe, near);
+        result.method = "stencil";
+        progress(1.0);
+        return result;
+    }
+
+    const double floor_scale = 1e-3 * spectrum[0];
+    // Bright pixels: luminance above k times the mean; k falls until the
+    // remainder converges within the cap (or the bright set grows too big).
+    const size_t max_bright = std::max<size_t>(4096, map.pixels() / 64);
+    for (double k : {30.0, 10.0, 3.0}) {
+        const double tau = k * mean_lum;
+        Image rest = map;
+        std::vector<BrightPixel> bright;
+        for (size_t p = 0; p < map.pixels(); ++p) {
+            const float* v = &map.rgb[3 * p];
+            const double lum = luminance(v);
+            if (!(lum > tau)) continue;
+            // Scale the pixel down to luminance tau; the rest goes to B.
+            const float keep = static_cast<float>(tau / lum);
+            BrightPixel b{static_cast<int>(p % map.width), static_cast<int>(p / map.width), {}};
+            for (int c = 0; c < 3; ++c) {
+                rest.rgb[3 * p + c] = v[c] * keep;
+                b.rgb[c] = v[c] - rest.rgb[3 * p + c];
+            }
+            bright.push_back(b);
+        }
+        const bool last = k == 3.0 || bright.size() > max_bright;
+        ShCoefficients sh[3];
+        for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(rest, c, std::min(cap, needed));
+        const std::vector<double> lambda(spectrum.begin(), spectrum.begin() + std::min(cap, needed) + 1);
+
+        std::vector<int> bands;
+        for (int b = 8; b < std::min(cap, needed); b *= 2) bands.push_back(b);
+        bands.push_back(std::min(cap, needed));
+        int chosen = bands.back();
+        double error = 0.0;
+        Image out;
+        for (size_t i = 0; i < bands.size(); ++i) {
+            const int h = grid_rows(bands[i], min_height, map.height);
+            Image at_band = apply(sh, lambda, bands[i], 2 * h, h);
+            if (i + 1 == bands.size()) {
+                out = std::move(at_band);
+                break;
+            }
+            const Image next = apply(sh, lambda, bands[i + 1], 2 * h, h);
+            double worst = 0.0;
+            for (size_t q = 0; q < at_band.rgb.size(); ++q) {
+                const double bound = std::abs(next.rgb[q]) + floor_scale * mean[q % 3];
+                const double e = std::abs(at_band.rgb[q] - next.rgb[q]) / std::max(bound, 1e-300);
+                worst = std::max(worst, at_band.rgb[q] < 0.0f ? std::max(e, tolerance) : e);
+            }
+            error = worst;
+            if (worst <= 0.5 * tolerance) {
+                chosen = bands[i];
+                out = std::move(at_band);
+                break;
+            }
+        }
+        if (chosen == bands.back() && bands.size() > 1 && error > 0.5 * tolerance && !last) continue;  // try a lower tau
+        scatter_bright(bright, map.width, map.height, lobe, out);
+        result.image = std::move(out);
+        result.lmax = chosen;
+        result.method = "split";
+        result.bright_pixels = bright.size();
+        result.bright_threshold = k;
+        result.estimated_error = error;
+        result.met = error <= tolerance;
+        progress(1.0);
+        return result;
+    }
+    return result;  // not reached: the last threshold always returns
+}
+
+}  // namespace fogmap

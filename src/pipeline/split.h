@@ -1,0 +1,63 @@
+// The default method: every output right at every pixel (docs/design.md
+// section 8). "Truth" is the exact integral of the map taken as constant
+// over each pixel's solid angle, with the output's kernel.
+//
+// Airlight (kernel with a 1/gamma core): K = K s + K (1 - s), s a smooth step
+// from 0 at gamma = 0 to 1 at gamma_b. The smooth far part goes through SH
+// (band L, flat-top taper above L/2, which no longer touches the bands that
+// carry the answer); the near part, and what the SH pass gave the pixels
+// within 1.5 gamma_b, are replaced by exact pixel integrals (a stencil).
+//
+// Prefiltered lighting (clamped cosine, Phong lobes): the map is split into a
+// compact bright part B (the few pixels far above the mean: suns, lamps),
+// convolved exactly in pixel space, and the clipped remainder R = min(M, tau),
+// sent through SH at the smallest band whose next doubling changes no pixel
+// by more than half the tolerance. Lobes narrower than the input's bands can
+// carry use the stencil alone.
+#pragma once
+#include <functional>
+#include <string>
+
+#include "core/image.h"
+#include "core/kernel.h"
+
+namespace fogmap {
+
+struct SplitProgress {
+    std::function<void(double fraction)> report;  // may be empty
+    void operator()(double f) const {
+        if (report) report(f);
+    }
+};
+
+struct AirlightResult {
+    Image image;
+    int lmax = 0;                   // band of the SH far field
+    double near_radius = 0.0;       // radians
+    double far_error = 0.0;         // max |K_far,L - K_far| / K beyond the near radius
+};
+
+// The airlight of `input` (Tsv > 0 kernels; a zero kernel gives a black image).
+AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress = {});
+
+struct PrefilterResult {
+    Image image;
+    int lmax = 0;                   // band of the remainder's SH pass (0 for the stencil)
+    std::string method;             // "split" or "stencil"
+    size_t bright_pixels = 0;
+    double bright_threshold = 0.0;  // tau / mean(M), luminance
+    // Largest |out - out at the next band| / (|out| + 1e-3 mean(out)) seen:
+    // an estimate of the per-pixel error relative to the tolerance's bound.
+    double estimated_error = 0.0;
+    bool met = true;                // estimated_error <= tolerance
+};
+
+// The lobe convolution of `map` on the smallest grid of at least
+// min_height rows that carries the band it needs.
+PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
+                                const SplitProgress& progress = {});
+
+// Mean of each channel over the sphere, each pixel weighted by its solid angle.
+void sphere_mean(const Image& image, double mean[3]);
+
+}  // namespace fogmap

@@ -1,0 +1,127 @@
+// The per-pixel truth of a zonal convolution, by brute force:
+//     out(o) = sum over input pixels p of L_p * integral_p K(angle(o, omega)) d omega,
+// the map taken as constant over each pixel (docs/design.md section 8).
+// Written apart from the library's integrator: plain midpoint sub-sampling
+// of each cell in (sin lat, lon), n x n with n from the cell's distance to
+// o, and, for the cell that contains o, the kernel's 1/gamma core
+// integrated in polar coordinates around o (ray lengths by bisection).
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <vector>
+
+#include "core/image.h"
+#include "core/parallel.h"
+
+namespace fogmap::test {
+
+struct RefKernel {
+    std::function<double(double)> k;  // K(gamma)
+    double core = 0.0;                // K ~ core / gamma at 0
+    double width = 1.0;               // narrowest feature (rad), sets the sub-sampling
+};
+
+namespace detail {
+constexpr double kPi = std::numbers::pi;
+struct V3 {
+    double x, y, z;
+};
+inline V3 dir(double u, double lon) {
+    const double c = std::sqrt(std::max(0.0, 1 - u * u));
+    return {std::sin(lon) * c, u, std::cos(lon) * c};
+}
+inline double ang(const V3& a, const V3& b) {
+    const V3 c{a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+    return std::atan2(std::sqrt(c.x * c.x + c.y * c.y + c.z * c.z), a.x * b.x + a.y * b.y + a.z * b.z);
+}
+inline double lon_of(double x, int w) { return kPi - 2 * kPi * x / w; }
+inline double u_of(double y, int h) { return std::sin(kPi / 2 - kPi * y / h); }
+
+inline bool in_cell(const V3& p, double u0, double u1, double lon0, double lon1) {
+    double l = std::atan2(p.x, p.z);
+    while (l < lon0) l += 2 * kPi;
+    while (l - 2 * kPi >= lon0) l -= 2 * kPi;
+    return p.y >= u0 && p.y <= u1 && l <= lon1;
+}
+
+// integral over the cell of 1/gamma d omega, for o inside the cell.
+inline double core_integral(const V3& o, double u0, double u1, double lon0, double lon1) {
+    // Tangent frame at o.
+    V3 e1 = std::abs(o.y) < 0.9 ? V3{-o.z, 0, o.x} : V3{1, 0, 0};
+    double n = std::sqrt(e1.x * e1.x + e1.y * e1.y + e1.z * e1.z);
+    e1 = {e1.x / n, e1.y / n, e1.z / n};
+    const V3 e2{o.y * e1.z - o.z * e1.y, o.z * e1.x - o.x * e1.z, o.x * e1.y - o.y * e1.x};
+    auto inside = [&](const V3& p) { return in_cell(p, u0, u1, lon0, lon1); };
+    const int rays = 2048;
+    double sum = 0.0;
+    for (int i = 0; i < rays; ++i) {
+        const double psi = (i + 0.5) * 2 * kPi / rays, cp = std::cos(psi), sp = std::sin(psi);
+        auto at = [&](double g) {
+            const double s = std::sin(g), c = std::cos(g);
+            return V3{c * o.x + s * (cp * e1.x + sp * e2.x), c * o.y + s * (cp * e1.y + sp * e2.y), c * o.z + s * (cp * e1.z + sp * e2.z)};
+        };
+        double lo = 0.0, hi = 1e-6;
+        while (inside(at(hi)) && hi < 1.0) lo = hi, hi *= 2;
+        for (int k = 0; k < 60; ++k) {
+            const double m = 0.5 * (lo + hi);
+            (inside(at(m)) ? lo : hi) = m;
+        }
+        // integral_0^rho sin(g)/g dg = Si(rho), rho small: rho - rho^3/18 + rho^5/600.
+        const double r = lo;
+        sum += r - r * r * r / 18 + std::pow(r, 5) / 600;
+    }
+    return sum * 2 * kPi / rays;
+}
+
+inline double cell_truth(const RefKernel& k, const V3& o, double u0, double u1, double lon0, double lon1) {
+    const double um = 0.5 * (u0 + u1), lm = 0.5 * (lon0 + lon1);
+    const V3 c = dir(um, lm);
+    const double size = std::max(ang(dir(u0, lon0), dir(u1, lon1)), ang(dir(u0, lon1), dir(u1, lon0)));
+    const double d = ang(o, c);
+    const bool contains = k.core > 0 && d < size && in_cell(o, u0, u1, lon0, lon1);
+    // Sub-samples: enough that each spans a small part of the distance to o
+    // and of the kernel's narrowest feature.
+    const double scale = std::min(k.width, std::max(d - size, 0.25 * size));
+    const int n = std::clamp(static_cast<int>(std::ceil(6.0 * size / scale)), 2, 96);
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+            const V3 p = dir(u0 + (i + 0.5) * (u1 - u0) / n, lon0 + (j + 0.5) * (lon1 - lon0) / n);
+            const double g = ang(o, p);
+            sum += contains ? k.k(g) - k.core / g : k.k(g);
+        }
+    sum *= (u1 - u0) * (lon1 - lon0) / (n * n);
+    if (contains) sum += k.core * core_integral(o, u0, u1, lon0, lon1);
+    return sum;
+}
+}  // namespace detail
+
+// The truth on an out_w x out_h grid whose width divides the input's.
+inline Image brute_force_convolution(const Image& in, const RefKernel& k, int out_w, int out_h) {
+    using namespace detail;
+    const int w = in.width, h = in.height, step = w / out_w;
+    Image out{out_w, out_h, std::vector<float>(static_cast<size_t>(out_w) * out_h * 3)};
+    fogmap::parallel_for(out_h, [&](int yo) {
+        const V3 o = dir(u_of(yo + 0.5, out_h), lon_of(0.5, out_w));
+        // Output column 0 sits at input column offset (step - 1) / 2 + 1/2.
+        std::vector<double> weight(static_cast<size_t>(w) * h);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                weight[static_cast<size_t>(y) * w + x] = cell_truth(k, o, u_of(y + 1, h), u_of(y, h), lon_of(x + 1, w), lon_of(x, w));
+        for (int xo = 0; xo < out_w; ++xo) {
+            double acc[3] = {0, 0, 0};
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    const double wt = weight[static_cast<size_t>(y) * w + x];
+                    const float* p = &in.rgb[3 * (static_cast<size_t>(y) * w + (x + xo * step) % w)];
+                    for (int c = 0; c < 3; ++c) acc[c] += wt * p[c];
+                }
+            for (int c = 0; c < 3; ++c) out.rgb[3 * (static_cast<size_t>(yo) * out_w + xo) + c] = static_cast<float>(acc[c]);
+        }
+    });
+    return out;
+}
+
+}  // namespace fogmap::test

@@ -1,0 +1,189 @@
+// Every default output of `fogmap convolve` against the brute-force truth
+// at every pixel (docs/design.md section 8): max error <= 2X and median
+// <= X/10 of the bound X (|truth| + 1e-3 mean(truth)), X = the default
+// tolerance 1e-3, on maps with a sun and a dark side, at Tsv 0, 0.5 and 3.
+#include <gtest/gtest.h>
+
+#include <OpenImageIO/imageio.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <numbers>
+
+#include "brute_force_convolution.h"
+#include "core/latlong.h"
+#include "image_files.h"
+#include "pipeline/convolve.h"
+#include "reference.h"
+
+namespace fs = std::filesystem;
+using namespace fogmap;
+
+namespace {
+constexpr double kPi = std::numbers::pi;
+constexpr int kW = 128, kH = 64;
+
+struct Scratch {
+    fs::path path;
+    explicit Scratch(const std::string& name) : path(fs::temp_directory_path() / ("fogmap_test_" + std::to_string(getpid()) + "_" + name)) {
+        fs::remove_all(path);
+        fs::create_directories(path);
+    }
+    ~Scratch() {
+        std::error_code ec;
+        fs::remove_all(path, ec);
+    }
+};
+
+// PSF(gamma) = Dsv^2 La / I0 at beta Dsv = Tsv, from brute-force eq. 5,
+// tabulated in log gamma (linear in log(gamma K), error < 1e-6).
+test::RefKernel reference_psf(double tsv) {
+    const int n = 1500;
+    const double t0 = std::log(1e-7), t1 = std::log(kPi);
+    auto table = std::make_shared<std::vector<double>>(n);
+    for (int i = 0; i < n; ++i) {
+        const double g = std::exp(t0 + (t1 - t0) * i / (n - 1));
+        (*table)[i] = std::log(g * test::airlight_eq5(std::min(g, kPi - 1e-12), 1.0, INFINITY, tsv));
+    }
+    test::RefKernel k;
+    k.core = tsv * std::exp(-tsv) / 4;
+    k.k = [table, t0, t1, n, core = k.core](double g) {
+        if (g < 1e-7) return core / g;
+        const double t = (std::log(g) - t0) / (t1 - t0) * (n - 1);
+        const int i = std::min(static_cast<int>(t), n - 2);
+        return std::exp((*table)[i] + (t - i) * ((*table)[i + 1] - (*table)[i])) / g;
+    };
+    return k;
+}
+
+test::RefKernel reference_phong(double s) {
+    test::RefKernel k;
+    k.k = [s](double g) { return std::cos(g) > 0 ? (s + 1) / (2 * kPi) * std::pow(std::cos(g), s) : 0.0; };
+    k.width = std::min(1.0, 1.0 / std::sqrt(std::max(s, 1.0)));
+    return k;
+}
+
+test::RefKernel reference_cosine() {
+    test::RefKernel k;
+    k.k = [](double g) { return std::max(std::cos(g), 0.0); };
+    return k;
+}
+
+// The maps: pixel values from a function of the cell, sub-sampled 8x8 so
+// that a sun smaller than a pixel gives its covered fraction.
+template <class F>
+Image make_map(F radiance) {
+    Image im{kW, kH, std::vector<float>(kW * kH * 3)};
+    for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x) {
+            double sum = 0;
+            for (int i = 0; i < 8; ++i)
+                for (int j = 0; j < 8; ++j) {
+                    const double lon = kPi - 2 * kPi * (x + (j + 0.5) / 8) / kW, lat = kPi / 2 - kPi * (y + (i + 0.5) / 8) / kH;
+                    sum += radiance(direction(lon, lat));
+                }
+            for (int c = 0; c < 3; ++c) im.rgb[3 * (y * kW + x) + c] = static_cast<float>(sum / 64 * (c == 2 ? 1.2 : c == 0 ? 0.9 : 1.0));
+        }
+    return im;
+}
+
+std::map<std::string, Image> test_maps() {
+    std::map<std::string, Image> maps;
+    const Vec3 sun = direction(0.7, 0.12);  // a low sun
+    // One-pixel sun of 1e5 on black.
+    Image one{kW, kH, std::vector<float>(kW * kH * 3, 0.0f)};
+    for (int c = 0; c < 3; ++c) one.rgb[3 * (20 * kW + 45) + c] = 1e5f;
+    maps["one-pixel-sun"] = one;
+    // A 0.5 degree disc sun of 3e4 over a sky gradient and a dark ground.
+    maps["disc-sun"] = make_map([&](const Vec3& d) {
+        const double sky = d.y > 0 ? 0.3 + 0.7 * d.y : 0.02;
+        return sky + (angle_between(d, sun) < 0.25 * kPi / 180 ? 3e4 : 0.0);
+    });
+    // A sharp horizon: bright sky over a dark ground.
+    maps["horizon"] = make_map([](const Vec3& d) { return d.y > 0 ? 1.0 : 0.03; });
+    // city.exr, box-filtered to 128x64.
+    Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
+    Image small{kW, kH, std::vector<float>(kW * kH * 3, 0.0f)};
+    const int f = city.width / kW;
+    for (int y = 0; y < city.height; ++y)
+        for (int x = 0; x < city.width; ++x)
+            for (int c = 0; c < 3; ++c) small.rgb[3 * ((y / f) * kW + x / f) + c] += city.rgb[3 * (static_cast<size_t>(y) * city.width + x) + c] / (f * f);
+    maps["city"] = small;
+    return maps;
+}
+
+void write_exr(const std::string& path, const Image& im) {
+    auto out = OIIO::ImageOutput::create(path);
+    OIIO::ImageSpec spec(im.width, im.height, 3, OIIO::TypeDesc::FLOAT);
+    ASSERT_TRUE(out && out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, im.rgb.data()) && out->close());
+}
+
+struct Stats {
+    double max = 0, p99 = 0, median = 0;
+};
+
+// Errors relative to the bound |truth| + 1e-3 mean(truth), per pixel and channel.
+Stats compare(const Image& got, const Image& truth) {
+    EXPECT_EQ(got.width, truth.width);
+    EXPECT_EQ(got.height, truth.height);
+    double mean[3] = {0, 0, 0};
+    const LatLongGrid g{truth.width, truth.height};
+    for (int y = 0; y < truth.height; ++y)
+        for (int x = 0; x < truth.width; ++x)
+            for (int c = 0; c < 3; ++c) mean[c] += truth.rgb[3 * (y * truth.width + x) + c] * g.cell_solid_angle(y) / (4 * kPi);
+    std::vector<double> e;
+    for (size_t i = 0; i < truth.rgb.size() && i < got.rgb.size(); ++i)
+        e.push_back(std::abs(got.rgb[i] - truth.rgb[i]) / (std::abs(truth.rgb[i]) + 1e-3 * mean[i % 3] + 1e-30));
+    std::sort(e.begin(), e.end());
+    if (e.empty()) return {};
+    return {e.back(), e[e.size() * 99 / 100], e[e.size() / 2]};
+}
+
+}  // namespace
+
+TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixel) {
+    const double X = 1e-3;
+    Scratch dir("split");
+    const auto maps = test_maps();
+    std::map<std::string, test::RefKernel> lobes = {{"irradiance", reference_cosine()}};
+    for (double s : {1.0, 4.0, 16.0, 64.0, 256.0, 1024.0}) lobes[specular_name(s)] = reference_phong(s);
+    int failures = 0;
+    for (double tsv : {0.0, 0.5, 3.0}) {
+        const test::RefKernel psf = reference_psf(std::max(tsv, 1e-9));
+        for (const auto& [name, map] : maps) {
+            const std::string in = (dir.path / (name + ".exr")).string();
+            write_exr(in, map);
+            ConvolveOptions o;
+            o.input = in;
+            o.output_dir = (dir.path / (name + "_out")).string();
+            o.tsv = tsv;
+            run_convolve(o);
+            // Truth: fogged = e^-T L + PSF (x) L; the lobes see fogged.exr as constant per pixel.
+            Image air = tsv > 0 ? test::brute_force_convolution(map, psf, kW, kH) : Image{kW, kH, std::vector<float>(kW * kH * 3, 0.0f)};
+            Image fogged = air;
+            for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(std::exp(-tsv)) * map.rgb[i];
+            auto check = [&](const std::string& file, const Image& truth) {
+                const Image got = test::read_rgb((fs::path(o.output_dir) / file).string());
+                const Stats s = compare(got, truth);
+                float lowest = INFINITY;
+                for (float v : got.rgb) lowest = std::min(lowest, v);
+                std::printf("  Tsv %-3g %-14s %-20s %4dx%-4d max %.2e p99 %.2e median %.2e%s\n", tsv, name.c_str(), file.c_str(), got.width, got.height,
+                            s.max, s.p99, s.median, lowest < 0 ? "  NEGATIVE" : "");
+                const bool ok = s.max <= 2 * X && s.median <= X / 10 && lowest >= 0.0f;
+                EXPECT_TRUE(ok) << name << " Tsv " << tsv << " " << file << ": max " << s.max << " median " << s.median << " min " << lowest;
+                failures += !ok;
+            };
+            if (tsv > 0) check("airlight.exr", air);
+            check("fogged.exr", fogged);
+            for (const auto& [stem, lobe] : lobes) {
+                const Image got = test::read_rgb((fs::path(o.output_dir) / (stem + ".exr")).string());
+                check(stem + ".exr", test::brute_force_convolution(fogged, lobe, got.width, got.height));
+            }
+        }
+    }
+    EXPECT_EQ(failures, 0);
+}
