@@ -1,9 +1,9 @@
 // The per-pixel truth of a zonal convolution, by brute force:
 //     out(o) = sum over input pixels p of L_p * integral_p K(angle(o, omega)) d omega,
 // the map taken as constant over each pixel (docs/design.md section 8).
-// Written apart from the library's integrator: plain midpoint sub-sampling
-// of each cell in (sin lat, lon), n x n with n from the cell's distance to
-// o, and, for the cell that contains o, the kernel's 1/gamma core
+// Written apart from the library's integrator: uniform sub-cells of each
+// cell in (sin lat, lon), n x n with n from the cell's distance to o, a 2x2
+// Gauss rule in each, and, for the cell that contains o, the kernel's 1/gamma core
 // integrated in polar coordinates around o (ray lengths by bisection).
 #pragma once
 #include <algorithm>
@@ -81,18 +81,22 @@ inline double cell_truth(const RefKernel& k, const V3& o, double u0, double u1, 
     const double size = std::max(ang(dir(u0, lon0), dir(u1, lon1)), ang(dir(u0, lon1), dir(u1, lon0)));
     const double d = ang(o, c);
     const bool contains = k.core > 0 && d < size && in_cell(o, u0, u1, lon0, lon1);
-    // Sub-samples: enough that each spans a small part of the distance to o
-    // and of the kernel's narrowest feature.
+    // n x n sub-cells, each with a 2 x 2 Gauss rule (error ~ (sub-cell / scale)^4):
+    // enough that each spans a small part of the distance to o and of the
+    // kernel's narrowest feature.
     const double scale = std::min(k.width, std::max(d - size, 0.25 * size));
-    const int n = std::clamp(static_cast<int>(std::ceil(6.0 * size / scale)), 2, 96);
+    const int n = std::clamp(static_cast<int>(std::ceil(4.0 * size / scale)), 1, 64);
+    const double g2[2] = {0.5 - 0.5 / std::sqrt(3.0), 0.5 + 0.5 / std::sqrt(3.0)};
     double sum = 0.0;
     for (int i = 0; i < n; ++i)
-        for (int j = 0; j < n; ++j) {
-            const V3 p = dir(u0 + (i + 0.5) * (u1 - u0) / n, lon0 + (j + 0.5) * (lon1 - lon0) / n);
-            const double g = ang(o, p);
-            sum += contains ? k.k(g) - k.core / g : k.k(g);
-        }
-    sum *= (u1 - u0) * (lon1 - lon0) / (n * n);
+        for (int a = 0; a < 2; ++a)
+            for (int j = 0; j < n; ++j)
+                for (int b = 0; b < 2; ++b) {
+                    const V3 p = dir(u0 + (i + g2[a]) * (u1 - u0) / n, lon0 + (j + g2[b]) * (lon1 - lon0) / n);
+                    const double g = ang(o, p);
+                    sum += contains ? k.k(g) - k.core / g : k.k(g);
+                }
+    sum *= (u1 - u0) * (lon1 - lon0) / (4.0 * n * n);
     if (contains) sum += k.core * core_integral(o, u0, u1, lon0, lon1);
     return sum;
 }

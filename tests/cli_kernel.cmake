@@ -1,5 +1,5 @@
 # fogmap kernel through the real executable: JSON shape, values against
-# DESIGN.md, and usage errors (exit code 2, message naming the flag).
+# docs/design.md, and usage errors (exit code 2, message naming the flag).
 function(run_expect expected_rc pattern)
   execute_process(COMMAND ${FOGMAP} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL expected_rc)

@@ -29,14 +29,14 @@ TEST(Airlight, ReferenceMatchesBruteForceEq5) {
             }
 }
 
-// DESIGN.md reference values (I0 = 1), 10 digits.
+// docs/design.md section 3 reference values (I0 = 1), 10 digits.
 TEST(Airlight, MatchesDesignReferenceValues) {
     EXPECT_NEAR(airlight_reference({0.3, 10, kInf, 0.1}) / 0.001826028055, 1.0, 1e-9);
     EXPECT_NEAR(airlight_reference({2.5, 10, 4, 0.1}) / 6.438089816e-05, 1.0, 1e-9);
     EXPECT_NEAR(airlight_reference({0.05, 40, 60, 0.05}) / 0.0006827770691, 1.0, 1e-9);
 }
 
-// beta = 0 (clear day) must give exactly no airlight (DESIGN.md fact 5).
+// beta = 0 (clear day) must give exactly no airlight (docs/design.md section 3, fact 5).
 TEST(Airlight, ZeroBetaGivesExactlyZero) {
     AirlightTable fast(32, 32);
     for (double dvp : {1.0, kInf}) {
@@ -47,7 +47,7 @@ TEST(Airlight, ZeroBetaGivesExactlyZero) {
     }
 }
 
-// DESIGN.md fact 3: eq. 12 with exact F cancels catastrophically as
+// docs/design.md section 3, fact 3: eq. 12 with exact F cancels catastrophically as
 // gamma -> pi: at Tsv = 25, gamma = 3.13 it returns about -5.5e-7 where the
 // true value is about 5.3e-17. The stable reference must be right there.
 TEST(Airlight, PaperFormCancelsWhereReferenceDoesNot) {

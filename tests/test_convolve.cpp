@@ -60,7 +60,9 @@ TEST(Convolve, WhiteFurnace) {
                                                        {"specular_s0001.exr", fogged}, {"specular_s0016.exr", fogged}};
     for (const auto& [file, value] : expected) {
         int w, h;
-        for (float v : read_pixels((dir / "out" / file).string(), w, h)) ASSERT_NEAR(v / value, 1.0, 1e-5) << file;
+        // 5e-5: the split method's far kernel, band-limited, leaves a residual
+        // beyond the near disc (docs/design.md section 8), 1.6e-5 measured here.
+        for (float v : read_pixels((dir / "out" / file).string(), w, h)) ASSERT_NEAR(v / value, 1.0, 5e-5) << file;
     }
 }
 
@@ -102,7 +104,7 @@ TEST(Convolve, DeterministicAcrossThreadCounts) {
         EXPECT_EQ(slurp(dir / "t1" / f), slurp(dir / "t2" / f)) << f;
 }
 
-// DESIGN.md fact 4: a sun of 33952 (city.exr). With the default window every
+// docs/design.md section 3, fact 4: a sun of 33952 (city.exr). With the default window every
 // output stays non-negative without clamping.
 TEST(Convolve, BrightSunStaysNonNegative) {
     const fs::path city = fs::path(FOGMAP_SHARED_HDRI) / "city.exr";

@@ -24,7 +24,7 @@ TEST(Psf, ExactIsEq20OfBruteForceAirlight) {
         }
 }
 
-// DESIGN.md fact 1 (pointwise): exact vs factored.
+// docs/design.md section 3, fact 1 (pointwise): exact vs factored.
 TEST(Psf, PointwiseValuesMatchDesign) {
     EXPECT_NEAR(psf_exact(0.1, 0.5), 0.65347, 1e-5);
     EXPECT_NEAR(psf_factored(0.1, 0.5), 0.60320, 1e-5);
@@ -44,7 +44,7 @@ TEST(Psf, SmallAngleLimit) {
         EXPECT_NEAR(psf_exact(1e-7, tsv) / limit, 1.0, 1e-5);
         EXPECT_NEAR(psf_factored(1e-7, 1.0) / (std::exp(-1.0) / (4 * 1e-7)), 1.0, 1e-5);
     }
-    // DESIGN.md fact 6: at gamma = 1e-5, Tsv = 0.07 a naive quadrature gives half.
+    // docs/design.md section 3, fact 6: at gamma = 1e-5, Tsv = 0.07 a naive quadrature gives half.
     EXPECT_NEAR(psf_exact(1e-5, 0.07) / (0.07 * std::exp(-0.07) / (4e-5)), 1.0, 1e-3);
 }
 
@@ -60,7 +60,7 @@ TEST(Psf, HardCasesFiniteAndPositive) {
     EXPECT_THROW(psf_exact(0.5, -1.0), Error);
 }
 
-// DESIGN.md reference multipliers.
+// docs/design.md section 3 reference multipliers.
 TEST(Zonal, MatchesDesignMultipliers) {
     const double npsf_ref[] = {1.1797891, 0.68046829, 0.4794281, 0.3694714, 0.30016976};
     const double psf2_ref[] = {0.23656396, 0.14807139, 0.10956631, 0.087206237, 0.072464117};
@@ -82,7 +82,7 @@ TEST(Zonal, PsfMultipliersMatchBruteForce) {
     }
 }
 
-// DESIGN.md fact 1 (energy): Lambda_0 of factored over exact.
+// docs/design.md section 3, fact 1 (energy): Lambda_0 of factored over exact.
 TEST(Zonal, FactorisationEnergyRatioMatchesDesign) {
     const double tsv[] = {0.1, 0.5, 2.0, 3.1, 10.0};
     const double ratio[] = {0.575, 0.793, 1.35, 1.69, 3.48};
@@ -99,7 +99,7 @@ TEST(Zonal, HighBandAsymptote) {
 }
 
 // Clamped cosine against the closed form of Ramamoorthi-Hanrahan 2001
-// (DESIGN.md), with lgamma for the factorials, and against brute force.
+// (docs/design.md section 1), with lgamma for the factorials, and against brute force.
 TEST(Zonal, ClampedCosineClosedForm) {
     const auto a = zonal_clamped_cosine(200);
     EXPECT_NEAR(a[0], kPi, 1e-14);
@@ -128,7 +128,7 @@ TEST(Zonal, PhongMatchesBruteForce) {
 
 // A zonal kernel reconstructed from its multipliers is the kernel (Funk-Hecke
 // round trip), and the Hann window damps the truncation ringing of the PSF
-// (DESIGN.md fact 4).
+// (docs/design.md section 3, fact 4).
 TEST(Zonal, ReconstructionAndWindows) {
     const auto cosine = zonal_phong(8.0, 80);
     const auto none = window_weights(Window::None, 80);

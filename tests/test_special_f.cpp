@@ -44,7 +44,7 @@ TEST(SpecialF, MatchesAsymptoticSeriesForLargeU) {
     }
 }
 
-// Reference values measured independently (DESIGN.md, 12 digits).
+// Reference values measured independently (docs/design.md section 3, 12 digits).
 TEST(SpecialF, MatchesDesignReferenceValues) {
     EXPECT_NEAR(special_f(0.5, kPi / 2), 0.860526765726, 1e-12);
     EXPECT_NEAR(special_f(2.0, 0.7), 0.362412850611, 1e-12);
@@ -74,7 +74,7 @@ TEST(SpecialF, EdgesAreExactAndFinite) {
     EXPECT_THROW(special_f(1.0, 2.0), Error);
 }
 
-// DESIGN.md fact 2: the paper's 64x64 bilinear table over u in [0, 10] has a
+// docs/design.md section 3, fact 2: the paper's 64x64 bilinear table over u in [0, 10] has a
 // max relative error of about 11% (worst near u -> 0, v -> pi/2). The table
 // error must fall with resolution, and nearest is worse than bilinear.
 TEST(SpecialF, PaperTableErrorIsAsMeasured) {

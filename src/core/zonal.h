@@ -25,7 +25,7 @@ std::vector<double> zonal_phong(double exponent, int lmax);
 std::vector<double> zonal_cosine_power(double exponent, int lmax);
 
 // Band-limit tapers w_l (l = 0..lmax) that damp the ringing of a truncated
-// series (DESIGN.md fact 4). None: all 1. Hann: cos^2(pi l / (2 (lmax+1))).
+// series (docs/design.md section 3, fact 4). None: all 1. Hann: cos^2(pi l / (2 (lmax+1))).
 // Lanczos: sinc(l / (lmax+1)).
 enum class Window { None, Hann, Lanczos };
 Window parse_window(const std::string& name);

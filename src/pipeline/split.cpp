@@ -51,6 +51,59 @@ int grid_rows(int lmax, int min_height, int input_height) {
 }
 
 double luminance(const float* rgb) { return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]; }
+
+// Moves the pixels of luminance above tau out of `map`, leaving in their place
+// the background around them (filled inwards from the nearest dim pixels,
+// each pass the mean of the already-known 8-neighbours, at most the pixel
+// itself), so the remainder has no peak and no hole. Returns what was moved.
+std::vector<BrightPixel> split_bright(Image& map, double tau) {
+    const int w = map.width, h = map.height;
+    std::vector<size_t> pending;
+    std::vector<char> known(map.pixels(), 1);
+    for (size_t p = 0; p < map.pixels(); ++p)
+        if (luminance(&map.rgb[3 * p]) > tau) pending.push_back(p), known[p] = 0;
+    const std::vector<float> original = map.rgb;
+    while (!pending.empty()) {
+        std::vector<size_t> next, filled;
+        std::vector<float> values;
+        for (size_t p : pending) {
+            const int x = static_cast<int>(p % w), y = static_cast<int>(p / w);
+            double sum[3] = {0, 0, 0};
+            int n = 0;
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                    const int yy = y + dy, xx = (x + dx + w) % w;
+                    if ((dx == 0 && dy == 0) || yy < 0 || yy >= h || !known[static_cast<size_t>(yy) * w + xx]) continue;
+                    for (int c = 0; c < 3; ++c) sum[c] += map.rgb[3 * (static_cast<size_t>(yy) * w + xx) + c];
+                    ++n;
+                }
+            if (n == 0) {
+                next.push_back(p);
+                continue;
+            }
+            filled.push_back(p);
+            for (int c = 0; c < 3; ++c) values.push_back(static_cast<float>(std::min<double>(sum[c] / n, original[3 * p + c])));
+        }
+        if (filled.empty()) {  // no dim pixel anywhere: nothing to fill from
+            for (size_t p : next)
+                for (int c = 0; c < 3; ++c) map.rgb[3 * p + c] = 0.0f;
+            break;
+        }
+        for (size_t i = 0; i < filled.size(); ++i) {
+            for (int c = 0; c < 3; ++c) map.rgb[3 * filled[i] + c] = values[3 * i + c];
+            known[filled[i]] = 1;
+        }
+        pending = std::move(next);
+    }
+    std::vector<BrightPixel> bright;
+    for (size_t p = 0; p < map.pixels(); ++p)
+        if (original[3 * p] != map.rgb[3 * p] || original[3 * p + 1] != map.rgb[3 * p + 1] || original[3 * p + 2] != map.rgb[3 * p + 2]) {
+            BrightPixel b{static_cast<int>(p % w), static_cast<int>(p / w), {}};
+            for (int c = 0; c < 3; ++c) b.rgb[c] = original[3 * p + c] - map.rgb[3 * p + c];
+            bright.push_back(b);
+        }
+    return bright;
+}
 }  // namespace
 
 void sphere_mean(const Image& image, double mean[3]) {
@@ -142,24 +195,13 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
     const double floor_scale = 1e-3 * spectrum[0];
     // Bright pixels: luminance above k times the mean; k falls until the
     // remainder converges within the cap (or the bright set grows too big).
+    // The mean includes the bright pixels, so a map that is one sun on black
+    // has its sun moved out whole.
     const size_t max_bright = std::max<size_t>(4096, map.pixels() / 64);
     for (double k : {30.0, 10.0, 3.0}) {
         const double tau = k * mean_lum;
         Image rest = map;
-        std::vector<BrightPixel> bright;
-        for (size_t p = 0; p < map.pixels(); ++p) {
-            const float* v = &map.rgb[3 * p];
-            const double lum = luminance(v);
-            if (!(lum > tau)) continue;
-            // Scale the pixel down to luminance tau; the rest goes to B.
-            const float keep = static_cast<float>(tau / lum);
-            BrightPixel b{static_cast<int>(p % map.width), static_cast<int>(p / map.width), {}};
-            for (int c = 0; c < 3; ++c) {
-                rest.rgb[3 * p + c] = v[c] * keep;
-                b.rgb[c] = v[c] - rest.rgb[3 * p + c];
-            }
-            bright.push_back(b);
-        }
+        std::vector<BrightPixel> bright = split_bright(rest, tau);
         const bool last = k == 3.0 || bright.size() > max_bright;
         ShCoefficients sh[3];
         for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(rest, c, std::min(cap, needed));
