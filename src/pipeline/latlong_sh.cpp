@@ -1,5 +1,7 @@
 #include "pipeline/latlong_sh.h"
 
+#include "core/latlong.h"
+
 #include <cmath>
 #include <numbers>
 
@@ -21,8 +23,8 @@ RingMap to_ring_map(const Image& image, int channel) {
 }
 
 Direction latlong_direction(int x, int y, int width, int height) {
-    const double lon = kPi - 2 * kPi * (x + 0.5) / width, lat = kPi / 2 - kPi * (y + 0.5) / height;
-    return {std::sin(lon) * std::cos(lat), std::sin(lat), std::cos(lon) * std::cos(lat)};
+    const Vec3 d = latlong_centre(x, y, width, height);  // the one definition: core/latlong.h
+    return {d.x, d.y, d.z};
 }
 
 ShCoefficients analyse_channel(const Image& image, int channel, int lmax) { return sh_analysis(to_ring_map(image, channel), lmax); }
