@@ -48,15 +48,17 @@ find_package(OpenMP REQUIRED)
 pkg_check_modules(SHARP REQUIRED IMPORTED_TARGET libsharp)
 pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
 find_package(OpenEXR REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 add_library(fogmap_pipeline STATIC
   src/sh/sh_transform.cpp
   src/io/image_io.cpp
   src/pipeline/latlong_sh.cpp
   src/pipeline/split.cpp
   src/pipeline/convolve.cpp
-  src/pipeline/bench.cpp)
+  src/pipeline/bench.cpp
+  src/pipeline/bench_convolve.cpp)
 target_link_libraries(fogmap_pipeline PUBLIC fogmap_core
-  PRIVATE PkgConfig::OIIO OpenEXR::OpenEXR PkgConfig::SHARP PkgConfig::OCIO OpenMP::OpenMP_CXX fogmap_warnings)
+  PRIVATE PkgConfig::OIIO OpenEXR::OpenEXR PkgConfig::SHARP PkgConfig::OCIO OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fogmap_warnings)
 target_compile_definitions(fogmap_pipeline PRIVATE FOGMAP_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # --- the fogmap executable ---------------------------------------------------

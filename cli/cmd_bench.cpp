@@ -1,6 +1,9 @@
 // fogmap bench: speed against error (see src/pipeline/bench.h).
 #include <cstdio>
+#include <cmath>
+#include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "args.h"
 #include "commands.h"
@@ -12,12 +15,22 @@
 namespace fogmap::cli {
 namespace {
 
+std::vector<std::string> comma_list(const std::string& text) {
+    std::vector<std::string> items;
+    std::stringstream ss(text);
+    for (std::string item; std::getline(ss, item, ',');)
+        if (!item.empty()) items.push_back(item);
+    return items;
+}
+
 const std::vector<OptionSpec>& bench_options() {
     static const std::vector<OptionSpec> spec = {
         {"output", "DIR", "folder for bench.csv, bench.md and bench.svg; required", "o"},
         {"quick", "", "small maps and settings, under a minute; exits 7 if a claim fails"},
         {"repeats", "N", "timing runs per measurement, median reported (default 5, 3 with --quick)"},
         {"no-bundled", "", "leave out the bundled sample map"},
+        {"sections", "LIST", "comma list of sh,io,point,psf,convolve,scale (default all; scale is left out of --quick)"},
+        {"scale-widths", "LIST", "widths of the scale section's whole runs, of the first map resampled (default 2048,8192)"},
         {"quiet", "", "no progress on stderr", "q"},
         {"help", "", "show this help", "h"},
     };
@@ -31,7 +44,9 @@ std::string bench_help() {
            "without --quick, an 8192x4096 one):\n"
            "the airlight over band limits, windows and PSF models against a direct quadrature of the\n"
            "exact PSF; prefiltered maps against their full-band versions; SH stages against libsharp\n"
-           "called directly and I/O against plain OpenImageIO; point-light formulations and F tables.\n"
+           "called directly and I/O against plain OpenImageIO; point-light formulations and F tables;\n"
+           "the whole convolve job, split against --method sh, every output per pixel against a direct\n"
+           "quadrature (Tsv 0 and 0.5), and its time, compute over I/O and peak memory at 2048 and 8192 wide.\n"
            "Writes bench.csv, bench.md and bench.svg into DIR and prints the recommendations.\n\n"
            "options:\n" + format_options(bench_options());
 }
@@ -52,6 +67,21 @@ int run_bench_command(const std::vector<std::string>& args) {
     o.repeats = a.integer("repeats").value_or(o.quick ? 3 : 5);
     if (o.repeats < 1 || o.repeats > 1000) throw_invalid("--repeats must lie in [1, 1000]");
     o.verbose = !a.has("quiet");
+    if (const auto list = a.value("sections"))
+        for (const std::string& s : comma_list(*list)) {
+            if (!bench_sections().count(s)) throw_invalid("--sections: unknown section '" + s + "' (expected sh, io, point, psf, convolve, scale)");
+            o.sections.insert(s);
+        }
+    if (a.has("scale-widths")) {
+        o.scale_widths.clear();
+        for (double w : a.number_list("scale-widths")) {
+            if (!(w >= 16 && w <= 65536 && w == std::floor(w) && static_cast<long>(w) % 2 == 0))
+                throw_invalid("--scale-widths: " + std::to_string(w) + " is not an even width in [16, 65536]");
+            o.scale_widths.push_back(static_cast<int>(w));
+        }
+    }
+    std::error_code ec;
+    o.executable = std::filesystem::read_symlink("/proc/self/exe", ec).string();
     if (!a.has("no-bundled")) {
         const std::string config = bundled_ocio_config();  // .../data/ocio/config.ocio or .../share/fogmap/ocio/config.ocio
         const std::string data = config.empty() ? "" : config.substr(0, config.size() - std::string("ocio/config.ocio").size());

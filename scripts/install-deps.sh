@@ -9,6 +9,7 @@ packages=(
   libopenimageio-dev libopenexr-dev libopencolorio-dev
   libsharp-dev
   libglm-dev libglfw3-dev libepoxy-dev libimgui-dev
+  nlohmann-json3-dev
   libgtest-dev
   xvfb xauth libgl1-mesa-dri libglx-mesa0
 )

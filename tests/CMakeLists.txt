@@ -15,7 +15,7 @@ add_test(NAME cli.kernel COMMAND ${CMAKE_COMMAND}
   -DFOGMAP=$<TARGET_FILE:fogmap> -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_kernel.cmake)
 
 add_executable(fogmap_pipeline_tests test_convolve.cpp)
-target_link_libraries(fogmap_pipeline_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO)
+target_link_libraries(fogmap_pipeline_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
 target_compile_definitions(fogmap_pipeline_tests PRIVATE
   FOGMAP_EXE="$<TARGET_FILE:fogmap>"
   FOGMAP_SHARED_HDRI="${PROJECT_SOURCE_DIR}/data")
@@ -23,9 +23,13 @@ add_dependencies(fogmap_pipeline_tests fogmap)
 gtest_discover_tests(fogmap_pipeline_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # Every option that --help lists is documented in the man page.
+set(viewer_args "")
+if(FOGMAP_BUILD_VIEWER)
+  set(viewer_args -DVIEWER=$<TARGET_FILE:fogview> -DVIEWER_MAN=${PROJECT_SOURCE_DIR}/man/fogview.1)
+endif()
 add_test(NAME docs.man_page_lists_every_option COMMAND ${CMAKE_COMMAND}
-  -DFOGMAP=$<TARGET_FILE:fogmap> -DMAN=${PROJECT_SOURCE_DIR}/man/fogmap.1
-  -DVIEWER=$<TARGET_FILE:fogview> -DVIEWER_MAN=${PROJECT_SOURCE_DIR}/man/fogview.1 -P ${CMAKE_CURRENT_SOURCE_DIR}/man_page.cmake)
+  -DFOGMAP=$<TARGET_FILE:fogmap> -DMAN=${PROJECT_SOURCE_DIR}/man/fogmap.1 ${viewer_args}
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/man_page.cmake)
 
 # fogview's screenshots against the CPU, in a virtual X server.
 if(FOGMAP_BUILD_VIEWER)
@@ -47,6 +51,6 @@ set_tests_properties(bench.quick PROPERTIES TIMEOUT 300)
 
 # Every default output against the brute-force per-pixel truth (slow: a few minutes of brute force).
 add_executable(fogmap_split_tests test_split.cpp)
-target_link_libraries(fogmap_split_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO)
+target_link_libraries(fogmap_split_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
 target_compile_definitions(fogmap_split_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
 gtest_discover_tests(fogmap_split_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200)

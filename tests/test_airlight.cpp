@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <tuple>
 
 #include "core/airlight.h"
 #include "core/error.h"
@@ -81,6 +82,32 @@ TEST(Airlight, FastTableMeetsItsBound) {
     }
     EXPECT_LT(worst_inf, 1e-3);
     EXPECT_LT(worst_finite, 1e-3);
+}
+
+// Relative to La(Tvp) itself, over the whole domain: Tsv in [1e-4, 100],
+// gamma log-uniform towards 0 and pi as well as uniform, Tvp in [1e-9, 1e3].
+// Short segments, where La_inf(V) - e^-Tvp La_inf(P) cancels, take the
+// direct form (airlight_short_segment). Measured worst over 200000 such
+// queries: 2.3e-3; the bound leaves 2x for the sample.
+TEST(Airlight, FastIsRelativeToItsOwnValueEverywhere) {
+    AirlightTable fast;
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    double worst = 0;
+    for (int i = 0; i < 20000; ++i) {
+        const double tsv = std::pow(10.0, -4 + 6 * u01(rng));
+        const double gamma = i % 3 == 0 ? std::pow(10.0, -9 + 9 * u01(rng)) : i % 3 == 1 ? kPi - std::pow(10.0, -9 + 9 * u01(rng)) : kPi * u01(rng);
+        const double tvp = std::pow(10.0, -9 + 12 * u01(rng));
+        const AirlightQuery q{std::min(gamma, kPi), 1.0, tvp / tsv, tsv};
+        const double r = airlight_reference(q);
+        if (r > 0) worst = std::max(worst, std::abs(fast(q) - r) / r);
+    }
+    EXPECT_LT(worst, 5e-3);
+    // The cases where the difference alone was 11x too large, and 0.
+    for (const auto& [tsv, gamma, tvp] : {std::tuple{1.0, 1e-8, 1e-6}, {100.0, 1e-8, 1e-3}, {100.0, 1e-8, 1e-5}}) {
+        const AirlightQuery q{gamma, 1.0, tvp / tsv, tsv};
+        EXPECT_NEAR(fast(q) / airlight_reference(q), 1.0, 1e-6) << tsv << " " << gamma << " " << tvp;
+    }
 }
 
 // Hard cases over the wider reference domain: every formulation finite and

@@ -1,6 +1,8 @@
 // The convolve pipeline end to end, on maps the tests make themselves.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <OpenImageIO/imageio.h>
 
 #include <cmath>
@@ -11,6 +13,7 @@
 
 #include "core/zonal.h"
 #include "image_files.h"
+#include "scratch.h"
 #include "pipeline/convolve.h"
 
 namespace fs = std::filesystem;
@@ -19,12 +22,7 @@ constexpr double kPi = std::numbers::pi;
 
 namespace {
 
-fs::path scratch(const std::string& name) {
-    fs::path p = fs::temp_directory_path() / ("fogmap_test_" + std::to_string(getpid()) + "_" + name);
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-}
+fs::path scratch(const std::string& name) { return test::scratch_dir(name); }
 
 using test::write_latlong;
 
@@ -77,15 +75,10 @@ TEST(Convolve, ShJsonConventionAndClearDay) {
     o.keep_negative = true;
     o.outputs = {"fogged", "sh"};
     run_convolve(o);
-    const std::string json = slurp(dir / "out" / "sh.json");
-    const auto at = json.find("\"fogged\": [[");
-    ASSERT_NE(at, std::string::npos);
-    std::string line = json.substr(at + 10, json.find('\n', at) - at - 10);
-    for (char& c : line)
-        if (c == '[' || c == ']' || c == ',') c = ' ';
-    std::stringstream ss(line);
+    const auto json = nlohmann::json::parse(slurp(dir / "out" / "sh.json"));
+    ASSERT_EQ(json["bands"], 3);
     std::vector<double> red;
-    for (double r, g, b; ss >> r >> g >> b;) red.push_back(r);
+    for (const auto& rgb : json["fogged"]) red.push_back(rgb[0]);
     ASSERT_EQ(red.size(), 9u);
     for (int i = 0; i < 9; ++i) EXPECT_NEAR(red[i], i == 3 ? std::sqrt(4 * kPi / 3) : 0.0, 1e-6) << i;
     int w, h;
@@ -206,8 +199,8 @@ TEST(Convolve, HalfOutputClampsAndCounts) {
     o.outputs = {"fogged", "report"};
     o.write.half = true;
     const ConvolveResult r = run_convolve(o);
-    EXPECT_NE(r.report_json.find("\"half_clamped_values\": "), std::string::npos);
-    EXPECT_EQ(r.report_json.find("\"half_clamped_values\": 0,"), std::string::npos) << r.report_json;
+    const auto report = nlohmann::json::parse(r.report_json);
+    EXPECT_GT(report.at("half_clamped_values").get<int>(), 0) << r.report_json;
     int w, h;
     for (float v : read_pixels((dir / "out" / "fogged.exr").string(), w, h)) ASSERT_TRUE(std::isfinite(v) && v <= 65504.0f);
 }

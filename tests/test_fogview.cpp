@@ -14,6 +14,7 @@
 #include "core/surface.h"
 #include "image_files.h"
 #include "pipeline/convolve.h"
+#include "scratch.h"
 
 namespace fs = std::filesystem;
 using namespace fogmap;
@@ -24,8 +25,7 @@ namespace {
 const fs::path& maps_dir() {
     // One fogmap run shared by the tests: the sample map with basis maps.
     static const fs::path dir = [] {
-        fs::path d = fs::temp_directory_path() / ("fogview_test_" + std::to_string(getpid()));
-        fs::remove_all(d);
+        const fs::path d = test::scratch_dir("fogview");
         ConvolveOptions o;
         o.input = FOGMAP_SAMPLE_MAP;
         o.output_dir = d.string();
@@ -135,8 +135,8 @@ TEST(Fogview, PointLightPixelMatchesCoreLibrary) {
 
 TEST(Fogview, BadInputFailsCleanly) {
     const std::string exe = FOGVIEW_EXE;
-    EXPECT_EQ(WEXITSTATUS(std::system((exe + " /nonexistent/folder.exr --screenshot /tmp/x.png 2>/dev/null").c_str())), 3);
+    EXPECT_EQ(WEXITSTATUS(std::system((exe + " /nonexistent/folder.exr --screenshot " + (test::scratch_dir("bad-folder") / "x.png").string() + " 2>/dev/null").c_str())), 3);
     EXPECT_EQ(WEXITSTATUS(std::system((exe + " --mode bogus 2>/dev/null").c_str())), 2);
     EXPECT_EQ(WEXITSTATUS(std::system((exe + " --mode points --screenshot /tmp/x.jpg 2>/dev/null").c_str())), 2);
-    EXPECT_EQ(WEXITSTATUS(std::system((exe + " " + fs::temp_directory_path().string() + " --screenshot /tmp/x.png 2>/dev/null").c_str())), 3);
+    EXPECT_EQ(WEXITSTATUS(std::system((exe + " " + fs::temp_directory_path().string() + " --screenshot " + (test::scratch_dir("bad-folder") / "x.png").string() + " 2>/dev/null").c_str())), 3);
 }

@@ -15,11 +15,12 @@
 #include <map>
 #include <numbers>
 
-#include "brute_force_convolution.h"
+#include "reference/direct_quadrature.h"
 #include "core/latlong.h"
 #include "image_files.h"
 #include "pipeline/convolve.h"
 #include "reference.h"
+#include "scratch.h"
 
 namespace fs = std::filesystem;
 using namespace fogmap;
@@ -28,21 +29,10 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr int kW = 128, kH = 64;
 
-struct Scratch {
-    fs::path path;
-    explicit Scratch(const std::string& name) : path(fs::temp_directory_path() / ("fogmap_test_" + std::to_string(getpid()) + "_" + name)) {
-        fs::remove_all(path);
-        fs::create_directories(path);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        fs::remove_all(path, ec);
-    }
-};
 
 // PSF(gamma) = Dsv^2 La / I0 at beta Dsv = Tsv, from brute-force eq. 5,
 // tabulated in log gamma (linear in log(gamma K), error < 1e-6).
-test::RefKernel reference_psf(double tsv) {
+reference::RefKernel reference_psf(double tsv) {
     const int n = 1500;
     const double t0 = std::log(1e-7), t1 = std::log(kPi);
     auto table = std::make_shared<std::vector<double>>(n);
@@ -50,7 +40,7 @@ test::RefKernel reference_psf(double tsv) {
         const double g = std::exp(t0 + (t1 - t0) * i / (n - 1));
         (*table)[i] = std::log(g * test::airlight_eq5(std::min(g, kPi - 1e-12), 1.0, INFINITY, tsv));
     }
-    test::RefKernel k;
+    reference::RefKernel k;
     k.core = tsv * std::exp(-tsv) / 4;
     k.k = [table, t0, t1, n, core = k.core](double g) {
         if (g < 1e-7) return core / g;
@@ -61,16 +51,18 @@ test::RefKernel reference_psf(double tsv) {
     return k;
 }
 
-test::RefKernel reference_phong(double s) {
-    test::RefKernel k;
+reference::RefKernel reference_phong(double s) {
+    reference::RefKernel k;
     k.k = [s](double g) { return std::cos(g) > 0 ? (s + 1) / (2 * kPi) * std::pow(std::cos(g), s) : 0.0; };
     k.width = std::min(1.0, 1.0 / std::sqrt(std::max(s, 1.0)));
+    if (s < 2) k.kink = kPi / 2;  // cos^s is C^1 at the horizon for s >= 2
     return k;
 }
 
-test::RefKernel reference_cosine() {
-    test::RefKernel k;
+reference::RefKernel reference_cosine() {
+    reference::RefKernel k;
     k.k = [](double g) { return std::max(std::cos(g), 0.0); };
+    k.kink = kPi / 2;
     return k;
 }
 
@@ -148,19 +140,19 @@ Stats compare(const Image& got, const Image& truth) {
 
 TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixel) {
     const double X = 1e-3;
-    Scratch dir("split");
+    const fs::path dir = test::scratch_dir("split");
     const auto maps = test_maps();
-    std::map<std::string, test::RefKernel> lobes = {{"irradiance", reference_cosine()}};
+    std::map<std::string, reference::RefKernel> lobes = {{"irradiance", reference_cosine()}};
     for (double s : {1.0, 4.0, 16.0, 64.0, 256.0, 1024.0}) lobes[specular_name(s)] = reference_phong(s);
     int failures = 0;
     for (double tsv : {0.0, 0.5, 3.0}) {
-        const test::RefKernel psf = reference_psf(std::max(tsv, 1e-9));
+        const reference::RefKernel psf = reference_psf(std::max(tsv, 1e-9));
         for (const auto& [name, map] : maps) {
-            const std::string in = (dir.path / (name + ".exr")).string();
+            const std::string in = (dir / (name + ".exr")).string();
             write_exr(in, map);
             ConvolveOptions o;
             o.input = in;
-            o.output_dir = (dir.path / (name + "_out")).string();
+            o.output_dir = (dir / (name + "_out")).string();
             o.tsv = tsv;
             const ConvolveResult result = run_convolve(o);
             auto warned = [&](const std::string& file) {
@@ -169,7 +161,7 @@ TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixel) {
                 return false;
             };
             // Truth: fogged = e^-T L + PSF (x) L; the lobes see fogged.exr as constant per pixel.
-            Image air = tsv > 0 ? test::brute_force_convolution(map, psf, kW, kH) : Image{kW, kH, std::vector<float>(kW * kH * 3, 0.0f)};
+            Image air = tsv > 0 ? reference::brute_force_convolution(map, psf, kW, kH) : Image{kW, kH, std::vector<float>(kW * kH * 3, 0.0f)};
             Image fogged = air;
             for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(std::exp(-tsv)) * map.rgb[i];
             auto check = [&](const std::string& file, const Image& truth) {
@@ -181,11 +173,7 @@ TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixel) {
                             s.max, s.p99, s.median, lowest < 0 ? "  NEGATIVE" : "");
                 // An output the input's bands cannot bring within the bound must say so.
                 const bool within = s.max <= 2 * X && s.median <= X / 10;
-                // Open (issue 8): the kinked lobes (irradiance, s1) next to a compact sun still
-                // miss the bound by up to 1.7x on these maps without a warning; held
-                // here to what they reach today, as a guard against regressions.
-                const bool kinked = file == "irradiance.exr" || file == "specular_s0001.exr";
-                const bool ok = (within || warned(file) || (kinked && s.max <= 2.0 && s.median <= X / 10)) && lowest >= 0.0f;
+                const bool ok = (within || warned(file)) && lowest >= 0.0f;
                 if (!within) std::printf("    (outside the bound; report.json warns: %s)\n", warned(file) ? "yes" : "NO");
                 EXPECT_TRUE(ok) << name << " Tsv " << tsv << " " << file << ": max " << s.max << " median " << s.median << " min " << lowest;
                 failures += !ok;
@@ -194,7 +182,7 @@ TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixel) {
             check("fogged.exr", fogged);
             for (const auto& [stem, lobe] : lobes) {
                 const Image got = test::read_rgb((fs::path(o.output_dir) / (stem + ".exr")).string());
-                check(stem + ".exr", test::brute_force_convolution(fogged, lobe, got.width, got.height));
+                check(stem + ".exr", reference::brute_force_convolution(fogged, lobe, got.width, got.height));
             }
         }
     }

@@ -152,6 +152,31 @@ float airlight_inf(vec3 from, vec3 d, vec3 light) {
     return beta * exp(-T) * r * delta / (4.0 * PI * dist * max(s, 1e-6) * (1.0 + rho));
 }
 
+// Eq. 5 along a segment short against its distance to the light (the
+// difference form would cancel there): 8-point Gauss-Legendre per panel,
+// a panel per half e-folding of the exponent, as AirlightTable does.
+const float GL_X[4] = float[4](0.1834346425, 0.5255324099, 0.7966664774, 0.9602898565);
+const float GL_W[4] = float[4](0.3626837834, 0.3137066459, 0.2223810345, 0.1012285363);
+int short_panels(vec3 from, vec3 d, float len, vec3 light) {
+    float along = dot(light - from, d);
+    float closest = length(from + clamp(along, 0.0, len) * d - light);
+    if (len > 0.5 * closest) return 0;
+    float rise = beta * (len + length(from + len * d - light) - length(light - from));
+    return rise <= 64.0 ? max(1, int(ceil(2.0 * rise))) : 0;
+}
+float airlight_segment(vec3 from, vec3 d, float len, vec3 light, int panels) {
+    float h = len / float(panels), dist0 = length(light - from), sum = 0.0;
+    for (int p = 0; p < panels; ++p)
+        for (int i = 0; i < 8; ++i) {
+            float x = h * (float(p) + 0.5 * (1.0 + (i < 4 ? -GL_X[3 - i] : GL_X[i - 4])));
+            vec3 to = light - (from + x * d);
+            float d2 = dot(to, to);
+            // exp(-beta (x + d - D)) relative to exp(-beta D), for float range
+            sum += (i < 4 ? GL_W[3 - i] : GL_W[i - 4]) * exp(-beta * (x + sqrt(d2) - dist0)) / d2;
+        }
+    return beta * exp(-beta * dist0) * 0.5 * h * sum / (4.0 * PI);
+}
+
 float g_lookup(sampler2D table, float T, float theta) {
     return exp(-T) * texture(table, node_uv(vec2(theta / PI, sqrt(T / g_tmax)), g_size)).r;
 }
@@ -172,9 +197,14 @@ void main() {
     vec3 glow = vec3(0.0), lp = vec3(0.0);
     for (int i = 0; i < light_count; ++i) {
         // Airlight along the ray (eq. 11): all of it, less what lies beyond the
-        // surface, La(Tvp) = La_inf(V) - e^-Tvp La_inf(P).
-        float la = airlight_inf(eye, d, light_pos[i]);
-        if (surface) la = max(0.0, la - exp(-beta * best) * airlight_inf(p, d, light_pos[i]));
+        // surface, La(Tvp) = La_inf(V) - e^-Tvp La_inf(P); short segments directly.
+        int panels = surface ? short_panels(eye, d, best, light_pos[i]) : 0;
+        float la;
+        if (panels > 0) la = airlight_segment(eye, d, best, light_pos[i], panels);
+        else {
+            la = airlight_inf(eye, d, light_pos[i]);
+            if (surface) la = max(0.0, la - exp(-beta * best) * airlight_inf(p, d, light_pos[i]));
+        }
         glow += la * light_rgb[i];
         if (surface) {
             vec3 to = light_pos[i] - p;

@@ -32,6 +32,12 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
+// 8-point Gauss-Legendre rule on [-1, 1].
+constexpr double kGauss8Nodes[8] = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290, -0.1834346424956498,
+                                     0.1834346424956498,  0.5255324099163290,  0.7966664774136267,  0.9602898564975363};
+constexpr double kGauss8Weights[8] = {0.1012285362903763, 0.2223810344533745, 0.3137066458778873, 0.3626837833783620,
+                                      0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
+
 }  // namespace
 
 void validate(const AirlightQuery& q) {
@@ -168,9 +174,41 @@ double AirlightTable::infinite(double tsv, double gamma, double dsv, double beta
     return beta * i0 * std::exp(-tsv) * ratio(x, gamma / kPi) * delta / (4.0 * kPi * dsv * stable_sin(gamma) * (1.0 + r));
 }
 
+double airlight_short_segment(const AirlightQuery& q, int panels) {
+    // Viewer at the origin, ray along +x, source at Dsv (cos g, sin g); the
+    // point at x sees the source at distance d(x), and eq. 5 integrates
+    // beta I0 e^{-beta (x + d(x))} / (4 pi d(x)^2) dx over [0, Dvp].
+    const double sx = q.dsv * std::cos(q.gamma), sy = q.dsv * stable_sin(q.gamma);
+    const double h = q.dvp / panels;
+    double sum = 0.0;
+    for (int p = 0; p < panels; ++p)
+        for (int i = 0; i < 8; ++i) {
+            const double x = h * (p + 0.5 * (1.0 + kGauss8Nodes[i]));
+            const double d2 = (sx - x) * (sx - x) + sy * sy, d = std::sqrt(d2);
+            sum += kGauss8Weights[i] * std::exp(-q.beta * (x + d)) / d2;
+        }
+    return q.beta * q.i0 * 0.5 * h * sum / (4.0 * kPi);
+}
+
+int short_segment_panels(const AirlightQuery& q) {
+    if (!std::isfinite(q.dvp)) return 0;
+    const double sx = q.dsv * std::cos(q.gamma), sy = q.dsv * stable_sin(q.gamma);
+    const double x = std::clamp(sx, 0.0, q.dvp);
+    if (q.dvp > kShortSegment * std::hypot(sx - x, sy)) return 0;
+    // The exponent beta (x + d(x)) never decreases along the ray; panels of
+    // at most half an e-folding each keep the rule exact to ~1e-12.
+    const double rise = q.beta * (q.dvp + std::hypot(sx - q.dvp, sy) - q.dsv);
+    if (!(rise <= 64.0)) return 0;  // steeper: the integrand has decayed, and the difference does not cancel
+    return std::max(1, static_cast<int>(std::ceil(2.0 * rise)));
+}
+
 double AirlightTable::operator()(const AirlightQuery& q) const {
     if (q.beta == 0.0 || q.i0 == 0.0 || q.dvp == 0.0) return 0.0;
     const double tsv = q.beta * q.dsv;
+    // A segment short against its closest distance to the source: the
+    // difference below would cancel (its error is relative to La(inf), not
+    // to La(Tvp)), while the integrand is smooth there.
+    if (const int panels = short_segment_panels(q)) return airlight_short_segment(q, panels);
     const double viewer = infinite(tsv, q.gamma, q.dsv, q.beta, q.i0);
     if (!std::isfinite(q.dvp)) return viewer;
     const SurfacePointGeometry p = surface_point_geometry(std::max(q.gamma, kMinGamma), q.dsv, q.dvp);

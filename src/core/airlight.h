@@ -55,7 +55,9 @@ double airlight_paper(const AirlightQuery& q, const FEvaluator& f);
 // within [0.8, 1] and is smooth on the unit square (the square root
 // absorbs the rho log(rho) term of J at small rho). Finite Tvp uses the
 // exact identity La(Tvp) = La_inf(V) - e^-Tvp La_inf(P): the light scattered
-// beyond the surface point P is what a viewer at P would see, attenuated.
+// beyond the surface point P is what a viewer at P would see, attenuated;
+// a segment short against its distance to the source, where that
+// difference cancels, is integrated directly (airlight_short_segment).
 class AirlightTable {
 public:
     explicit AirlightTable(int nx = 128, int ny = 128);
@@ -74,6 +76,20 @@ private:
     int nx_, ny_;
     std::vector<float> samples_;
 };
+
+// Segments at most this fraction of their closest distance to the source
+// use airlight_short_segment (docs/design.md section 9).
+constexpr double kShortSegment = 0.5;
+
+// Eq. 5 integrated directly along a short finite segment, `panels` equal
+// panels of 8-point Gauss-Legendre: the integrand's 1/d^2 has its nearest
+// complex singularity at least 2 segment lengths away, so the rule's error
+// is below 1e-9.
+double airlight_short_segment(const AirlightQuery& q, int panels);
+// The panels a query needs (one per half e-folding of the exponent), or 0
+// when the segment is not short (longer than kShortSegment times its
+// closest distance to the source, or more than 64 e-foldings deep).
+int short_segment_panels(const AirlightQuery& q);
 
 // Geometry of the surface point P = V + Dvp * ray, as seen from the source:
 // distance Dsp and the angle gammap at P between the ray (continued) and

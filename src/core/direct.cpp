@@ -64,7 +64,7 @@ size_t stencil_taps(int width, int height, double radius) {
     return n;
 }
 
-Image stencil_convolve(const Image& input, const ZonalKernel& kernel, const NearField& near) {
+void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const NearField& near, Image& out) {
     const LatLongGrid g{input.width, input.height};
     const int w = input.width, h = input.height;
     // The stencils of the northern rows; row h-1-y mirrors row y.
@@ -72,10 +72,6 @@ Image stencil_convolve(const Image& input, const ZonalKernel& kernel, const Near
     std::vector<std::vector<Tap>> stencils(north);
     parallel_for(north, [&](int y) { stencils[y] = build_stencil(g, y, kernel, near); });
 
-    Image out;
-    out.width = w;
-    out.height = h;
-    out.rgb.assign(input.rgb.size(), 0.0f);
     const size_t stride = 3 * static_cast<size_t>(w);
     parallel_for(h, [&](int y) {
         const bool mirrored = y >= north;
@@ -91,8 +87,13 @@ Image stencil_convolve(const Image& input, const ZonalKernel& kernel, const Near
             for (size_t k = split; k < stride; ++k) acc[k] += wt * in[k - split];
         }
         float* o = out.rgb.data() + y * stride;
-        for (size_t k = 0; k < stride; ++k) o[k] = static_cast<float>(acc[k]);
+        for (size_t k = 0; k < stride; ++k) o[k] = static_cast<float>(o[k] + acc[k]);
     });
+}
+
+Image stencil_convolve(const Image& input, const ZonalKernel& kernel, const NearField& near) {
+    Image out{input.width, input.height, std::vector<float>(input.rgb.size(), 0.0f)};
+    stencil_accumulate(input, kernel, near, out);
     return out;
 }
 

@@ -25,6 +25,8 @@ struct NearField {
     std::optional<ZonalKernel> far;
 };
 Image stencil_convolve(const Image& input, const ZonalKernel& kernel, const NearField& near);
+// The same, added into `out` (same size as `input`), so no second image is held.
+void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const NearField& near, Image& out);
 
 // Number of taps the stencil of `radius` has on this grid (for planning).
 size_t stencil_taps(int width, int height, double radius);

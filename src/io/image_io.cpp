@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -186,6 +187,24 @@ size_t write_exr(const std::string& path, const Image& image, const Metadata& me
         fail(Error::Kind::OutputFailure, path + ": cannot move into place: " + ec.message());
     }
     return clamped;
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+    const fs::path target(path);
+    const fs::path temp = target.parent_path() / ("." + target.filename().string() + ".tmp-" + std::to_string(getpid()));
+    std::error_code ec;
+    FILE* f = std::fopen(temp.c_str(), "wb");
+    const bool written = f && std::fwrite(text.data(), 1, text.size(), f) == text.size();
+    const bool closed = f && std::fclose(f) == 0;
+    if (!written || !closed) {
+        fs::remove(temp, ec);
+        fail(Error::Kind::OutputFailure, path + ": cannot write");
+    }
+    fs::rename(temp, target, ec);
+    if (ec) {
+        fs::remove(temp, ec);
+        fail(Error::Kind::OutputFailure, path + ": cannot move into place: " + ec.message());
+    }
 }
 
 }  // namespace fogmap

@@ -46,6 +46,10 @@ struct WriteOptions {
 // Error(OutputFailure) naming the file.
 size_t write_exr(const std::string& path, const Image& image, const Metadata& metadata, const WriteOptions& options);
 
+// Writes `text` to `path` atomically (a temporary file beside it, renamed
+// into place). Throws Error(OutputFailure) naming the file.
+void write_text_file(const std::string& path, const std::string& text);
+
 // The bundled OCIO config (data/ocio/config.ocio) as installed or in the source tree.
 std::string bundled_ocio_config();
 

@@ -28,6 +28,7 @@
 #include "core/psf.h"
 #include "core/special_f.h"
 #include "core/zonal.h"
+#include "pipeline/bench_convolve.h"
 #include "pipeline/latlong_sh.h"
 
 extern "C" {
@@ -224,7 +225,15 @@ std::string svg_plot(const std::map<std::string, std::vector<std::pair<double, d
 
 }  // namespace
 
+const std::set<std::string>& bench_sections() {
+    static const std::set<std::string> names = {"sh", "io", "point", "psf", "convolve", "scale"};
+    return names;
+}
+
 BenchResult run_bench(const BenchOptions& o) {
+    for (const auto& s : o.sections)
+        if (!bench_sections().count(s)) throw_invalid("--sections: unknown section '" + s + "'");
+    auto wants = [&](const char* section) { return o.sections.empty() || o.sections.count(section) > 0; };
     BenchResult result;
     auto& rows = result.rows;
     auto say = [&](const std::string& m) {
@@ -241,7 +250,7 @@ BenchResult run_bench(const BenchOptions& o) {
     maps.emplace_back("furnace", synthetic("furnace", o.quick ? 64 : 256, o.quick ? 32 : 128));
     maps.emplace_back("horizon", synthetic("horizon", sw, sw / 2));
     maps.emplace_back("tiny", synthetic("tiny", 16, 8));
-    if (!o.quick) maps.emplace_back("large", synthetic("large", 8192, 4096));  // timing only: no direct reference
+    if (!o.quick && wants("sh")) maps.emplace_back("large", synthetic("large", 8192, 4096));  // timing only: no direct reference
     std::vector<std::string> files = o.inputs;
     if (!o.bundled.empty()) files.insert(files.begin(), o.bundled);
     for (const auto& f : files) {
@@ -265,6 +274,7 @@ BenchResult run_bench(const BenchOptions& o) {
     // --- 1. Airlight on each map: lmax x window x PSF model, against the direct quadrature.
     const PsfTable psf_table(tsv);
     for (const auto& [name, img] : maps) {
+        if (!wants("sh")) break;
         say("airlight on " + name + " (" + std::to_string(img.width) + "x" + std::to_string(img.height) + ")");
         const int lmax_all = max_exact_band(img.height);
         if (name == "large") {
@@ -376,7 +386,7 @@ BenchResult run_bench(const BenchOptions& o) {
     }
 
     // --- 4. I/O against plain OpenImageIO on the same file.
-    if (!files.empty()) {
+    if (!files.empty() && wants("io")) {
         say("I/O");
         const std::string f = files.front();
         ReadInfo info;
@@ -404,8 +414,8 @@ BenchResult run_bench(const BenchOptions& o) {
     }
 
     // --- 5. Point-light airlight: formulations and F tables, over the domain.
-    say("point-light formulations");
-    {
+    if (wants("point")) {
+        say("point-light formulations");
         std::mt19937_64 rng(2005);
         std::uniform_real_distribution<double> u01(0, 1);
         std::vector<AirlightQuery> qi, qf;
@@ -458,10 +468,32 @@ BenchResult run_bench(const BenchOptions& o) {
 
     // --- 6. PSF model against the exact PSF over Tsv: the factorisation's error.
     for (double t : {0.1, 0.25, 0.5, 1.0, 2.0, 3.1, 10.0}) {
+        if (!wants("psf")) break;
         const auto e = zonal_psf_exact(t, 64), f = zonal_psf_factored(t, 64);
         double num = 0, den = 0;
         for (int l = 0; l <= 64; ++l) num += (2 * l + 1) * (f[l] - e[l]) * (f[l] - e[l]), den += (2 * l + 1) * e[l] * e[l];
         rows.push_back({"-", "npsf vs exact", "Tsv " + fmt(t), 0.0, std::sqrt(num / den), f[0] / e[0], 0.0, 0.0, "rel L2 of the kernel (bands <= 64); max_rel column: Lambda_0 ratio"});
+    }
+
+    // --- 7. The whole convolve job per pixel, split against sh, on the real
+    // maps and the hard synthetic ones (the furnace and the 16x8 map aside:
+    // the tests hold those), at Tsv 0 and in fog.
+    if (wants("convolve")) {
+        std::vector<std::pair<std::string, Image>> job_maps;
+        for (const auto& [name, img] : maps)
+            if (name == "sun" || name == "horizon" || (name != "furnace" && name != "tiny" && name != "large")) job_maps.emplace_back(name, img);
+        const std::string scratch = (fs::path(o.output_dir) / "convolve-runs").string();
+        for (double t : o.quick ? std::vector<double>{0.5} : std::vector<double>{0.0, 0.5})
+            bench_convolve_accuracy(job_maps, scratch, t, 1e-3, rows, result.failed_checks, say);
+        std::error_code ec;
+        fs::remove_all(scratch, ec);
+    }
+    // --- 8. The whole job at scale, in child processes.
+    if (wants("scale") && !o.quick && !o.executable.empty() && !files.empty()) {
+        ReadInfo info;
+        Image base = read_image(files.front(), ColorOptions{}, info);
+        for (float& v : base.rgb) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
+        bench_convolve_scale(o.executable, base, o.scale_widths, (fs::path(o.output_dir) / "scale-runs").string(), tsv, rows, say);
     }
 
     // --- Checks of --quick, from the rows above.

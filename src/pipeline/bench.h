@@ -1,6 +1,7 @@
 // fogmap bench: speed against error, on the user's maps, the bundled one
 // and synthetic hard cases.
 #pragma once
+#include <set>
 #include <string>
 #include <vector>
 
@@ -13,7 +14,17 @@ struct BenchOptions {
     bool quick = false;               // small maps, few settings, < 1 minute; checks its claims
     int repeats = 5;                  // timing runs per measurement (median)
     bool verbose = true;              // progress on stderr
+    // Sections to run: sh (SH-only airlight and prefilter sweeps, SH engine),
+    // io, point (point-light formulations), psf (factorisation),
+    // convolve (the whole job per pixel, split against sh), scale (the whole
+    // job at scale_widths, time and peak memory). Empty = all.
+    std::set<std::string> sections;
+    std::vector<int> scale_widths = {2048, 8192};
+    std::string executable;           // the fogmap binary, for the scale section's child runs
 };
+
+// The section names BenchOptions::sections accepts.
+const std::set<std::string>& bench_sections();
 
 struct BenchRow {
     std::string map, family, setting;
@@ -21,6 +32,7 @@ struct BenchRow {
     double rel_l2 = 0.0, max_rel = 0.0, most_negative = 0.0;
     double baseline_ratio = 0.0; // time over a baseline run in the same process (libsharp, OIIO), 0 = none
     std::string note;
+    double p99 = 0.0;            // per-pixel rows: 99th percentile of the error
 };
 
 struct BenchResult {

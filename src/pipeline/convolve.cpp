@@ -1,36 +1,27 @@
 #include "pipeline/convolve.h"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
-#include <sstream>
+#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/kernel.h"
-#include "pipeline/split.h"
 #include "fogmap_version.h"
 #include "pipeline/latlong_sh.h"
+#include "pipeline/split.h"
 #include "sh/sh_transform.h"
-#include "util/json.h"
 
 namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
 
 namespace fogmap {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-std::string num(double v) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.9g", std::isfinite(v) ? v : 0.0);
-    return buf;
-}
-
-void scale_and_add(Image& into, const Image& from, float scale) {
-    for (size_t i = 0; i < into.rgb.size(); ++i) into.rgb[i] += scale * from.rgb[i];
-}
 
 double min_value(const Image& image) {
     double m = INFINITY;
@@ -84,6 +75,77 @@ PixelRepairs repair_pixels(Image& image, const ConvolveOptions& o) {
     return r;
 }
 
+// The files a run will make, in the order it makes them.
+std::vector<std::string> planned_files(const ConvolveOptions& o) {
+    auto wants = [&](const char* name) { return o.outputs.count(name) > 0; };
+    std::vector<std::string> files;
+    if (wants("attenuated")) files.push_back("attenuated.exr");
+    if (wants("fogged")) files.push_back("fogged.exr");
+    if (wants("airlight")) files.push_back("airlight.exr");
+    if (wants("irradiance")) files.push_back("irradiance.exr");
+    if (wants("specular"))
+        for (double s : o.phong) files.push_back(specular_name(s) + ".exr");
+    if (wants("basis")) {
+        for (const char* f : {"basis/L.exr", "basis/npsf.exr", "basis/irradiance_L.exr", "basis/irradiance_npsf.exr"}) files.push_back(f);
+        for (double s : o.phong) {
+            files.push_back("basis/" + specular_name(s) + "_L.exr");
+            files.push_back("basis/" + specular_name(s) + "_npsf.exr");
+        }
+    }
+    if (wants("sh")) files.push_back("sh.json");
+    if (wants("report")) files.push_back("report.json");
+    return files;
+}
+
+// Where the outputs go while the job runs: a hidden folder inside the
+// output folder. Each output is written there as soon as it is made (and
+// its pixels released); only when the whole job has succeeded are they
+// moved into place, so a failure leaves no partial output behind.
+class Staging {
+public:
+    explicit Staging(const fs::path& folder) : folder_(folder), stage_(folder / (".fogmap-partial-" + std::to_string(getpid()))) {
+        std::error_code ec;
+        fs::remove_all(stage_, ec);
+        fs::create_directories(stage_, ec);
+        if (ec) throw Error(Error::Kind::OutputFailure, folder.string() + ": cannot write to the output folder: " + ec.message());
+    }
+    Staging(const Staging&) = delete;
+    Staging& operator=(const Staging&) = delete;
+    ~Staging() {
+        std::error_code ec;
+        fs::remove_all(stage_, ec);
+    }
+    // The staged path of `file` (relative to the output folder).
+    std::string path(const std::string& file) {
+        const fs::path p = stage_ / file;
+        std::error_code ec;
+        fs::create_directories(p.parent_path(), ec);
+        files_.push_back(file);
+        return p.string();
+    }
+    void commit() {
+        for (const std::string& file : files_) {
+            const fs::path target = folder_ / file;
+            std::error_code ec;
+            fs::create_directories(target.parent_path(), ec);
+            fs::rename(stage_ / file, target, ec);
+            if (ec) throw Error(Error::Kind::OutputFailure, target.string() + ": cannot move into place: " + ec.message());
+        }
+        files_.clear();
+    }
+
+private:
+    fs::path folder_, stage_;
+    std::vector<std::string> files_;
+};
+
+Json real_sh_json(const ShCoefficients (&sh)[3], int bands) {
+    const std::vector<double> r = real_sh(sh[0], bands), g = real_sh(sh[1], bands), b = real_sh(sh[2], bands);
+    Json out = Json::array();
+    for (size_t i = 0; i < r.size(); ++i) out.push_back({r[i], g[i], b[i]});
+    return out;
+}
+
 }  // namespace
 
 Method parse_method(const std::string& name) {
@@ -117,31 +179,49 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     for (const auto& name : o.outputs)
         if (!known_outputs().count(name)) throw_invalid("--outputs: unknown output '" + name + "'");
 
-    std::ostringstream stages;
+    // 0. Plan: refuse before reading or writing anything if an output would
+    //    replace the input.
+    std::error_code ec;
+    const fs::path input_path = fs::weakly_canonical(o.input, ec);
+    for (const std::string& file : planned_files(o))
+        if (fs::weakly_canonical(fs::path(o.output_dir) / file, ec) == input_path)
+            throw Error(Error::Kind::OutputFailure, (fs::path(o.output_dir) / file).string() + ": would overwrite the input; choose another output folder");
+
+    Json seconds = Json::object();
     // 1. Read, to scene-linear.
     auto t = Clock::now();
     progress("read", 0.0);
     ReadInfo info;
     Image input = read_image(o.input, o.color, info);
     const PixelRepairs repairs = repair_pixels(input, o);
-    stages << "\"read\": " << num(seconds_since(t));
+    const int input_width = input.width, input_height = input.height;
+    seconds["read"] = seconds_since(t);
 
-    std::error_code ec;
     fs::create_directories(o.output_dir, ec);
     if (ec || !fs::is_directory(o.output_dir)) throw Error(Error::Kind::OutputFailure, o.output_dir + ": cannot create the output folder: " + ec.message());
-    const fs::path input_path = fs::weakly_canonical(o.input, ec);
+    Staging staging(o.output_dir);
 
-    // 2. Analysis once, at the highest band the input resolves exactly (or --lmax).
+    // 2. SH analysis of the input, once, where an output needs it: every band
+    //    the input resolves for the SH method, the basis and the factorisation
+    //    report; only sh.json's bands for the split method.
     t = Clock::now();
     progress("analysis", 0.0);
-    const int analysis_lmax = o.lmax >= 0 ? std::min(o.lmax, max_exact_band(input.height)) : max_exact_band(input.height);
+    const bool split = o.method == Method::Split;
+    const int full_lmax = o.lmax >= 0 ? std::min(o.lmax, max_exact_band(input.height)) : max_exact_band(input.height);
+    const int sh_json_lmax = std::min(full_lmax, std::max(o.sh_bands - 1, 0));
+    const bool need_full = !split || wants("basis") || o.psf != PsfModel::Exact;
+    const int analysis_lmax = need_full ? full_lmax : sh_json_lmax;
+    const bool need_analysis = need_full || wants("sh");
     ShCoefficients input_sh[3];
-    for (int c = 0; c < 3; ++c) {
-        input_sh[c] = analyse_channel(input, c, analysis_lmax);
-        progress("analysis", (c + 1) / 3.0);
+    std::vector<double> power;
+    if (need_analysis) {
+        for (int c = 0; c < 3; ++c) {
+            input_sh[c] = analyse_channel(input, c, analysis_lmax);
+            progress("analysis", (c + 1) / 3.0);
+        }
+        power = power_spectrum(input_sh);
     }
-    const std::vector<double> power = power_spectrum(input_sh);
-    stages << ", \"analysis\": " << num(seconds_since(t));
+    seconds["analysis"] = seconds_since(t);
 
     // 3. Kernels. The airlight PSF: exact for this Tsv, or the factorisation.
     t = Clock::now();
@@ -152,16 +232,21 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         for (double& v : psf_lambda) v *= o.tsv * std::exp(-o.tsv);  // eq. 22
     std::vector<double> fogged_lambda(psf_lambda);  // attenuated + airlight in SH (eq. 26)
     for (double& v : fogged_lambda) v += attenuation;
-    stages << ", \"kernels\": " << num(seconds_since(t));
+    seconds["kernels"] = seconds_since(t);
+
+    Metadata meta;
+    meta.strings = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:psf", to_string(o.psf)}, {"fogmap:window", to_string(o.window)},
+                    {"fogmap:input", o.input}, {"fogmap:colorspace", info.colorspace}, {"oiio:ColorSpace", "Linear Rec.709 (sRGB)"}};
+    meta.floats = {{"fogmap:tsv", static_cast<float>(o.tsv)}};
+    if (o.beta >= 0) meta.floats.push_back({"fogmap:beta", static_cast<float>(o.beta)});
+    if (o.distance >= 0) meta.floats.push_back({"fogmap:distance", static_cast<float>(o.distance)});
 
     ConvolveResult result;
-    std::vector<std::pair<std::string, Image>> pending;  // written together at the end
-    std::vector<std::pair<std::string, std::string>> kinds;
-
-    auto filtered = [&](const std::vector<double>& lambda, int width, int height, int lmax) {
-        return filter_image(input_sh, lambda, o.window, lmax, width, height);
-    };
-    auto add_output = [&](const std::string& file, Image image, int lmax, double error, const std::string& kind) {
+    size_t clamped_half = 0;
+    double write_seconds = 0.0;
+    // Each output is written the moment it is made; the image is released.
+    auto emit = [&](const std::string& file, const Image& image, int lmax, double error, const std::string& kind) -> OutputRecord& {
+        const auto t_write = Clock::now();
         OutputRecord record;
         record.file = file;
         record.width = image.width;
@@ -169,17 +254,24 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         record.lmax = lmax;
         record.truncation_error = error;
         record.min_value = min_value(image);
+        Metadata m = meta;
+        m.ints.push_back({"fogmap:lmax", lmax});
+        m.strings.push_back({"fogmap:output", kind});
+        if (kind == "irradiance" || file.find("irradiance") != std::string::npos)
+            m.strings.push_back({"fogmap:irradiance", "E (irradiance; divide by pi for the radiance of a white Lambertian surface)"});
+        clamped_half += write_exr(staging.path(file), image, m, o.write);
+        write_seconds += seconds_since(t_write);
         result.outputs.push_back(record);
-        kinds.emplace_back(file, kind);
-        pending.emplace_back(file, std::move(image));
+        return result.outputs.back();
+    };
+    auto filtered = [&](const std::vector<double>& lambda, int width, int height, int lmax) {
+        return filter_image(input_sh, lambda, o.window, lmax, width, height);
     };
     auto product = [](std::vector<double> a, const std::vector<double>& b) {
         for (size_t l = 0; l < a.size(); ++l) a[l] *= l < b.size() ? b[l] : 0.0;
         return a;
     };
-    auto band_for = [&](const std::vector<double>& lambda) {
-        return choose_band(lambda, power, o.tolerance, o.window, analysis_lmax);
-    };
+    auto band_for = [&](const std::vector<double>& lambda) { return choose_band(lambda, power, o.tolerance, o.window, analysis_lmax); };
 
     // 4. Full-resolution outputs.
     t = Clock::now();
@@ -188,168 +280,140 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     if (wants("attenuated")) {
         Image att = input;
         for (float& v : att.rgb) v *= static_cast<float>(attenuation);
-        add_output("attenuated.exr", std::move(att), analysis_lmax, 0.0, "attenuated");
+        emit("attenuated.exr", att, full_lmax, 0.0, "attenuated");
     }
-    const bool split = o.method == Method::Split;
     const bool need_prefilter = wants("irradiance") || wants("specular");
     Image fogged_map;  // what the prefiltered outputs of the split method see
     if (split && (need_airlight || need_prefilter)) {
         const ZonalKernel psf = o.psf == PsfModel::Exact ? psf_kernel(o.tsv) : psf_factored_kernel(o.tsv);
-        AirlightResult air = airlight_split(input, psf, analysis_lmax, {[&](double f) { progress("airlight", f); }});
+        AirlightResult air = airlight_split(input, psf, full_lmax, {[&](double f) { progress("airlight", f); }});
         Image fogged = std::move(air.image);
-        Image airlight;
-        if (wants("airlight")) airlight = fogged;
-        for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(attenuation) * input.rgb[i];
-        auto add_air = [&](const std::string& file, Image image, const std::string& kind) {
-            add_output(file, std::move(image), air.lmax, air.far_error, kind);
-            result.outputs.back().method = "split";
-            result.outputs.back().estimated_error = air.far_error;
+        auto emit_air = [&](const std::string& file, const Image& image, const std::string& kind) {
+            OutputRecord& rec = emit(file, image, air.lmax, air.far_error, kind);
+            rec.method = "split";
+            rec.estimated_error = air.far_error;
         };
-        if (wants("fogged")) add_air("fogged.exr", fogged, "fogged");
-        if (wants("airlight")) add_air("airlight.exr", std::move(airlight), "airlight");
+        if (wants("airlight")) emit_air("airlight.exr", fogged, "airlight");
+        for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(attenuation) * input.rgb[i];
+        if (wants("fogged")) emit_air("fogged.exr", fogged, "fogged");
         fogged_map = std::move(fogged);
+        if (!wants("basis")) input = Image{};  // no later output reads the input itself
     } else if (need_airlight) {
         // The airlight keeps every band the input resolves by default:
         // its 1/gamma core makes the spectrum fall only as 1/l.
         const int l = analysis_lmax;
-        Image air = filter_image(input_sh, psf_lambda, o.window, l, input.width, input.height,
-                                 [&](int c) { progress("airlight", (c + 1) / 3.0); });
+        Image air = filter_image(input_sh, psf_lambda, o.window, l, input.width, input.height, [&](int c) { progress("airlight", (c + 1) / 3.0); });
         const double err = truncation_error(psf_lambda, power, l, o.window);
+        if (wants("airlight")) emit("airlight.exr", air, l, err, "airlight");
         if (wants("fogged")) {
-            Image fogged = air;
-            scale_and_add(fogged, input, static_cast<float>(attenuation));
-            add_output("fogged.exr", std::move(fogged), l, err, "fogged");
+            for (size_t i = 0; i < air.rgb.size(); ++i) air.rgb[i] += static_cast<float>(attenuation) * input.rgb[i];
+            emit("fogged.exr", air, l, err, "fogged");
         }
-        if (wants("airlight")) add_output("airlight.exr", std::move(air), l, err, "airlight");
     }
-    stages << ", \"airlight\": " << num(seconds_since(t));
+    seconds["airlight"] = seconds_since(t) - write_seconds;
 
     // 5. Prefiltered lighting: irradiance and Phong lobes of the fogged map.
     t = Clock::now();
-    auto add_prefiltered = [&](const std::string& file, const ZonalKernel& lobe, const std::string& kind) {
-        PrefilterResult r = prefilter_split(fogged_map, lobe, o.tolerance, analysis_lmax, o.min_prefilter_height);
+    const double write_before_prefilter = write_seconds;
+    auto emit_prefiltered = [&](const std::string& file, const ZonalKernel& lobe, const std::string& kind) {
+        PrefilterResult r = prefilter_split(fogged_map, lobe, o.tolerance, full_lmax, o.min_prefilter_height);
         const int w = r.image.width, h = r.image.height;
-        add_output(file, std::move(r.image), r.lmax, r.estimated_error, kind);
-        OutputRecord& rec = result.outputs.back();
+        OutputRecord& rec = emit(file, r.image, r.lmax, r.estimated_error, kind);
         rec.method = r.method;
         rec.estimated_error = r.estimated_error;
         rec.bright_pixels = r.bright_pixels;
         if (!r.met)
-            result.warnings.push_back(file + ": the input's " + std::to_string(analysis_lmax) + " bands do not reach --tolerance " + num(o.tolerance) +
-                                      " at every pixel; estimated error " + num(r.estimated_error) + " of the bound (" + std::to_string(w) + "x" +
+            result.warnings.push_back(file + ": the input's " + std::to_string(full_lmax) + " bands do not reach --tolerance " + Json(o.tolerance).dump() +
+                                      " at every pixel; estimated error " + Json(r.estimated_error).dump() + " of the bound (" + std::to_string(w) + "x" +
                                       std::to_string(h) + ")");
     };
     const auto cosine = zonal_clamped_cosine(analysis_lmax);
-    ShCoefficients irradiance_sh[3];
-    if (wants("irradiance") || wants("sh")) {
+    const auto irradiance_lambda = product(fogged_lambda, cosine);
+    if (wants("irradiance")) {
         progress("irradiance", 0.0);
-        const auto lambda = product(fogged_lambda, cosine);
-        const int l = band_for(lambda);
-        const int h = grid_height(l, input.height);
-        if (wants("irradiance") && split) add_prefiltered("irradiance.exr", cosine_kernel(), "irradiance");
-        else if (wants("irradiance"))
-            add_output("irradiance.exr", filtered(lambda, 2 * h, h, l), l, truncation_error(lambda, power, l, o.window), "irradiance");
-        for (int c = 0; c < 3; ++c) irradiance_sh[c] = sh_multiply(input_sh[c], lambda, std::min(analysis_lmax, std::max(o.sh_bands - 1, 0)));
+        if (split) {
+            emit_prefiltered("irradiance.exr", cosine_kernel(), "irradiance");
+        } else {
+            const int l = band_for(irradiance_lambda);
+            const int h = grid_height(l, input.height);
+            emit("irradiance.exr", filtered(irradiance_lambda, 2 * h, h, l), l, truncation_error(irradiance_lambda, power, l, o.window), "irradiance");
+        }
     }
     if (wants("specular")) {
         for (size_t i = 0; i < o.phong.size(); ++i) {
             progress("specular", static_cast<double>(i) / o.phong.size());
+            const std::string file = specular_name(o.phong[i]) + ".exr";
             if (split) {
-                add_prefiltered(specular_name(o.phong[i]) + ".exr", phong_kernel(o.phong[i]), "specular");
+                emit_prefiltered(file, phong_kernel(o.phong[i]), "specular");
                 continue;
             }
             const auto lambda = product(fogged_lambda, zonal_phong(o.phong[i], analysis_lmax));
             const int l = band_for(lambda);
             const int h = grid_height(l, input.height);
-            add_output(specular_name(o.phong[i]) + ".exr", filtered(lambda, 2 * h, h, l), l, truncation_error(lambda, power, l, o.window), "specular");
+            emit(file, filtered(lambda, 2 * h, h, l), l, truncation_error(lambda, power, l, o.window), "specular");
         }
     }
+    fogged_map = Image{};
     // Basis for run-time Tsv: the same filters on L and on L conv NPSF (eq. 22):
     // fogged(T) = e^-T X[L] + T e^-T X[L conv NPSF].
     if (wants("basis")) {
-        fs::create_directories(fs::path(o.output_dir) / "basis", ec);
         const int full = analysis_lmax;
-        add_output("basis/L.exr", Image(input), full, 0.0, "basis");
-        add_output("basis/npsf.exr", filtered(npsf_lambda, input.width, input.height, full), full, truncation_error(npsf_lambda, power, full, o.window), "basis");
+        emit("basis/L.exr", input, full, 0.0, "basis");
+        emit("basis/npsf.exr", filtered(npsf_lambda, input.width, input.height, full), full, truncation_error(npsf_lambda, power, full, o.window), "basis");
         auto both = [&](const std::string& stem, const std::vector<double>& lobe) {
             const int l = band_for(product(fogged_lambda, lobe));
             const int h = grid_height(l, input.height);
-            add_output("basis/" + stem + "_L.exr", filtered(lobe, 2 * h, h, l), l, truncation_error(lobe, power, l, o.window), "basis");
+            emit("basis/" + stem + "_L.exr", filtered(lobe, 2 * h, h, l), l, truncation_error(lobe, power, l, o.window), "basis");
             const auto with_npsf = product(npsf_lambda, lobe);
-            add_output("basis/" + stem + "_npsf.exr", filtered(with_npsf, 2 * h, h, l), l, truncation_error(with_npsf, power, l, o.window), "basis");
+            emit("basis/" + stem + "_npsf.exr", filtered(with_npsf, 2 * h, h, l), l, truncation_error(with_npsf, power, l, o.window), "basis");
         };
         both("irradiance", cosine);
         for (double s : o.phong) both(specular_name(s), zonal_phong(s, analysis_lmax));
     }
-    stages << ", \"prefilter\": " << num(seconds_since(t));
+    seconds["prefilter"] = seconds_since(t) - (write_seconds - write_before_prefilter);
 
-    // 6. Write: every image, then sh.json and report.json.
+    // 6. sh.json and report.json, then every file into place.
     t = Clock::now();
-    Metadata meta;
-    meta.strings = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:psf", to_string(o.psf)}, {"fogmap:window", to_string(o.window)},
-                    {"fogmap:input", o.input}, {"fogmap:colorspace", info.colorspace}, {"oiio:ColorSpace", "Linear Rec.709 (sRGB)"}};
-    meta.floats = {{"fogmap:tsv", static_cast<float>(o.tsv)}};
-    if (o.beta >= 0) meta.floats.push_back({"fogmap:beta", static_cast<float>(o.beta)});
-    if (o.distance >= 0) meta.floats.push_back({"fogmap:distance", static_cast<float>(o.distance)});
-    // Refuse before writing anything if an output would replace the input.
-    for (const std::string name : {"sh.json", "report.json"})
-        if (fs::weakly_canonical(fs::path(o.output_dir) / name, ec) == input_path)
-            throw Error(Error::Kind::OutputFailure, (fs::path(o.output_dir) / name).string() + ": would overwrite the input; choose another output folder");
-    for (const auto& [file, image] : pending)
-        if (fs::weakly_canonical(fs::path(o.output_dir) / file, ec) == input_path)
-            throw Error(Error::Kind::OutputFailure, (fs::path(o.output_dir) / file).string() + ": would overwrite the input; choose another output folder");
-    size_t clamped_half = 0;
-    for (size_t i = 0; i < pending.size(); ++i) {
-        progress("write", static_cast<double>(i) / pending.size());
-        const fs::path target = fs::path(o.output_dir) / pending[i].first;
-        Metadata m = meta;
-        m.ints.push_back({"fogmap:lmax", result.outputs[i].lmax});
-        m.strings.push_back({"fogmap:output", kinds[i].second});
-        if (kinds[i].second == "irradiance" || pending[i].first.find("irradiance") != std::string::npos)
-            m.strings.push_back({"fogmap:irradiance", "E (irradiance; divide by pi for the radiance of a white Lambertian surface)"});
-        clamped_half += write_exr(target.string(), pending[i].second, m, o.write);
-    }
-
-    auto write_text = [&](const std::string& name, const std::string& text) {
-        const fs::path target = fs::path(o.output_dir) / name;
-        const fs::path temp = fs::path(o.output_dir) / ("." + name + ".tmp");
-        FILE* f = std::fopen(temp.c_str(), "wb");
-        const bool ok = f && std::fwrite(text.data(), 1, text.size(), f) == text.size() && std::fclose(f) == 0;
-        if (!ok) {
-            fs::remove(temp, ec);
-            throw Error(Error::Kind::OutputFailure, target.string() + ": cannot write");
-        }
-        fs::rename(temp, target, ec);
-        if (ec) throw Error(Error::Kind::OutputFailure, target.string() + ": cannot move into place: " + ec.message());
-    };
     if (wants("sh")) {
-        const int bands = std::min(o.sh_bands, analysis_lmax + 1);
-        ShCoefficients fogged_sh[3];
-        for (int c = 0; c < 3; ++c) fogged_sh[c] = sh_multiply(input_sh[c], fogged_lambda, std::max(bands - 1, 0));
-        auto block = [&](const ShCoefficients (&sh)[3]) {
-            std::vector<double> r = real_sh(sh[0], bands), g = real_sh(sh[1], bands), b = real_sh(sh[2], bands);
-            std::string s = "[";
-            for (size_t i = 0; i < r.size(); ++i) s += (i ? ", " : "") + std::string("[") + num(r[i]) + ", " + num(g[i]) + ", " + num(b[i]) + "]";
-            return s + "]";
-        };
-        std::string json = "{\n  \"convention\": \"real orthonormal SH without Condon-Shortley phase (Y00 = 0.282095, Y1-1 = 0.488603 y, Y10 = 0.488603 z, Y11 = 0.488603 x), ordered l = 0.., m = -l..l, RGB per coefficient\",\n"
-                           "  \"frame\": \"SH x = +Z, y = +X, z = +Y (up) of the OpenEXR lat-long convention\",\n"
-                           "  \"bands\": " + std::to_string(bands) + ",\n  \"tsv\": " + num(o.tsv) + ",\n  \"psf\": \"" + to_string(o.psf) + "\",\n"
-                           "  \"fogged\": " + block(fogged_sh) + ",\n"
-                           "  \"irradiance\": " + block(irradiance_sh) + ",\n  \"irradiance_units\": \"E (divide by pi for the radiance of a white Lambertian surface)\"\n}\n";
-        write_text("sh.json", json);
+        const int bands = sh_json_lmax + 1;
+        ShCoefficients fogged_sh[3], irradiance_sh[3];
+        for (int c = 0; c < 3; ++c) {
+            fogged_sh[c] = sh_multiply(input_sh[c], fogged_lambda, sh_json_lmax);
+            irradiance_sh[c] = sh_multiply(input_sh[c], irradiance_lambda, sh_json_lmax);
+        }
+        Json sh;
+        sh["convention"] =
+            "real orthonormal SH without Condon-Shortley phase (Y00 = 0.282095, Y1-1 = 0.488603 y, Y10 = 0.488603 z, Y11 = 0.488603 x), "
+            "ordered l = 0.., m = -l..l, RGB per coefficient";
+        sh["frame"] = "SH x = +Z, y = +X, z = +Y (up) of the OpenEXR lat-long convention";
+        sh["bands"] = bands;
+        sh["tsv"] = o.tsv;
+        sh["psf"] = to_string(o.psf);
+        sh["fogged"] = real_sh_json(fogged_sh, bands);
+        sh["irradiance"] = real_sh_json(irradiance_sh, bands);
+        sh["irradiance_units"] = "E (divide by pi for the radiance of a white Lambertian surface)";
+        write_text_file(staging.path("sh.json"), sh.dump(2) + "\n");
     }
-    stages << ", \"write\": " << num(seconds_since(t));
+    seconds["write"] = write_seconds + seconds_since(t);
     result.seconds_total = seconds_since(t_start);
+    seconds["total"] = result.seconds_total;
 
-    std::ostringstream report;
-    report << "{\n  \"fogmap_version\": \"" << FOGMAP_VERSION << "\",\n  \"input\": " << json_string(o.input) << ",\n"
-           << "  \"input_size\": [" << input.width << ", " << input.height << "],\n"
-           << "  \"colorspace\": \"" << info.colorspace << "\", \"colorspace_source\": \"" << info.colorspace_source << "\",\n"
-           << "  \"tsv\": " << num(o.tsv) << ", \"psf\": \"" << to_string(o.psf) << "\", \"method\": \"" << to_string(o.method) << "\", \"window\": \"" << to_string(o.window) << "\",\n"
-           << "  \"tolerance\": " << num(o.tolerance) << ", \"analysis_lmax\": " << analysis_lmax << ",\n"
-           << "  \"nonfinite_values\": " << repairs.nonfinite << ", \"negative_values\": " << repairs.negative
-           << ", \"negative_policy\": \"" << (o.keep_negative ? "kept" : "clamped to 0") << "\", \"half_clamped_values\": " << clamped_half << ",\n";
+    Json report;
+    report["fogmap_version"] = FOGMAP_VERSION;
+    report["input"] = o.input;
+    report["input_size"] = {input_width, input_height};
+    report["colorspace"] = info.colorspace;
+    report["colorspace_source"] = info.colorspace_source;
+    report["tsv"] = o.tsv;
+    report["psf"] = to_string(o.psf);
+    report["method"] = to_string(o.method);
+    report["window"] = to_string(o.window);
+    report["tolerance"] = o.tolerance;
+    report["analysis_lmax"] = full_lmax;
+    report["nonfinite_values"] = repairs.nonfinite;
+    report["negative_values"] = repairs.negative;
+    report["negative_policy"] = o.keep_negative ? "kept" : "clamped to 0";
+    report["half_clamped_values"] = clamped_half;
     if (o.psf != PsfModel::Exact) {
         // What the factorisation costs on this map: energy and relative L2
         // error of the factored airlight against the exact one.
@@ -359,25 +423,32 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
             diff += std::pow(psf_lambda[l] - exact[l], 2) * power[l];
             norm += exact[l] * exact[l] * power[l];
         }
-        report << "  \"factorisation_energy_ratio\": " << num(exact[0] > 0 ? psf_lambda[0] / exact[0] : 1.0)
-               << ", \"factorisation_l2_error\": " << num(norm > 0 ? std::sqrt(diff / norm) : 0.0) << ",\n";
+        report["factorisation_energy_ratio"] = exact[0] > 0 ? psf_lambda[0] / exact[0] : 1.0;
+        report["factorisation_l2_error"] = norm > 0 ? std::sqrt(diff / norm) : 0.0;
     }
-    report << "  \"seconds\": {" << stages.str() << ", \"total\": " << num(result.seconds_total) << "},\n  \"outputs\": [";
-    for (size_t i = 0; i < result.outputs.size(); ++i) {
-        const auto& r = result.outputs[i];
-        report << (i ? ",\n    " : "\n    ") << "{\"file\": \"" << r.file << "\", \"size\": [" << r.width << ", " << r.height << "], \"lmax\": " << r.lmax
-               << ", \"truncation_error\": " << num(r.truncation_error) << ", \"min_value\": " << num(r.min_value);
-        if (!r.method.empty())
-            report << ", \"method\": \"" << r.method << "\", \"estimated_error\": " << num(r.estimated_error) << ", \"bright_pixels\": " << r.bright_pixels;
-        report << "}";
+    report["seconds"] = seconds;
+    Json outputs = Json::array();
+    for (const OutputRecord& r : result.outputs) {
+        Json e;
+        e["file"] = r.file;
+        e["size"] = {r.width, r.height};
+        e["lmax"] = r.lmax;
+        e["truncation_error"] = r.truncation_error;
+        e["min_value"] = r.min_value;
+        if (!r.method.empty()) {
+            e["method"] = r.method;
+            e["estimated_error"] = r.estimated_error;
+            e["bright_pixels"] = r.bright_pixels;
+        }
+        outputs.push_back(e);
     }
-    report << "\n  ],\n  \"warnings\": [";
+    report["outputs"] = outputs;
     std::vector<std::string> warnings = info.warnings;
     warnings.insert(warnings.end(), result.warnings.begin(), result.warnings.end());
-    for (size_t i = 0; i < warnings.size(); ++i) report << (i ? ", " : "") << json_string(warnings[i]);
-    report << "]\n}\n";
-    result.report_json = report.str();
-    if (wants("report")) write_text("report.json", result.report_json);
+    report["warnings"] = warnings;
+    result.report_json = report.dump(2) + "\n";
+    if (wants("report")) write_text_file(staging.path("report.json"), result.report_json);
+    staging.commit();
     progress("done", 1.0);
     return result;
 }

@@ -164,8 +164,7 @@ AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lm
     NearField near;
     near.radius = r.near_radius;
     near.far = ZonalKernel("far", {}, far, {}, KernelFeatures{0.0, -1.0, 0.0, kPi});
-    Image near_image = stencil_convolve(input, psf, near);
-    for (size_t i = 0; i < far_image.rgb.size(); ++i) far_image.rgb[i] += near_image.rgb[i];
+    stencil_accumulate(input, psf, near, far_image);
     r.image = std::move(far_image);
     progress(1.0);
     return r;

@@ -1,12 +1,16 @@
-// The per-pixel truth of a zonal convolution, by brute force:
+// The per-pixel truth of a zonal convolution, by direct quadrature over the
+// input's pixels (no SH, none of the library's integrators): the reference
+// of the tests and of fogmap bench.
 //     out(o) = sum over input pixels p of L_p * integral_p K(angle(o, omega)) d omega,
 // the map taken as constant over each pixel (docs/design.md section 8).
-// Written apart from the library's integrator: uniform sub-cells of each
-// cell in (sin lat, lon), n x n with n from the cell's distance to o, a 2x2
-// Gauss rule in each, and, for the cell that contains o, the kernel's 1/gamma core
-// integrated in polar coordinates around o (ray lengths by bisection).
+// Uniform sub-cells of each cell in (sin lat, lon), n x n with n from the
+// cell's distance to o, a 2x2 Gauss rule in each (quartered 6 levels deep
+// where the kernel's kink crosses; the midpoint alone for a cell small
+// against its distance); for the cell that contains o, the kernel's 1/gamma
+// core integrated in polar coordinates around o (ray lengths by bisection).
 #pragma once
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <numbers>
@@ -15,12 +19,13 @@
 #include "core/image.h"
 #include "core/parallel.h"
 
-namespace fogmap::test {
+namespace fogmap::reference {
 
 struct RefKernel {
     std::function<double(double)> k;  // K(gamma)
     double core = 0.0;                // K ~ core / gamma at 0
     double width = 1.0;               // narrowest feature (rad), sets the sub-sampling
+    double kink = -1.0;               // angle of a kink in K (pi/2 for a clamped lobe), -1 if none
 };
 
 namespace detail {
@@ -75,32 +80,72 @@ inline double core_integral(const V3& o, double u0, double u1, double lon0, doub
     return sum * 2 * kPi / rays;
 }
 
+// 2x2 Gauss over [u0, u1] x [lon0, lon1]; where the kink crosses and depth
+// remains, the four quarters instead (the kink cuts only O(2^depth) of the
+// 4^depth sub-cells, so the error falls as 4^-depth at linear cost).
+template <class F>
+double gauss_2x2(const F& f, double u0, double u1, double lon0, double lon1, int kink_depth, const RefKernel& k, const V3& o) {
+    const double g2[2] = {0.5 - 0.5 / std::sqrt(3.0), 0.5 + 0.5 / std::sqrt(3.0)};
+    if (kink_depth > 0) {
+        const double um = 0.5 * (u0 + u1), lm = 0.5 * (lon0 + lon1);
+        const double size = std::max(ang(dir(u0, lon0), dir(u1, lon1)), ang(dir(u0, lon1), dir(u1, lon0)));
+        if (std::abs(ang(o, dir(um, lm)) - k.kink) < size)
+            return gauss_2x2(f, u0, um, lon0, lm, kink_depth - 1, k, o) + gauss_2x2(f, um, u1, lon0, lm, kink_depth - 1, k, o) +
+                   gauss_2x2(f, u0, um, lm, lon1, kink_depth - 1, k, o) + gauss_2x2(f, um, u1, lm, lon1, kink_depth - 1, k, o);
+    }
+    double sum = 0.0;
+    for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) sum += f(dir(u0 + g2[a] * (u1 - u0), lon0 + g2[b] * (lon1 - lon0)));
+    return sum * (u1 - u0) * (lon1 - lon0) / 4.0;
+}
+
 inline double cell_truth(const RefKernel& k, const V3& o, double u0, double u1, double lon0, double lon1) {
     const double um = 0.5 * (u0 + u1), lm = 0.5 * (lon0 + lon1);
     const V3 c = dir(um, lm);
     const double size = std::max(ang(dir(u0, lon0), dir(u1, lon1)), ang(dir(u0, lon1), dir(u1, lon0)));
     const double d = ang(o, c);
     const bool contains = k.core > 0 && d < size && in_cell(o, u0, u1, lon0, lon1);
+    const bool at_kink = k.kink >= 0.0 && std::abs(d - k.kink) < size;
+    // Small against its distance to o and the kernel's narrowest feature:
+    // the midpoint rule (error about (size / scale)^2 / 24 of the cell's
+    // curvature term, below 4e-5 here).
+    if (!at_kink && d > 32.0 * size && 32.0 * size < k.width) return k.k(d) * (u1 - u0) * (lon1 - lon0);
     // n x n sub-cells, each with a 2 x 2 Gauss rule (error ~ (sub-cell / scale)^4):
     // enough that each spans a small part of the distance to o and of the
     // kernel's narrowest feature.
     const double scale = std::min(k.width, std::max(d - size, 0.25 * size));
     const int n = std::clamp(static_cast<int>(std::ceil(4.0 * size / scale)), 1, 64);
-    const double g2[2] = {0.5 - 0.5 / std::sqrt(3.0), 0.5 + 0.5 / std::sqrt(3.0)};
+    // A cell the kink crosses: a smooth rule errs by O(sub-cell^2) on the
+    // sub-cells it cuts, so those are cut in four, 6 levels deep.
+    const int kink_depth = at_kink ? 6 : 0;
+    auto f = [&](const V3& p) {
+        const double g = ang(o, p);
+        return contains ? k.k(g) - k.core / g : k.k(g);
+    };
     double sum = 0.0;
     for (int i = 0; i < n; ++i)
-        for (int a = 0; a < 2; ++a)
-            for (int j = 0; j < n; ++j)
-                for (int b = 0; b < 2; ++b) {
-                    const V3 p = dir(u0 + (i + g2[a]) * (u1 - u0) / n, lon0 + (j + g2[b]) * (lon1 - lon0) / n);
-                    const double g = ang(o, p);
-                    sum += contains ? k.k(g) - k.core / g : k.k(g);
-                }
-    sum *= (u1 - u0) * (lon1 - lon0) / (4.0 * n * n);
+        for (int j = 0; j < n; ++j)
+            sum += gauss_2x2(f, u0 + i * (u1 - u0) / n, u0 + (i + 1) * (u1 - u0) / n, lon0 + j * (lon1 - lon0) / n, lon0 + (j + 1) * (lon1 - lon0) / n,
+                             kink_depth, k, o);
     if (contains) sum += k.core * core_integral(o, u0, u1, lon0, lon1);
     return sum;
 }
 }  // namespace detail
+
+// The truth in direction o (a unit vector in the lat-long frame).
+inline std::array<double, 3> direct_at(const Image& in, const RefKernel& k, double ox, double oy, double oz) {
+    using namespace detail;
+    const V3 o{ox, oy, oz};
+    std::array<double, 3> acc{0, 0, 0};
+    for (int y = 0; y < in.height; ++y)
+        for (int x = 0; x < in.width; ++x) {
+            const float* p = &in.rgb[3 * (static_cast<size_t>(y) * in.width + x)];
+            if (p[0] == 0.0f && p[1] == 0.0f && p[2] == 0.0f) continue;
+            const double wt = cell_truth(k, o, u_of(y + 1, in.height), u_of(y, in.height), lon_of(x + 1, in.width), lon_of(x, in.width));
+            for (int c = 0; c < 3; ++c) acc[c] += wt * p[c];
+        }
+    return acc;
+}
 
 // The truth on an out_w x out_h grid whose width divides the input's.
 inline Image brute_force_convolution(const Image& in, const RefKernel& k, int out_w, int out_h) {
@@ -128,4 +173,4 @@ inline Image brute_force_convolution(const Image& in, const RefKernel& k, int ou
     return out;
 }
 
-}  // namespace fogmap::test
+}  // namespace fogmap::reference

@@ -1,0 +1,311 @@
+// fogmap bench, sections "convolve" and "scale": the whole `fogmap convolve`
+// job, the split method against --method sh.
+// - convolve: every default output per pixel against a direct quadrature
+//   over the input's pixels (src/reference/direct_quadrature.h), at sample
+//   pixels that include every one near the brightest source and a ring 90
+//   degrees from it (where the clamped cosine's kink sits);
+// - scale: the whole run at growing sizes in a child process, for its time
+//   split into read, compute and write, and its peak memory.
+#include "pipeline/bench_convolve.h"
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+#include "core/latlong.h"
+#include "core/parallel.h"
+#include "core/psf.h"
+#include "io/image_io.h"
+#include "pipeline/convolve.h"
+#include "reference/direct_quadrature.h"
+
+namespace fs = std::filesystem;
+
+namespace fogmap {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// PSF(g) sin(g) on a fine grid in t = sqrt(g / pi), linear interpolation
+// (relative error ~1e-8 at 16385 nodes): the direct reference's kernel.
+struct PsfReference {
+    static constexpr int n = 16385;
+    std::vector<double> f;
+    explicit PsfReference(double tsv) : f(n) {
+        for (int i = 0; i < n; ++i) f[i] = psf_exact_times_sin(kPi * std::pow(static_cast<double>(i) / (n - 1), 2), tsv);
+    }
+    double operator()(double g) const {
+        const double t = std::sqrt(std::clamp(g / kPi, 0.0, 1.0)) * (n - 1);
+        const int i = std::min(static_cast<int>(t), n - 2);
+        return (f[i] + (t - i) * (f[i + 1] - f[i])) / std::max(std::sin(g), 1e-300);
+    }
+};
+
+reference::RefKernel psf_reference(double tsv) {
+    auto table = std::make_shared<PsfReference>(tsv);
+    reference::RefKernel k;
+    k.k = [table](double g) { return (*table)(g); };
+    k.core = tsv * std::exp(-tsv) / 4;  // PSF ~ Tsv e^-Tsv / (4 gamma) at 0
+    return k;
+}
+
+reference::RefKernel lobe_reference(double phong) {
+    reference::RefKernel k;
+    if (phong <= 0) {
+        k.k = [](double g) { return std::max(std::cos(g), 0.0); };
+        k.kink = kPi / 2;
+    } else {
+        k.k = [phong](double g) { return std::cos(g) > 0 ? (phong + 1) / (2 * kPi) * std::pow(std::cos(g), phong) : 0.0; };
+        k.width = std::min(1.0, 1.0 / std::sqrt(phong));
+        if (phong < 2) k.kink = kPi / 2;
+    }
+    return k;
+}
+
+// Integral of K over the sphere: the factor between the input's mean and
+// the truth's mean (a zonal convolution keeps the sphere's integral).
+double kernel_integral(const reference::RefKernel& k) {
+    const int n = 200000;
+    double s = 0.0;
+    for (int i = 0; i < n; ++i) {
+        const double g = kPi * (i + 0.5) / n;
+        s += k.k(g) * std::sin(g);
+    }
+    return 2 * kPi * s * kPi / n;
+}
+
+struct PixelSample {
+    int x, y;
+};
+
+// Sample pixels of a w x h output: all within 4 pixels of `bright`, 48 on
+// the circle 90 degrees from it, and a stratified grid of about 200.
+std::vector<PixelSample> sample_pixels(int w, int h, const Vec3& bright) {
+    const LatLongGrid g{w, h};
+    std::vector<PixelSample> s;
+    std::vector<char> taken(static_cast<size_t>(w) * h, 0);
+    auto add = [&](int x, int y) {
+        x = ((x % w) + w) % w;
+        y = std::clamp(y, 0, h - 1);
+        if (!taken[static_cast<size_t>(y) * w + x]) taken[static_cast<size_t>(y) * w + x] = 1, s.push_back({x, y});
+    };
+    const double near = 4.0 * kPi / h;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            if (angle_between(g.centre(x, y), bright) <= near) add(x, y);
+    // A great circle 90 degrees from the source: e1, e2 span its plane.
+    Vec3 e1 = std::abs(bright.y) < 0.9 ? Vec3{-bright.z, 0, bright.x} : Vec3{1, 0, 0};
+    const double n1 = std::sqrt(dot(e1, e1));
+    e1 = {e1.x / n1, e1.y / n1, e1.z / n1};
+    const Vec3 e2{bright.y * e1.z - bright.z * e1.y, bright.z * e1.x - bright.x * e1.z, bright.x * e1.y - bright.y * e1.x};
+    for (int i = 0; i < 48; ++i) {
+        const double a = 2 * kPi * i / 48;
+        const Vec3 d{std::cos(a) * e1.x + std::sin(a) * e2.x, std::cos(a) * e1.y + std::sin(a) * e2.y, std::cos(a) * e1.z + std::sin(a) * e2.z};
+        const double lon = std::atan2(d.x, d.z), lat = std::asin(std::clamp(d.y, -1.0, 1.0));
+        add(static_cast<int>(std::floor((kPi - lon) / (2 * kPi) * w)), static_cast<int>(std::floor((kPi / 2 - lat) / kPi * h)));
+    }
+    const int step = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(w) * h / 200.0)));
+    for (int y = step / 2; y < h; y += step)
+        for (int x = step / 2; x < w; x += step) add(x + (y / step) % 2 * (step / 2), y);
+    return s;
+}
+
+struct Truth {
+    std::vector<PixelSample> pixels;
+    std::vector<std::array<double, 3>> values;
+    double mean[3];  // mean of the truth over the sphere
+};
+
+Truth direct_truth(const Image& input, const reference::RefKernel& k, int w, int h, const Vec3& bright, double attenuation) {
+    Truth t;
+    t.pixels = sample_pixels(w, h, bright);
+    t.values.resize(t.pixels.size());
+    const LatLongGrid g{w, h};
+    parallel_for(static_cast<int>(t.pixels.size()), [&](int i) {
+        const Vec3 o = g.centre(t.pixels[i].x, t.pixels[i].y);
+        t.values[i] = reference::direct_at(input, k, o.x, o.y, o.z);
+    });
+    const double lambda0 = kernel_integral(k);
+    double mean[3];
+    const LatLongGrid in{input.width, input.height};
+    for (int c = 0; c < 3; ++c) mean[c] = 0.0;
+    for (int y = 0; y < input.height; ++y)
+        for (int x = 0; x < input.width; ++x)
+            for (int c = 0; c < 3; ++c) mean[c] += input.rgb[3 * (static_cast<size_t>(y) * input.width + x) + c] * in.cell_solid_angle(y) / (4 * kPi);
+    for (int c = 0; c < 3; ++c) t.mean[c] = lambda0 * mean[c];
+    if (attenuation > 0) {
+        // fogged = e^-T L + airlight: L at the sample pixel (outputs at the input's size).
+        for (size_t i = 0; i < t.pixels.size(); ++i)
+            for (int c = 0; c < 3; ++c)
+                t.values[i][c] += attenuation * input.rgb[3 * (static_cast<size_t>(t.pixels[i].y) * input.width + t.pixels[i].x) + c];
+        for (int c = 0; c < 3; ++c) t.mean[c] += attenuation * mean[c];
+    }
+    return t;
+}
+
+struct PixelErrors {
+    double max = 0, p99 = 0, median = 0, lowest = 0;
+};
+
+// |got - truth| / (|truth| + 1e-3 mean(truth)) over the sample pixels and
+// channels; lowest over every pixel.
+PixelErrors pixel_errors(const Image& got, const Truth& t) {
+    std::vector<double> e;
+    for (size_t i = 0; i < t.pixels.size(); ++i)
+        for (int c = 0; c < 3; ++c) {
+            const double v = got.rgb[3 * (static_cast<size_t>(t.pixels[i].y) * got.width + t.pixels[i].x) + c], r = t.values[i][c];
+            e.push_back(std::abs(v - r) / (std::abs(r) + 1e-3 * t.mean[c] + 1e-300));
+        }
+    PixelErrors out;
+    if (!e.empty()) {
+        std::sort(e.begin(), e.end());
+        out.max = e.back(), out.p99 = e[e.size() * 99 / 100], out.median = e[e.size() / 2];
+    }
+    for (float v : got.rgb) out.lowest = std::min(out.lowest, static_cast<double>(v));
+    return out;
+}
+
+Vec3 brightest_direction(const Image& img) {
+    size_t best = 0;
+    double lum = -1;
+    for (size_t p = 0; p < img.pixels(); ++p) {
+        const double v = 0.2126 * img.rgb[3 * p] + 0.7152 * img.rgb[3 * p + 1] + 0.0722 * img.rgb[3 * p + 2];
+        if (v > lum) lum = v, best = p;
+    }
+    return LatLongGrid{img.width, img.height}.centre(static_cast<int>(best % img.width), static_cast<int>(best / img.width));
+}
+
+std::string fmt(double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.3g", v);
+    return b;
+}
+
+}  // namespace
+
+void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& maps, const std::string& scratch, double tsv, double tolerance,
+                             std::vector<BenchRow>& rows, std::vector<std::string>& failed, const std::function<void(const std::string&)>& say) {
+    const reference::RefKernel psf = psf_reference(tsv);
+    for (const auto& [name, map] : maps) {
+        say("convolve split and sh on " + name + " (" + std::to_string(map.width) + "x" + std::to_string(map.height) + "), per pixel");
+        const fs::path dir = fs::path(scratch) / name;
+        fs::create_directories(dir);
+        const std::string input = (dir / "input.exr").string();
+        write_exr(input, map, Metadata{}, WriteOptions{});
+        const Vec3 bright = brightest_direction(map);
+        std::map<std::string, Image> split_outputs;
+        std::map<std::string, Truth> truths;  // per output file and size, shared by both methods
+        for (Method method : {Method::Split, Method::Sh}) {
+            ConvolveOptions o;
+            o.input = input;
+            o.output_dir = (dir / to_string(method)).string();
+            o.tsv = tsv;
+            o.tolerance = tolerance;
+            o.method = method;
+            o.outputs = {"airlight", "fogged", "irradiance", "specular", "report"};
+            const ConvolveResult r = run_convolve(o);
+            const auto report = nlohmann::json::parse(r.report_json);
+            const auto& s = report.at("seconds");
+            const double io = s.at("read").get<double>() + s.at("write").get<double>();
+            rows.push_back({name, std::string("convolve ") + to_string(method) + " (whole run)", "Tsv " + fmt(tsv), r.seconds_total, 0, 0, 0, 0.0,
+                            "compute " + fmt(r.seconds_total - io) + " s, read + write " + fmt(io) + " s"});
+            // Truth: the airlight and fogged from the input; each lobe from the
+            // split method's fogged.exr (itself measured here), so that both
+            // methods' lobes are held to one truth.
+            ReadInfo info;
+            if (method == Method::Split) split_outputs["fogged"] = read_image((fs::path(o.output_dir) / "fogged.exr").string(), ColorOptions{}, info);
+            for (const OutputRecord& out : r.outputs) {
+                const Image got = read_image((fs::path(o.output_dir) / out.file).string(), ColorOptions{}, info);
+                const std::string stem = fs::path(out.file).stem().string();
+                reference::RefKernel k;
+                const Image* source = &map;
+                double attenuation = 0;
+                if (stem == "airlight" || stem == "fogged") {
+                    if (tsv == 0) continue;  // exactly 0 and exactly the input: nothing to measure
+                    k = psf;
+                    attenuation = stem == "fogged" ? std::exp(-tsv) : 0.0;
+                } else {
+                    k = lobe_reference(stem == "irradiance" ? 0.0 : std::stod(stem.substr(stem.find("_s") + 2)));
+                    source = &split_outputs["fogged"];
+                }
+                const std::string key = out.file + " " + std::to_string(got.width) + "x" + std::to_string(got.height);
+                if (!truths.count(key)) truths[key] = direct_truth(*source, k, got.width, got.height, bright, attenuation);
+                const Truth& truth = truths[key];
+                const PixelErrors e = pixel_errors(got, truth);
+                BenchRow row{name, std::string("convolve ") + to_string(method), out.file, 0.0, e.median, e.max, e.lowest, 0.0,
+                             "per pixel over the bound: max " + fmt(e.max) + ", p99 " + fmt(e.p99) + ", median " + fmt(e.median) + " (" +
+                                 std::to_string(truth.pixels.size()) + " pixels of " + std::to_string(got.width) + "x" + std::to_string(got.height) + ")"};
+                row.p99 = e.p99;
+                rows.push_back(row);
+                const bool warned = std::any_of(r.warnings.begin(), r.warnings.end(), [&](const std::string& w) { return w.rfind(out.file + ":", 0) == 0; });
+                if (method == Method::Split && ((e.max > 2 * tolerance || e.median > tolerance / 10) && !warned))
+                    failed.push_back(name + " " + out.file + ": per-pixel error max " + fmt(e.max) + ", median " + fmt(e.median) + " of the bound, without a warning");
+                if (e.lowest < 0 && method == Method::Split) failed.push_back(name + " " + out.file + ": negative pixel " + fmt(e.lowest));
+            }
+        }
+    }
+}
+
+void bench_convolve_scale(const std::string& exe, const Image& base, const std::vector<int>& widths, const std::string& scratch, double tsv,
+                          std::vector<BenchRow>& rows, const std::function<void(const std::string&)>& say) {
+    for (int w : widths) {
+        const int h = w / 2;
+        // The base map resampled (nearest) to w x h: the same scene at every size.
+        Image img{w, h, std::vector<float>(static_cast<size_t>(w) * h * 3)};
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                for (int c = 0; c < 3; ++c)
+                    img.rgb[3 * (static_cast<size_t>(y) * w + x) + c] =
+                        base.rgb[3 * (static_cast<size_t>(y * base.height / h) * base.width + x * base.width / w) + c];
+        const fs::path dir = fs::path(scratch) / ("scale_" + std::to_string(w));
+        fs::create_directories(dir);
+        const std::string input = (dir / "input.exr").string();
+        write_exr(input, img, Metadata{}, WriteOptions{});
+        img = Image{};
+        for (const char* method : {"split", "sh"}) {
+            say("whole run at " + std::to_string(w) + "x" + std::to_string(h) + ", --method " + method);
+            const std::string out = (dir / method).string();
+            const std::string tsv_text = fmt(tsv);
+            const pid_t pid = fork();
+            if (pid == 0) {
+                execl(exe.c_str(), exe.c_str(), "convolve", input.c_str(), "-o", out.c_str(), "--tsv", tsv_text.c_str(), "--method", method, "-q",
+                      static_cast<char*>(nullptr));
+                _exit(127);
+            }
+            int status = 0;
+            rusage usage{};
+            wait4(pid, &status, 0, &usage);
+            const double rss_gb = usage.ru_maxrss / 1048576.0;  // ru_maxrss is in KiB
+            BenchRow row{"scaled", std::string("convolve ") + method + " (whole run)", std::to_string(w) + "x" + std::to_string(h), 0, 0, 0, 0, 0.0, ""};
+            if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+                row.note = "failed (exit " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + "), peak RSS " + fmt(rss_gb) + " GB";
+            } else {
+                std::ifstream f(fs::path(out) / "report.json");
+                const auto report = nlohmann::json::parse(f);
+                const auto& s = report.at("seconds");
+                const double total = s.at("total").get<double>(), io = s.at("read").get<double>() + s.at("write").get<double>();
+                row.seconds = total;
+                row.baseline_ratio = (total - io) / io;
+                row.note = "compute " + fmt(total - io) + " s, read + write " + fmt(io) + " s, compute/io " + fmt((total - io) / io) + ", peak RSS " +
+                           fmt(rss_gb) + " GB";
+            }
+            rows.push_back(row);
+            std::error_code ec;
+            fs::remove_all(out, ec);
+        }
+        std::error_code ec;
+        fs::remove_all(dir, ec);
+    }
+}
+
+}  // namespace fogmap

@@ -1,0 +1,27 @@
+// fogmap bench's sections on the whole convolve job (split against sh):
+// per-pixel accuracy against a direct quadrature, and time and memory at scale.
+#pragma once
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/image.h"
+#include "pipeline/bench.h"
+
+namespace fogmap {
+
+// Every default output of each map at Tsv `tsv`, both methods; rows per
+// output (max_rel: largest error over the bound |truth| + 1e-3 mean(truth),
+// rel_l2: the median, p99); a split output outside 2x / 0.1x the tolerance
+// without a warning in its report is a failed check.
+void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& maps, const std::string& scratch, double tsv, double tolerance,
+                             std::vector<BenchRow>& rows, std::vector<std::string>& failed, const std::function<void(const std::string&)>& say);
+
+// `exe convolve` on `base` resampled to each width (x width/2), both
+// methods, each in a child process: time (report.json's read, write,
+// total), compute over I/O (baseline_ratio) and peak RSS (wait4).
+void bench_convolve_scale(const std::string& exe, const Image& base, const std::vector<int>& widths, const std::string& scratch, double tsv,
+                          std::vector<BenchRow>& rows, const std::function<void(const std::string&)>& say);
+
+}  // namespace fogmap
