@@ -101,7 +101,7 @@ void scatter_bright(const std::vector<BrightPixel>& pixels, int width, int heigh
     if (pixels.empty()) return;
     const LatLongGrid in{width, height}, og{out.width, out.height};
     const KernelFeatures& f = kernel.features();
-    const bool cosine = kernel.name() == "cosine";
+    const double cosine = f.clamped_cosine;  // > 0: K = cosine max(cos, 0)
     struct Source {
         Cell cell;
         Vec3 centre, moment;  // moment = integral of omega over the cell
@@ -152,7 +152,7 @@ void scatter_bright(const std::vector<BrightPixel>& pixels, int width, int heigh
                 const double d = angle_between(axis, s.centre);
                 if (d - s.radius > f.support) continue;
                 // Wholly above the horizon of the axis: the clamped cosine is linear there.
-                const double w = cosine && d + s.radius < kPi / 2 ? dot(axis, s.moment) : cell_integral(kernel, axis, s.cell);
+                const double w = cosine > 0.0 && d + s.radius < kPi / 2 ? cosine * dot(axis, s.moment) : cell_integral(kernel, axis, s.cell);
                 for (int c = 0; c < 3; ++c) acc[3 * x + c] += w * s.rgb[c];
             }
         }

@@ -95,6 +95,7 @@ ZonalKernel cosine_kernel() {
     KernelFeatures f;
     f.kink = kPi / 2;
     f.support = kPi / 2;
+    f.clamped_cosine = 1.0;
     return ZonalKernel("cosine", {}, [](double g) { return std::max(std::cos(g), 0.0); }, [](int lmax) { return zonal_clamped_cosine(lmax); }, f);
 }
 
@@ -106,6 +107,7 @@ ZonalKernel phong_kernel(double s) {
     // cos^s < 1e-12: beyond it the lobe is dropped.
     f.support = s > 0.0 ? std::min(kPi / 2, std::acos(std::exp(std::log(1e-12) / s))) : kPi / 2;
     const double norm = (s + 1.0) / (2.0 * kPi);
+    if (s == 1.0) f.clamped_cosine = norm;
     return ZonalKernel("phong", {{"s", s}},
                        [s, norm](double g) {
                            const double c = std::cos(g);

@@ -20,6 +20,7 @@ struct KernelFeatures {
     double kink = -1.0;      // angle of a kink in K (clamped cosine: pi/2), < 0 if none
     double width = 0.0;      // angular scale of the narrowest feature at gamma = 0 (0: none)
     double support = 0.0;    // K(gamma) = 0 (or below 1e-12 of its peak) beyond this angle
+    double clamped_cosine = 0.0;  // > 0: K(gamma) is exactly this times max(cos gamma, 0)
 };
 
 class ZonalKernel {

@@ -1,7 +1,9 @@
 #include "core/latlong.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numbers>
+#include <vector>
 
 namespace fogmap {
 namespace {
@@ -85,7 +87,73 @@ Cell pixel_cell(const LatLongGrid& grid, int x, int y) {
     return {std::sin(grid.lat_of_row_edge(y + 1)), std::sin(grid.lat_of_row_edge(y)), grid.lon_of_column_edge(x + 1), grid.lon_of_column_edge(x)};
 }
 
-double cell_integral(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell) { return integrate(kernel, axis, cell, 0); }
+double cell_integral(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell) {
+    if (kernel.features().clamped_cosine > 0.0) return kernel.features().clamped_cosine * cell_clamped_cosine(axis, cell);
+    return integrate(kernel, axis, cell, 0);
+}
+
+namespace {
+// 8-point Gauss-Legendre on [0, 1].
+constexpr double kGl8X[8] = {0.0198550717512319, 0.1016667612931866, 0.2372337950418355, 0.4082826787521751,
+                             0.5917173212478249, 0.7627662049581645, 0.8983332387068134, 0.9801449282487681};
+constexpr double kGl8W[8] = {0.0506142681451881, 0.1111905172266872, 0.1568533229389436, 0.1813418916891810,
+                             0.1813418916891810, 0.1568533229389436, 0.1111905172266872, 0.0506142681451881};
+}  // namespace
+
+double cell_clamped_cosine(const Vec3& n, const Cell& c) {
+    // On the line of latitude u: n . omega = A + B cos(lon - phi), A = n_y u,
+    // B = R sqrt(1 - u^2), R = |(n_x, n_z)|, phi = atan2(n_x, n_z); its
+    // positive part integrates in closed form over [lon0, lon1].
+    const double r = std::hypot(n.x, n.z), phi = std::atan2(n.x, n.z);
+    auto along = [&](double u) {
+        const double a = n.y * u, b = r * std::sqrt(std::max(0.0, 1.0 - u * u));
+        auto piece = [&](double l0, double l1) { return l1 > l0 ? a * (l1 - l0) + b * (std::sin(l1 - phi) - std::sin(l0 - phi)) : 0.0; };
+        if (b <= std::abs(a)) return a > 0.0 ? piece(c.lon0, c.lon1) : 0.0;
+        const double alpha = std::acos(std::clamp(-a / b, -1.0, 1.0));  // positive for |lon - phi| < alpha
+        double sum = 0.0;
+        for (int k = -2; k <= 2; ++k) sum += piece(std::max(c.lon0, phi - alpha + 2 * kPi * k), std::min(c.lon1, phi + alpha + 2 * kPi * k));
+        return sum;
+    };
+    // Breakpoints in u: where the horizon crosses a meridian edge, and its
+    // extreme latitudes +-R (where it touches a parallel; there the width
+    // of the lit part goes as a square root, as B does at a pole, so those
+    // pieces are integrated in s with u = u_t -+ s^2, which makes the
+    // integrand smooth).
+    std::vector<double> breaks{c.u0, c.u1};
+    for (double l : {c.lon0, c.lon1}) {
+        const double q = n.x * std::sin(l) + n.z * std::cos(l);  // n_y u + sqrt(1 - u^2) q = 0
+        const double den = std::hypot(n.y, q);
+        if (den > 0.0) {
+            const double u = n.y == 0.0 ? 0.0 : -std::copysign(std::abs(q), n.y * q) / den;
+            if (u > c.u0 && u < c.u1) breaks.push_back(u);
+        }
+    }
+    // The poles are square-root ends too: sqrt(1 - u^2) in B.
+    std::vector<double> tangents{-1.0, 1.0};
+    for (double u : {-r, r})
+        if (u > c.u0 && u < c.u1) breaks.push_back(u), tangents.push_back(u);
+    std::sort(breaks.begin(), breaks.end());
+    double total = 0.0;
+    for (size_t i = 0; i + 1 < breaks.size(); ++i) {
+        const double lo = breaks[i], hi = breaks[i + 1];
+        if (!(hi > lo)) continue;
+        const bool at_lo = std::find(tangents.begin(), tangents.end(), lo) != tangents.end();
+        const bool at_hi = std::find(tangents.begin(), tangents.end(), hi) != tangents.end();
+        double piece = 0.0;
+        for (int k = 0; k < 8; ++k) {
+            if (at_lo || at_hi) {
+                // u = t +- (hi - lo) s^2 from the tangent end t, du = 2 (hi - lo) s ds.
+                const double s = kGl8X[k];
+                const double u = at_lo ? lo + (hi - lo) * s * s : hi - (hi - lo) * s * s;
+                piece += kGl8W[k] * along(u) * 2.0 * s * (hi - lo);
+            } else {
+                piece += kGl8W[k] * along(lo + (hi - lo) * kGl8X[k]) * (hi - lo);
+            }
+        }
+        total += piece;
+    }
+    return total;
+}
 
 Vec3 cell_vector_integral(const Cell& c) {
     // omega = (sin lon sqrt(1-u^2), u, cos lon sqrt(1-u^2)), d omega = du dlon.

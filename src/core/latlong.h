@@ -43,7 +43,14 @@ Cell pixel_cell(const LatLongGrid& grid, int x, int y);
 // error of about 1e-6: Gauss-Legendre in (u, lon), with the cell split in
 // four wherever the kernel has a feature the rule would not resolve (the
 // 1/gamma core near the axis, a kink, a lobe narrower than the cell).
+// A kernel that is a multiple of the clamped cosine takes
+// cell_clamped_cosine instead (exact where the horizon crosses the cell).
 double cell_integral(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell);
+
+// integral over the cell of max(axis . omega, 0) d omega: in closed form
+// along each latitude line, Gauss-Legendre across them, split where the
+// horizon meets the cell's edges (docs/design.md section 8).
+double cell_clamped_cosine(const Vec3& axis, const Cell& cell);
 
 // integral over the cell of omega d omega, in closed form: with it, the
 // clamped cosine over a cell wholly above the horizon of n is n . V.

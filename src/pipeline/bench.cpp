@@ -477,11 +477,12 @@ BenchResult run_bench(const BenchOptions& o) {
 
     // --- 7. The whole convolve job per pixel, split against sh, on the real
     // maps and the hard synthetic ones (the furnace and the 16x8 map aside:
-    // the tests hold those), at Tsv 0 and in fog.
+    // the tests hold those), at Tsv 0 and in fog; --quick: city at Tsv 0.5
+    // (tests/test_split.cpp covers the synthetic cases per pixel).
     if (wants("convolve")) {
         std::vector<std::pair<std::string, Image>> job_maps;
         for (const auto& [name, img] : maps)
-            if (name == "sun" || name == "horizon" || (name != "furnace" && name != "tiny" && name != "large")) job_maps.emplace_back(name, img);
+            if (name != "furnace" && name != "tiny" && name != "large" && (!o.quick || name == "city")) job_maps.emplace_back(name, img);
         const std::string scratch = (fs::path(o.output_dir) / "convolve-runs").string();
         for (double t : o.quick ? std::vector<double>{0.5} : std::vector<double>{0.0, 0.5})
             bench_convolve_accuracy(job_maps, scratch, t, 1e-3, rows, result.failed_checks, say);

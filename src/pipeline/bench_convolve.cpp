@@ -129,12 +129,9 @@ struct Truth {
 Truth direct_truth(const Image& input, const reference::RefKernel& k, int w, int h, const Vec3& bright, double attenuation) {
     Truth t;
     t.pixels = sample_pixels(w, h, bright);
-    t.values.resize(t.pixels.size());
-    const LatLongGrid g{w, h};
-    parallel_for(static_cast<int>(t.pixels.size()), [&](int i) {
-        const Vec3 o = g.centre(t.pixels[i].x, t.pixels[i].y);
-        t.values[i] = reference::direct_at(input, k, o.x, o.y, o.z);
-    });
+    std::vector<std::pair<int, int>> xy;
+    for (const PixelSample& p : t.pixels) xy.emplace_back(p.x, p.y);
+    t.values = reference::direct_at_pixels(input, k, w, h, xy);
     const double lambda0 = kernel_integral(k);
     double mean[3];
     const LatLongGrid in{input.width, input.height};

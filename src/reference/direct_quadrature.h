@@ -13,6 +13,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <utility>
 #include <numbers>
 #include <vector>
 
@@ -145,6 +146,40 @@ inline std::array<double, 3> direct_at(const Image& in, const RefKernel& k, doub
             for (int c = 0; c < 3; ++c) acc[c] += wt * p[c];
         }
     return acc;
+}
+
+// The truth at chosen pixels (x, y) of an out_w x out_h grid whose width
+// divides the input's: one set of cell weights per output row, shifted
+// along it (the grid is invariant under rotation by whole input columns).
+inline std::vector<std::array<double, 3>> direct_at_pixels(const Image& in, const RefKernel& k, int out_w, int out_h,
+                                                           const std::vector<std::pair<int, int>>& pixels) {
+    using namespace detail;
+    const int w = in.width, h = in.height, step = w / out_w;
+    std::vector<std::array<double, 3>> values(pixels.size(), {0, 0, 0});
+    std::vector<int> rows;
+    for (const auto& p : pixels) rows.push_back(p.second);
+    std::sort(rows.begin(), rows.end());
+    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+    fogmap::parallel_for(static_cast<int>(rows.size()), [&](int r) {
+        const int yo = rows[r];
+        const V3 o = dir(u_of(yo + 0.5, out_h), lon_of(0.5, out_w));
+        std::vector<double> weight(static_cast<size_t>(w) * h);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                weight[static_cast<size_t>(y) * w + x] = cell_truth(k, o, u_of(y + 1, h), u_of(y, h), lon_of(x + 1, w), lon_of(x, w));
+        for (size_t i = 0; i < pixels.size(); ++i) {
+            if (pixels[i].second != yo) continue;
+            double acc[3] = {0, 0, 0};
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    const double wt = weight[static_cast<size_t>(y) * w + x];
+                    const float* p = &in.rgb[3 * (static_cast<size_t>(y) * w + (x + pixels[i].first * step) % w)];
+                    for (int c = 0; c < 3; ++c) acc[c] += wt * p[c];
+                }
+            values[i] = {acc[0], acc[1], acc[2]};
+        }
+    });
+    return values;
 }
 
 // The truth on an out_w x out_h grid whose width divides the input's.
