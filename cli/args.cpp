@@ -27,6 +27,16 @@ std::optional<int> ParsedArgs::integer(const std::string& name) const {
     return parse_integer("--" + name, *v);
 }
 
+std::vector<std::string> ParsedArgs::string_list(const std::string& name) const {
+    std::vector<std::string> out;
+    auto v = value(name);
+    if (!v) return out;
+    std::stringstream ss(*v);
+    for (std::string item; std::getline(ss, item, ',');)
+        if (!item.empty()) out.push_back(item);
+    return out;
+}
+
 std::vector<double> ParsedArgs::number_list(const std::string& name) const {
     std::vector<double> out;
     auto v = value(name);

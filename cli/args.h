@@ -25,6 +25,8 @@ public:
     std::optional<double> number(const std::string& name) const;
     std::optional<int> integer(const std::string& name) const;
     std::vector<double> number_list(const std::string& name) const;
+    // The non-empty items of a comma-separated value (empty if the flag is absent).
+    std::vector<std::string> string_list(const std::string& name) const;
 
 private:
     friend ParsedArgs parse_args(const std::vector<std::string>&, const std::vector<OptionSpec>&);

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
-#include <sstream>
 
 #include "args.h"
 #include "commands.h"
@@ -14,14 +13,6 @@
 
 namespace fogmap::cli {
 namespace {
-
-std::vector<std::string> comma_list(const std::string& text) {
-    std::vector<std::string> items;
-    std::stringstream ss(text);
-    for (std::string item; std::getline(ss, item, ',');)
-        if (!item.empty()) items.push_back(item);
-    return items;
-}
 
 const std::vector<OptionSpec>& bench_options() {
     static const std::vector<OptionSpec> spec = {
@@ -67,11 +58,10 @@ int run_bench_command(const std::vector<std::string>& args) {
     o.repeats = a.integer("repeats").value_or(o.quick ? 3 : 5);
     if (o.repeats < 1 || o.repeats > 1000) throw_invalid("--repeats must lie in [1, 1000]");
     o.verbose = !a.has("quiet");
-    if (const auto list = a.value("sections"))
-        for (const std::string& s : comma_list(*list)) {
-            if (!bench_sections().count(s)) throw_invalid("--sections: unknown section '" + s + "' (expected sh, io, point, psf, convolve, scale)");
-            o.sections.insert(s);
-        }
+    for (const std::string& s : a.string_list("sections")) {
+        if (!bench_sections().count(s)) throw_invalid("--sections: unknown section '" + s + "' (expected sh, io, point, psf, convolve, scale)");
+        o.sections.insert(s);
+    }
     if (a.has("scale-widths")) {
         o.scale_widths.clear();
         for (double w : a.number_list("scale-widths")) {

@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <iostream>
 #include <set>
-#include <sstream>
 
 #include "args.h"
 #include "commands.h"
@@ -48,15 +47,12 @@ const std::vector<OptionSpec>& convolve_options() {
     return spec;
 }
 
-std::set<std::string> parse_outputs(const std::string& list) {
+std::set<std::string> parse_outputs(const std::vector<std::string>& items) {
     std::set<std::string> out;
-    std::stringstream ss(list);
-    std::string item;
-    while (std::getline(ss, item, ','))
-        if (!item.empty()) {
-            if (!known_outputs().count(item)) throw_invalid("--outputs: unknown output '" + item + "'");
-            out.insert(item);
-        }
+    for (const std::string& item : items) {
+        if (!known_outputs().count(item)) throw_invalid("--outputs: unknown output '" + item + "'");
+        out.insert(item);
+    }
     if (out.empty()) throw_invalid("--outputs: name at least one output");
     return out;
 }
@@ -103,7 +99,7 @@ int run_convolve_command(const std::vector<std::string>& args) {
         else if (*v == "npsf" || *v == "factored") o.psf = PsfModel::Factored;
         else throw_invalid("--psf: expected exact or npsf, got '" + *v + "'");
     }
-    if (auto v = a.value("outputs")) o.outputs = parse_outputs(*v);
+    if (a.has("outputs")) o.outputs = parse_outputs(a.string_list("outputs"));
     if (a.has("phong")) {
         o.phong = a.number_list("phong");
         for (double s : o.phong)
