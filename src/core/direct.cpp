@@ -18,13 +18,11 @@ struct Tap {
 
 // Columns d (0 <= d <= W/2) whose centre lies within `radius` of a point at
 // latitude lat_o, for an input row at latitude lat_p: the largest |d|.
-// From cos(angle) = sin a sin b + cos a cos b cos(dlon).
 int max_column_offset(double lat_o, double lat_p, double radius, int width) {
-    const double denom = std::cos(lat_o) * std::cos(lat_p);
-    const double rhs = denom > 1e-300 ? (std::cos(radius) - std::sin(lat_o) * std::sin(lat_p)) / denom : -2.0;
-    if (rhs <= -1.0) return width / 2;
-    if (rhs > 1.0) return -1;
-    return std::min(width / 2, static_cast<int>(std::floor(std::acos(rhs) * width / (2.0 * kPi) + 1e-9)));
+    const double reach = longitude_reach(lat_o, lat_p, radius);
+    if (reach < 0.0) return -1;
+    if (reach >= kPi) return width / 2;
+    return std::min(width / 2, static_cast<int>(std::floor(reach * width / (2.0 * kPi) + 1e-9)));
 }
 
 // Visits the (row, offset) pairs of one output row's disc of `radius`.
@@ -105,7 +103,7 @@ void scatter_bright(const std::vector<BrightPixel>& pixels, int width, int heigh
     struct Source {
         Cell cell;
         Vec3 centre, moment;  // moment = integral of omega over the cell
-        double lat, radius;
+        double lat, lon, radius;
         double rgb[3];
     };
     std::vector<Source> sources;
@@ -116,12 +114,8 @@ void scatter_bright(const std::vector<BrightPixel>& pixels, int width, int heigh
         s.centre = in.centre(p.x, p.y);
         s.moment = cell_vector_integral(s.cell);
         s.lat = in.lat_of_row_edge(p.y + 0.5);
-        s.radius = 0.0;
-        for (double u : {s.cell.u0, s.cell.u1})
-            for (double l : {s.cell.lon0, s.cell.lon1}) {
-                const double c = std::sqrt(std::max(0.0, 1.0 - u * u));
-                s.radius = std::max(s.radius, angle_between(s.centre, {std::sin(l) * c, u, std::cos(l) * c}));
-            }
+        s.lon = in.lon_of_column_edge(p.x + 0.5);
+        s.radius = cell_radius(s.cell, s.centre);
         for (int c = 0; c < 3; ++c) s.rgb[c] = p.rgb[c];
         sources.push_back(s);
     }
@@ -133,15 +127,12 @@ void scatter_bright(const std::vector<BrightPixel>& pixels, int width, int heigh
             const double reach = f.support + s.radius;
             if (std::abs(lat_o - s.lat) > reach) continue;
             // Output columns within reach of the source: |lon_o - lon_s| <= dlon.
-            const double denom = std::cos(lat_o) * std::cos(s.lat);
-            const double rhs = reach >= kPi ? -2.0 : denom > 1e-300 ? (std::cos(reach) - std::sin(lat_o) * std::sin(s.lat)) / denom : -2.0;
-            if (rhs > 1.0) continue;
-            const double lon_s = std::atan2(s.centre.x, s.centre.z);
+            const double dlon = longitude_reach(lat_o, s.lat, reach);
+            if (dlon < 0.0) continue;
             int x0 = 0, x1 = out.width - 1;
-            if (rhs > -1.0) {
-                const double dlon = std::acos(rhs);
+            if (dlon < kPi) {
                 // Column x has centre longitude pi - 2 pi (x + 0.5) / W.
-                const double xc = (kPi - lon_s) * out.width / (2.0 * kPi) - 0.5, dx = dlon * out.width / (2.0 * kPi);
+                const double xc = (kPi - s.lon) * out.width / (2.0 * kPi) - 0.5, dx = dlon * out.width / (2.0 * kPi);
                 x0 = static_cast<int>(std::floor(xc - dx)) - 1;
                 x1 = static_cast<int>(std::ceil(xc + dx)) + 1;
                 if (x1 - x0 + 1 >= out.width) x0 = 0, x1 = out.width - 1;

@@ -12,4 +12,7 @@ struct Image {
     size_t pixels() const { return static_cast<size_t>(width) * height; }
 };
 
+// Rec. 709 luminance of linear RGB (what "bright" means for a pixel).
+inline double luminance(double r, double g, double b) { return 0.2126 * r + 0.7152 * g + 0.0722 * b; }
+
 }  // namespace fogmap

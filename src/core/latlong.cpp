@@ -5,6 +5,8 @@
 #include <numbers>
 #include <vector>
 
+#include "core/quadrature.h"
+
 namespace fogmap {
 namespace {
 constexpr double kPi = std::numbers::pi;
@@ -14,11 +16,6 @@ constexpr double kG3x[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
 constexpr double kG3w[3] = {0.5555555555555556, 0.8888888888888888, 0.5555555555555556};
 constexpr double kG4x[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526};
 constexpr double kG4w[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461, 0.3478548451374538};
-
-Vec3 cell_point(double u, double lon) {
-    const double c = std::sqrt(std::max(0.0, 1.0 - u * u));
-    return {std::sin(lon) * c, u, std::cos(lon) * c};
-}
 
 template <int N>
 double gauss_cell(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell, const double (&x)[N], const double (&w)[N]) {
@@ -43,9 +40,7 @@ double integrate(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell, 
     const KernelFeatures& f = kernel.features();
     const double um = 0.5 * (cell.u0 + cell.u1), lm = 0.5 * (cell.lon0 + cell.lon1);
     const Vec3 centre = cell_point(um, lm);
-    double r = 0.0;  // angular radius: the farthest corner (or edge midpoint, for cells at a pole)
-    for (double u : {cell.u0, cell.u1})
-        for (double l : {cell.lon0, lm, cell.lon1}) r = std::max(r, angle_between(centre, cell_point(u, l)));
+    const double r = cell_radius(cell, centre);
     const double d = angle_between(axis, centre);
     if (d - r > f.support) return 0.0;
     const bool split = (f.core > 0.0 && d < 2.5 * r && depth < 16) || (f.kink >= 0.0 && std::abs(d - f.kink) < r && depth < 8) ||
@@ -87,18 +82,33 @@ Cell pixel_cell(const LatLongGrid& grid, int x, int y) {
     return {std::sin(grid.lat_of_row_edge(y + 1)), std::sin(grid.lat_of_row_edge(y)), grid.lon_of_column_edge(x + 1), grid.lon_of_column_edge(x)};
 }
 
+Vec3 cell_point(double u, double lon) {
+    const double c = std::sqrt(std::max(0.0, 1.0 - u * u));
+    return {std::sin(lon) * c, u, std::cos(lon) * c};
+}
+
+double cell_radius(const Cell& cell, const Vec3& centre) {
+    const double lm = 0.5 * (cell.lon0 + cell.lon1);
+    double r = 0.0;
+    for (double u : {cell.u0, cell.u1})
+        for (double l : {cell.lon0, lm, cell.lon1}) r = std::max(r, angle_between(centre, cell_point(u, l)));
+    return r;
+}
+
+double longitude_reach(double lat_o, double lat_p, double radius) {
+    if (radius >= kPi) return kPi;
+    const double denom = std::cos(lat_o) * std::cos(lat_p);
+    if (!(denom > 1e-300)) return kPi;  // at a pole every longitude is as near
+    const double rhs = (std::cos(radius) - std::sin(lat_o) * std::sin(lat_p)) / denom;
+    if (rhs <= -1.0) return kPi;
+    if (rhs > 1.0) return -1.0;
+    return std::acos(rhs);
+}
+
 double cell_integral(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell) {
     if (kernel.features().clamped_cosine > 0.0) return kernel.features().clamped_cosine * cell_clamped_cosine(axis, cell);
     return integrate(kernel, axis, cell, 0);
 }
-
-namespace {
-// 8-point Gauss-Legendre on [0, 1].
-constexpr double kGl8X[8] = {0.0198550717512319, 0.1016667612931866, 0.2372337950418355, 0.4082826787521751,
-                             0.5917173212478249, 0.7627662049581645, 0.8983332387068134, 0.9801449282487681};
-constexpr double kGl8W[8] = {0.0506142681451881, 0.1111905172266872, 0.1568533229389436, 0.1813418916891810,
-                             0.1813418916891810, 0.1568533229389436, 0.1111905172266872, 0.0506142681451881};
-}  // namespace
 
 double cell_clamped_cosine(const Vec3& n, const Cell& c) {
     // On the line of latitude u: n . omega = A + B cos(lon - phi), A = n_y u,
@@ -141,13 +151,13 @@ double cell_clamped_cosine(const Vec3& n, const Cell& c) {
         const bool at_hi = std::find(tangents.begin(), tangents.end(), hi) != tangents.end();
         double piece = 0.0;
         for (int k = 0; k < 8; ++k) {
+            const double s = 0.5 * (1.0 + kGauss8Nodes[k]), w = 0.5 * kGauss8Weights[k];  // the rule on [0, 1]
             if (at_lo || at_hi) {
                 // u = t +- (hi - lo) s^2 from the tangent end t, du = 2 (hi - lo) s ds.
-                const double s = kGl8X[k];
                 const double u = at_lo ? lo + (hi - lo) * s * s : hi - (hi - lo) * s * s;
-                piece += kGl8W[k] * along(u) * 2.0 * s * (hi - lo);
+                piece += w * along(u) * 2.0 * s * (hi - lo);
             } else {
-                piece += kGl8W[k] * along(lo + (hi - lo) * kGl8X[k]) * (hi - lo);
+                piece += w * along(lo + (hi - lo) * s) * (hi - lo);
             }
         }
         total += piece;

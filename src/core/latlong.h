@@ -38,6 +38,16 @@ struct Cell {
     double u0, u1, lon0, lon1;
 };
 Cell pixel_cell(const LatLongGrid& grid, int x, int y);
+// The point at sin(latitude) u and longitude lon.
+Vec3 cell_point(double u, double lon);
+// Largest angle from `centre` to the cell's corners and edge midpoints (the
+// midpoints matter for the wide cells at a pole).
+double cell_radius(const Cell& cell, const Vec3& centre);
+
+// Half-width in longitude of the points at latitude lat_p within `radius`
+// of a point at latitude lat_o, from cos(angle) = sin a sin b + cos a cos b
+// cos(dlon): pi when the whole parallel is within reach, < 0 when none of it.
+double longitude_reach(double lat_o, double lat_p, double radius);
 
 // integral over the cell of K(angle(axis, omega)) d omega, to a relative
 // error of about 1e-6: Gauss-Legendre in (u, lon), with the cell split in

@@ -11,6 +11,12 @@ struct GaussRule {
     std::vector<double> weights;
 };
 
+// The 8-point rule as constants, for fixed small integrals in hot paths.
+constexpr double kGauss8Nodes[8] = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290, -0.1834346424956498,
+                                     0.1834346424956498,  0.5255324099163290,  0.7966664774136267,  0.9602898564975363};
+constexpr double kGauss8Weights[8] = {0.1012285362903763, 0.2223810344533745, 0.3137066458778873, 0.3626837833783620,
+                                      0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
+
 // n-point Gauss-Legendre rule, nodes by Newton iteration on P_n (exact to
 // rounding). Rules of 15 and 20 points are cached; others are computed.
 const GaussRule& gauss_legendre_15();

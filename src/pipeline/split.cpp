@@ -50,8 +50,6 @@ int grid_rows(int lmax, int min_height, int input_height) {
     return std::min(h, input_height);
 }
 
-double luminance(const float* rgb) { return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]; }
-
 // Moves the pixels of luminance above tau out of `map`, leaving in their place
 // the background around them (filled inwards from the nearest dim pixels,
 // each pass the mean of the already-known 8-neighbours, at most the pixel
@@ -61,7 +59,7 @@ std::vector<BrightPixel> split_bright(Image& map, double tau) {
     std::vector<size_t> pending;
     std::vector<char> known(map.pixels(), 1);
     for (size_t p = 0; p < map.pixels(); ++p)
-        if (luminance(&map.rgb[3 * p]) > tau) pending.push_back(p), known[p] = 0;
+        if (luminance(map.rgb[3 * p], map.rgb[3 * p + 1], map.rgb[3 * p + 2]) > tau) pending.push_back(p), known[p] = 0;
     const std::vector<float> original = map.rgb;
     while (!pending.empty()) {
         std::vector<size_t> next, filled;
@@ -175,7 +173,7 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
     PrefilterResult result;
     double mean[3];
     sphere_mean(map, mean);
-    const double mean_lum = 0.2126 * mean[0] + 0.7152 * mean[1] + 0.0722 * mean[2];
+    const double mean_lum = luminance(mean[0], mean[1], mean[2]);
     // The band the lobe needs: beyond it every multiplier is below 1e-3 X of Lambda_0.
     const std::vector<double> spectrum = lobe.multipliers(std::max(8 * cap, 64));
     int needed = static_cast<int>(spectrum.size()) - 1;
