@@ -51,21 +51,6 @@ reference::RefKernel reference_psf(double tsv) {
     return k;
 }
 
-reference::RefKernel reference_phong(double s) {
-    reference::RefKernel k;
-    k.k = [s](double g) { return std::cos(g) > 0 ? (s + 1) / (2 * kPi) * std::pow(std::cos(g), s) : 0.0; };
-    k.width = std::min(1.0, 1.0 / std::sqrt(std::max(s, 1.0)));
-    if (s < 2) k.kink = kPi / 2;  // cos^s is C^1 at the horizon for s >= 2
-    return k;
-}
-
-reference::RefKernel reference_cosine() {
-    reference::RefKernel k;
-    k.k = [](double g) { return std::max(std::cos(g), 0.0); };
-    k.kink = kPi / 2;
-    return k;
-}
-
 // The maps: pixel values from a function of the cell, sub-sampled 8x8 so
 // that a sun smaller than a pixel gives its covered fraction.
 template <class F>
@@ -142,8 +127,8 @@ TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixel) {
     const double X = 1e-3;
     const fs::path dir = test::scratch_dir("split");
     const auto maps = test_maps();
-    std::map<std::string, reference::RefKernel> lobes = {{"irradiance", reference_cosine()}};
-    for (double s : {1.0, 4.0, 16.0, 64.0, 256.0, 1024.0}) lobes[specular_name(s)] = reference_phong(s);
+    std::map<std::string, reference::RefKernel> lobes = {{"irradiance", reference::clamped_cosine()}};
+    for (double s : {1.0, 4.0, 16.0, 64.0, 256.0, 1024.0}) lobes[specular_name(s)] = reference::phong(s);
     int failures = 0;
     for (double tsv : {0.0, 0.5, 3.0}) {
         const reference::RefKernel psf = reference_psf(std::max(tsv, 1e-9));

@@ -30,6 +30,7 @@
 #include "core/zonal.h"
 #include "pipeline/bench_convolve.h"
 #include "pipeline/latlong_sh.h"
+#include "reference/psf_table.h"
 
 extern "C" {
 #include <libsharp/sharp.h>
@@ -77,26 +78,7 @@ Image synthetic(const std::string& name, int w, int h) {
     return img;
 }
 
-// f(g) = PSF(g) sin(g) on a fine grid in t = sqrt(g / pi), and its running
-// integral Q(r) = int_0^r f, for the direct reference.
-struct PsfTable {
-    static constexpr int n = 16385;
-    std::vector<double> f, q;
-    explicit PsfTable(double tsv) : f(n), q(n, 0.0) {
-        for (int i = 0; i < n; ++i) f[i] = psf_exact_times_sin(kPi * std::pow(static_cast<double>(i) / (n - 1), 2), tsv);
-        for (int i = 1; i < n; ++i) {
-            const double g0 = kPi * std::pow((i - 1.0) / (n - 1), 2), g1 = kPi * std::pow(static_cast<double>(i) / (n - 1), 2);
-            q[i] = q[i - 1] + 0.5 * (f[i - 1] + f[i]) * (g1 - g0);
-        }
-    }
-    double interp(const std::vector<double>& v, double g) const {
-        const double t = std::sqrt(std::clamp(g / kPi, 0.0, 1.0)) * (n - 1);
-        const int i = std::min(static_cast<int>(t), n - 2);
-        return v[i] + (t - i) * (v[i + 1] - v[i]);
-    }
-    double psf(double g) const { return interp(f, g) / std::max(std::sin(g), 1e-300); }
-    double cumulative(double r) const { return interp(q, r); }
-};
+using reference::PsfTable;
 
 double angle_between(const Direction& a, const Direction& b) {
     const double cx = a.y * b.z - a.z * b.y, cy = a.z * b.x - a.x * b.z, cz = a.x * b.y - a.y * b.x;

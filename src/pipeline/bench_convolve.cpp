@@ -24,10 +24,11 @@
 
 #include "core/latlong.h"
 #include "core/parallel.h"
-#include "core/psf.h"
 #include "io/image_io.h"
 #include "pipeline/convolve.h"
+#include "pipeline/split.h"
 #include "reference/direct_quadrature.h"
+#include "reference/psf_table.h"
 
 namespace fs = std::filesystem;
 
@@ -36,39 +37,11 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// PSF(g) sin(g) on a fine grid in t = sqrt(g / pi), linear interpolation
-// (relative error ~1e-8 at 16385 nodes): the direct reference's kernel.
-struct PsfReference {
-    static constexpr int n = 16385;
-    std::vector<double> f;
-    explicit PsfReference(double tsv) : f(n) {
-        for (int i = 0; i < n; ++i) f[i] = psf_exact_times_sin(kPi * std::pow(static_cast<double>(i) / (n - 1), 2), tsv);
-    }
-    double operator()(double g) const {
-        const double t = std::sqrt(std::clamp(g / kPi, 0.0, 1.0)) * (n - 1);
-        const int i = std::min(static_cast<int>(t), n - 2);
-        return (f[i] + (t - i) * (f[i + 1] - f[i])) / std::max(std::sin(g), 1e-300);
-    }
-};
-
 reference::RefKernel psf_reference(double tsv) {
-    auto table = std::make_shared<PsfReference>(tsv);
+    auto table = std::make_shared<reference::PsfTable>(tsv);
     reference::RefKernel k;
-    k.k = [table](double g) { return (*table)(g); };
+    k.k = [table](double g) { return table->psf(g); };
     k.core = tsv * std::exp(-tsv) / 4;  // PSF ~ Tsv e^-Tsv / (4 gamma) at 0
-    return k;
-}
-
-reference::RefKernel lobe_reference(double phong) {
-    reference::RefKernel k;
-    if (phong <= 0) {
-        k.k = [](double g) { return std::max(std::cos(g), 0.0); };
-        k.kink = kPi / 2;
-    } else {
-        k.k = [phong](double g) { return std::cos(g) > 0 ? (phong + 1) / (2 * kPi) * std::pow(std::cos(g), phong) : 0.0; };
-        k.width = std::min(1.0, 1.0 / std::sqrt(phong));
-        if (phong < 2) k.kink = kPi / 2;
-    }
     return k;
 }
 
@@ -84,9 +57,8 @@ double kernel_integral(const reference::RefKernel& k) {
     return 2 * kPi * s * kPi / n;
 }
 
-struct PixelSample {
-    int x, y;
-};
+// A sample pixel: (x, y).
+using PixelSample = std::pair<int, int>;
 
 // Sample pixels of a w x h output: all within 4 pixels of `bright`, 48 on
 // the circle 90 degrees from it, and a stratified grid of about 200.
@@ -97,7 +69,7 @@ std::vector<PixelSample> sample_pixels(int w, int h, const Vec3& bright) {
     auto add = [&](int x, int y) {
         x = ((x % w) + w) % w;
         y = std::clamp(y, 0, h - 1);
-        if (!taken[static_cast<size_t>(y) * w + x]) taken[static_cast<size_t>(y) * w + x] = 1, s.push_back({x, y});
+        if (!taken[static_cast<size_t>(y) * w + x]) taken[static_cast<size_t>(y) * w + x] = 1, s.emplace_back(x, y);
     };
     const double near = 4.0 * kPi / h;
     for (int y = 0; y < h; ++y)
@@ -129,22 +101,16 @@ struct Truth {
 Truth direct_truth(const Image& input, const reference::RefKernel& k, int w, int h, const Vec3& bright, double attenuation) {
     Truth t;
     t.pixels = sample_pixels(w, h, bright);
-    std::vector<std::pair<int, int>> xy;
-    for (const PixelSample& p : t.pixels) xy.emplace_back(p.x, p.y);
-    t.values = reference::direct_at_pixels(input, k, w, h, xy);
+    t.values = reference::direct_at_pixels(input, k, w, h, t.pixels);
     const double lambda0 = kernel_integral(k);
     double mean[3];
-    const LatLongGrid in{input.width, input.height};
-    for (int c = 0; c < 3; ++c) mean[c] = 0.0;
-    for (int y = 0; y < input.height; ++y)
-        for (int x = 0; x < input.width; ++x)
-            for (int c = 0; c < 3; ++c) mean[c] += input.rgb[3 * (static_cast<size_t>(y) * input.width + x) + c] * in.cell_solid_angle(y) / (4 * kPi);
+    sphere_mean(input, mean);
     for (int c = 0; c < 3; ++c) t.mean[c] = lambda0 * mean[c];
     if (attenuation > 0) {
         // fogged = e^-T L + airlight: L at the sample pixel (outputs at the input's size).
         for (size_t i = 0; i < t.pixels.size(); ++i)
             for (int c = 0; c < 3; ++c)
-                t.values[i][c] += attenuation * input.rgb[3 * (static_cast<size_t>(t.pixels[i].y) * input.width + t.pixels[i].x) + c];
+                t.values[i][c] += attenuation * input.rgb[3 * (static_cast<size_t>(t.pixels[i].second) * input.width + t.pixels[i].first) + c];
         for (int c = 0; c < 3; ++c) t.mean[c] += attenuation * mean[c];
     }
     return t;
@@ -160,7 +126,7 @@ PixelErrors pixel_errors(const Image& got, const Truth& t) {
     std::vector<double> e;
     for (size_t i = 0; i < t.pixels.size(); ++i)
         for (int c = 0; c < 3; ++c) {
-            const double v = got.rgb[3 * (static_cast<size_t>(t.pixels[i].y) * got.width + t.pixels[i].x) + c], r = t.values[i][c];
+            const double v = got.rgb[3 * (static_cast<size_t>(t.pixels[i].second) * got.width + t.pixels[i].first) + c], r = t.values[i][c];
             e.push_back(std::abs(v - r) / (std::abs(r) + 1e-3 * t.mean[c] + 1e-300));
         }
     PixelErrors out;
@@ -176,7 +142,7 @@ Vec3 brightest_direction(const Image& img) {
     size_t best = 0;
     double lum = -1;
     for (size_t p = 0; p < img.pixels(); ++p) {
-        const double v = 0.2126 * img.rgb[3 * p] + 0.7152 * img.rgb[3 * p + 1] + 0.0722 * img.rgb[3 * p + 2];
+        const double v = luminance(img.rgb[3 * p], img.rgb[3 * p + 1], img.rgb[3 * p + 2]);
         if (v > lum) lum = v, best = p;
     }
     return LatLongGrid{img.width, img.height}.centre(static_cast<int>(best % img.width), static_cast<int>(best / img.width));
@@ -232,7 +198,7 @@ void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& m
                     k = psf;
                     attenuation = stem == "fogged" ? std::exp(-tsv) : 0.0;
                 } else {
-                    k = lobe_reference(stem == "irradiance" ? 0.0 : std::stod(stem.substr(stem.find("_s") + 2)));
+                    k = stem == "irradiance" ? reference::clamped_cosine() : reference::phong(std::stod(stem.substr(stem.find("_s") + 2)));
                     source = &split_outputs["fogged"];
                 }
                 const std::string key = out.file + " " + std::to_string(got.width) + "x" + std::to_string(got.height);

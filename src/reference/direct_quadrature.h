@@ -133,79 +133,81 @@ inline double cell_truth(const RefKernel& k, const V3& o, double u0, double u1, 
 }
 }  // namespace detail
 
-// The truth in direction o (a unit vector in the lat-long frame).
-inline std::array<double, 3> direct_at(const Image& in, const RefKernel& k, double ox, double oy, double oz) {
-    using namespace detail;
-    const V3 o{ox, oy, oz};
+namespace detail {
+// Each input cell's weight for output row yo of an out_w x out_h grid, at
+// its column 0 (the grid is invariant under rotation by whole input
+// columns, so column xo is these weights shifted by xo * W / out_w).
+inline std::vector<double> row_weights(const Image& in, const RefKernel& k, int out_w, int out_h, int yo) {
+    const int w = in.width, h = in.height;
+    const V3 o = dir(u_of(yo + 0.5, out_h), lon_of(0.5, out_w));
+    std::vector<double> weight(static_cast<size_t>(w) * h);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) weight[static_cast<size_t>(y) * w + x] = cell_truth(k, o, u_of(y + 1, h), u_of(y, h), lon_of(x + 1, w), lon_of(x, w));
+    return weight;
+}
+
+// sum over cells of weight * L, the map shifted by `shift` input columns.
+inline std::array<double, 3> weighted_sum(const Image& in, const std::vector<double>& weight, int shift) {
+    const int w = in.width, h = in.height;
     std::array<double, 3> acc{0, 0, 0};
-    for (int y = 0; y < in.height; ++y)
-        for (int x = 0; x < in.width; ++x) {
-            const float* p = &in.rgb[3 * (static_cast<size_t>(y) * in.width + x)];
-            if (p[0] == 0.0f && p[1] == 0.0f && p[2] == 0.0f) continue;
-            const double wt = cell_truth(k, o, u_of(y + 1, in.height), u_of(y, in.height), lon_of(x + 1, in.width), lon_of(x, in.width));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const double wt = weight[static_cast<size_t>(y) * w + x];
+            const float* p = &in.rgb[3 * (static_cast<size_t>(y) * w + (x + shift) % w)];
             for (int c = 0; c < 3; ++c) acc[c] += wt * p[c];
         }
     return acc;
 }
+}  // namespace detail
 
 // The truth at chosen pixels (x, y) of an out_w x out_h grid whose width
-// divides the input's: one set of cell weights per output row, shifted
-// along it (the grid is invariant under rotation by whole input columns).
+// divides the input's: one set of cell weights per output row holding a
+// chosen pixel.
 inline std::vector<std::array<double, 3>> direct_at_pixels(const Image& in, const RefKernel& k, int out_w, int out_h,
                                                            const std::vector<std::pair<int, int>>& pixels) {
-    using namespace detail;
-    const int w = in.width, h = in.height, step = w / out_w;
+    const int step = in.width / out_w;
     std::vector<std::array<double, 3>> values(pixels.size(), {0, 0, 0});
     std::vector<int> rows;
     for (const auto& p : pixels) rows.push_back(p.second);
     std::sort(rows.begin(), rows.end());
     rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
     fogmap::parallel_for(static_cast<int>(rows.size()), [&](int r) {
-        const int yo = rows[r];
-        const V3 o = dir(u_of(yo + 0.5, out_h), lon_of(0.5, out_w));
-        std::vector<double> weight(static_cast<size_t>(w) * h);
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x)
-                weight[static_cast<size_t>(y) * w + x] = cell_truth(k, o, u_of(y + 1, h), u_of(y, h), lon_of(x + 1, w), lon_of(x, w));
-        for (size_t i = 0; i < pixels.size(); ++i) {
-            if (pixels[i].second != yo) continue;
-            double acc[3] = {0, 0, 0};
-            for (int y = 0; y < h; ++y)
-                for (int x = 0; x < w; ++x) {
-                    const double wt = weight[static_cast<size_t>(y) * w + x];
-                    const float* p = &in.rgb[3 * (static_cast<size_t>(y) * w + (x + pixels[i].first * step) % w)];
-                    for (int c = 0; c < 3; ++c) acc[c] += wt * p[c];
-                }
-            values[i] = {acc[0], acc[1], acc[2]};
-        }
+        const std::vector<double> weight = detail::row_weights(in, k, out_w, out_h, rows[r]);
+        for (size_t i = 0; i < pixels.size(); ++i)
+            if (pixels[i].second == rows[r]) values[i] = detail::weighted_sum(in, weight, pixels[i].first * step);
     });
     return values;
 }
 
 // The truth on an out_w x out_h grid whose width divides the input's.
 inline Image brute_force_convolution(const Image& in, const RefKernel& k, int out_w, int out_h) {
-    using namespace detail;
-    const int w = in.width, h = in.height, step = w / out_w;
+    const int step = in.width / out_w;
     Image out{out_w, out_h, std::vector<float>(static_cast<size_t>(out_w) * out_h * 3)};
     fogmap::parallel_for(out_h, [&](int yo) {
-        const V3 o = dir(u_of(yo + 0.5, out_h), lon_of(0.5, out_w));
-        // Output column 0 sits at input column offset (step - 1) / 2 + 1/2.
-        std::vector<double> weight(static_cast<size_t>(w) * h);
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x)
-                weight[static_cast<size_t>(y) * w + x] = cell_truth(k, o, u_of(y + 1, h), u_of(y, h), lon_of(x + 1, w), lon_of(x, w));
+        const std::vector<double> weight = detail::row_weights(in, k, out_w, out_h, yo);
         for (int xo = 0; xo < out_w; ++xo) {
-            double acc[3] = {0, 0, 0};
-            for (int y = 0; y < h; ++y)
-                for (int x = 0; x < w; ++x) {
-                    const double wt = weight[static_cast<size_t>(y) * w + x];
-                    const float* p = &in.rgb[3 * (static_cast<size_t>(y) * w + (x + xo * step) % w)];
-                    for (int c = 0; c < 3; ++c) acc[c] += wt * p[c];
-                }
-            for (int c = 0; c < 3; ++c) out.rgb[3 * (static_cast<size_t>(yo) * out_w + xo) + c] = static_cast<float>(acc[c]);
+            const std::array<double, 3> v = detail::weighted_sum(in, weight, xo * step);
+            for (int c = 0; c < 3; ++c) out.rgb[3 * (static_cast<size_t>(yo) * out_w + xo) + c] = static_cast<float>(v[c]);
         }
     });
     return out;
+}
+
+// The prefiltering lobes, from their definitions: the clamped cosine
+// max(cos, 0) and the normalised Phong lobe (s+1)/(2 pi) max(cos, 0)^s.
+inline RefKernel clamped_cosine() {
+    RefKernel k;
+    k.k = [](double g) { return std::max(std::cos(g), 0.0); };
+    k.kink = detail::kPi / 2;
+    return k;
+}
+
+inline RefKernel phong(double s) {
+    RefKernel k;
+    k.k = [s](double g) { return std::cos(g) > 0 ? (s + 1) / (2 * detail::kPi) * std::pow(std::cos(g), s) : 0.0; };
+    k.width = std::min(1.0, 1.0 / std::sqrt(std::max(s, 1.0)));
+    if (s < 2) k.kink = detail::kPi / 2;  // cos^s is C^1 at the horizon for s >= 2
+    return k;
 }
 
 }  // namespace fogmap::reference
