@@ -155,8 +155,8 @@ float airlight_inf(vec3 from, vec3 d, vec3 light) {
 // Eq. 5 along a segment short against its distance to the light (the
 // difference form would cancel there): 8-point Gauss-Legendre per panel,
 // a panel per half e-folding of the exponent, as AirlightTable does.
-const float GL_X[4] = float[4](0.1834346425, 0.5255324099, 0.7966664774, 0.9602898565);
-const float GL_W[4] = float[4](0.3626837834, 0.3137066459, 0.2223810345, 0.1012285363);
+const float GL_X[8] = float[8](-0.9602898565, -0.7966664774, -0.5255324099, -0.1834346425, 0.1834346425, 0.5255324099, 0.7966664774, 0.9602898565);
+const float GL_W[8] = float[8](0.1012285363, 0.2223810345, 0.3137066459, 0.3626837834, 0.3626837834, 0.3137066459, 0.2223810345, 0.1012285363);
 int short_panels(vec3 from, vec3 d, float len, vec3 light) {
     float along = dot(light - from, d);
     float closest = length(from + clamp(along, 0.0, len) * d - light);
@@ -168,11 +168,11 @@ float airlight_segment(vec3 from, vec3 d, float len, vec3 light, int panels) {
     float h = len / float(panels), dist0 = length(light - from), sum = 0.0;
     for (int p = 0; p < panels; ++p)
         for (int i = 0; i < 8; ++i) {
-            float x = h * (float(p) + 0.5 * (1.0 + (i < 4 ? -GL_X[3 - i] : GL_X[i - 4])));
+            float x = h * (float(p) + 0.5 * (1.0 + GL_X[i]));
             vec3 to = light - (from + x * d);
             float d2 = dot(to, to);
             // exp(-beta (x + d - D)) relative to exp(-beta D), for float range
-            sum += (i < 4 ? GL_W[3 - i] : GL_W[i - 4]) * exp(-beta * (x + sqrt(d2) - dist0)) / d2;
+            sum += GL_W[i] * exp(-beta * (x + sqrt(d2) - dist0)) / d2;
         }
     return beta * exp(-beta * dist0) * 0.5 * h * sum / (4.0 * PI);
 }
