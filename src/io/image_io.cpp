@@ -136,6 +136,17 @@ Imf::Compression exr_compression(const std::string& name) {
     fail(Error::Kind::InvalidArgument, "--compression: unknown EXR compression '" + name + "'");
 }
 
+// The last step of every atomic write: the finished temporary file takes
+// the target's name (or is removed, and the error names the target).
+void move_into_place(const fs::path& temp, const fs::path& target) {
+    std::error_code ec;
+    fs::rename(temp, target, ec);
+    if (ec) {
+        fs::remove(temp, ec);
+        fail(Error::Kind::OutputFailure, target.string() + ": cannot move into place: " + ec.message());
+    }
+}
+
 }  // namespace
 
 // EXRs are written with OpenEXR itself: OpenImageIO stores an "envmap"
@@ -181,11 +192,7 @@ size_t write_exr(const std::string& path, const Image& image, const Metadata& me
         fs::remove(temp, ec);
         fail(Error::Kind::OutputFailure, path + ": cannot write: " + e.what());
     }
-    fs::rename(temp, target, ec);
-    if (ec) {
-        fs::remove(temp, ec);
-        fail(Error::Kind::OutputFailure, path + ": cannot move into place: " + ec.message());
-    }
+    move_into_place(temp, target);
     return clamped;
 }
 
@@ -200,11 +207,7 @@ void write_text_file(const std::string& path, const std::string& text) {
         fs::remove(temp, ec);
         fail(Error::Kind::OutputFailure, path + ": cannot write");
     }
-    fs::rename(temp, target, ec);
-    if (ec) {
-        fs::remove(temp, ec);
-        fail(Error::Kind::OutputFailure, path + ": cannot move into place: " + ec.message());
-    }
+    move_into_place(temp, target);
 }
 
 }  // namespace fogmap
