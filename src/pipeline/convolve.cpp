@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -316,10 +315,8 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     // 5. Prefiltered lighting: irradiance and Phong lobes of the fogged map.
     t = Clock::now();
     const double write_before_prefilter = write_seconds;
-    std::optional<PrefilterSource> prefilter_source;  // the split method's, shared by every lobe
-    if (split) prefilter_source.emplace(fogged_map, full_lmax);
     auto emit_prefiltered = [&](const std::string& file, const ZonalKernel& lobe, const std::string& kind) {
-        PrefilterResult r = prefilter_split(*prefilter_source, lobe, o.tolerance, o.min_prefilter_height);
+        PrefilterResult r = prefilter_split(fogged_map, lobe, o.tolerance, full_lmax, o.min_prefilter_height);
         const int w = r.image.width, h = r.image.height;
         OutputRecord& rec = emit(file, r.image, r.lmax, r.estimated_error, kind);
         rec.method = r.method;
@@ -356,7 +353,6 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
             emit(file, filtered(lambda, 2 * h, h, l), l, truncation_error(lambda, power, l, o.window), "specular");
         }
     }
-    prefilter_source.reset();
     fogged_map = Image{};
     // Basis for run-time Tsv: the same filters on L and on L conv NPSF (eq. 22):
     // fogged(T) = e^-T X[L] + T e^-T X[L conv NPSF].

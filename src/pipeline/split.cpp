@@ -168,29 +168,12 @@ AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lm
     return r;
 }
 
-PrefilterSource::PrefilterSource(const Image& map, int cap) : map_(map), cap_(cap) { sphere_mean(map, mean_); }
-
-const PrefilterSource::Split& PrefilterSource::split(double k) {
-    auto it = splits_.find(k);
-    if (it != splits_.end()) return it->second;
-    Split& s = splits_[k];
-    Image rest = map_;
-    s.bright = split_bright(rest, k * luminance(mean_[0], mean_[1], mean_[2]));
-    for (int c = 0; c < 3; ++c) s.sh[c] = analyse_cells(rest, c, cap_);
-    return s;
-}
-
 PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
                                 const SplitProgress& progress) {
-    PrefilterSource source(map, cap);
-    return prefilter_split(source, lobe, tolerance, min_height, progress);
-}
-
-PrefilterResult prefilter_split(PrefilterSource& source, const ZonalKernel& lobe, double tolerance, int min_height, const SplitProgress& progress) {
     PrefilterResult result;
-    const Image& map = source.map();
-    const int cap = source.cap();
-    const double* mean = source.mean();
+    double mean[3];
+    sphere_mean(map, mean);
+    const double mean_lum = luminance(mean[0], mean[1], mean[2]);
     // The band the lobe needs: beyond it every multiplier is below 1e-3 X of Lambda_0.
     const std::vector<double> spectrum = lobe.multipliers(std::max(8 * cap, 64));
     int needed = static_cast<int>(spectrum.size()) - 1;
@@ -213,10 +196,12 @@ PrefilterResult prefilter_split(PrefilterSource& source, const ZonalKernel& lobe
     // has its sun moved out whole.
     const size_t max_bright = std::max<size_t>(4096, map.pixels() / 64);
     for (double k : {30.0, 10.0, 3.0}) {
-        const PrefilterSource::Split& part = source.split(k);
-        const std::vector<BrightPixel>& bright = part.bright;
-        const ShCoefficients(&sh)[3] = part.sh;
+        const double tau = k * mean_lum;
+        Image rest = map;
+        std::vector<BrightPixel> bright = split_bright(rest, tau);
         const bool last = k == 3.0 || bright.size() > max_bright;
+        ShCoefficients sh[3];
+        for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(rest, c, std::min(cap, needed));
         const std::vector<double> lambda(spectrum.begin(), spectrum.begin() + std::min(cap, needed) + 1);
 
         std::vector<int> bands;

@@ -16,13 +16,10 @@
 // carry use the stencil alone.
 #pragma once
 #include <functional>
-#include <map>
 #include <string>
 
 #include "core/image.h"
-#include "core/direct.h"
 #include "core/kernel.h"
-#include "sh/sh_transform.h"
 
 namespace fogmap {
 
@@ -55,33 +52,8 @@ struct PrefilterResult {
     bool met = true;                // estimated_error <= tolerance
 };
 
-// What every lobe prefiltered from one map shares: its sphere mean and,
-// for each bright threshold k (tau = k times the mean luminance), the
-// bright pixels and the remainder's SH at the cap, each made once, when
-// a lobe first asks for it. `map` must outlive it.
-class PrefilterSource {
-public:
-    PrefilterSource(const Image& map, int cap);
-    struct Split {
-        std::vector<BrightPixel> bright;
-        ShCoefficients sh[3];  // the remainder, bands 0..cap
-    };
-    const Image& map() const { return map_; }
-    int cap() const { return cap_; }
-    const double* mean() const { return mean_; }
-    const Split& split(double k);
-
-private:
-    const Image& map_;
-    int cap_;
-    double mean_[3];
-    std::map<double, Split> splits_;
-};
-
-// The lobe convolution of the source's map on the smallest grid of at
-// least min_height rows that carries the band it needs.
-PrefilterResult prefilter_split(PrefilterSource& source, const ZonalKernel& lobe, double tolerance, int min_height, const SplitProgress& progress = {});
-// The same for one lobe alone.
+// The lobe convolution of `map` on the smallest grid of at least
+// min_height rows that carries the band it needs.
 PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
                                 const SplitProgress& progress = {});
 
