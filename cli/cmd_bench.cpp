@@ -65,8 +65,11 @@ int run_bench_command(const std::vector<std::string>& args) {
     if (a.has("scale-widths")) {
         o.scale_widths.clear();
         for (double w : a.number_list("scale-widths")) {
-            if (!(w >= 16 && w <= 65536 && w == std::floor(w) && static_cast<long>(w) % 2 == 0))
-                throw_invalid("--scale-widths: " + std::to_string(w) + " is not an even width in [16, 65536]");
+            if (!(w >= 16 && w <= 65536 && w == std::floor(w) && static_cast<long>(w) % 2 == 0)) {
+                char text[32];
+                std::snprintf(text, sizeof text, "%g", w);
+                throw_invalid(std::string("--scale-widths: ") + text + " is not an even width in [16, 65536]");
+            }
             o.scale_widths.push_back(static_cast<int>(w));
         }
     }
