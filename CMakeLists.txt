@@ -24,7 +24,27 @@ endif()
 
 configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/fogmap_version.h @ONLY)
 
-# --- the numerical core: no I/O --------------------------------------------
+# Each layer is a target; a layer sees only what it links, so an include
+# that crosses a layer the wrong way fails the build. Headers are found as
+# "core/kernel.h" from src/ (in the build) or include/fogmap/ (installed).
+set(FOGMAP_INCLUDE_DIRS
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>
+  $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/fogmap>)
+
+find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED)
+# pkg-config rather than OpenImageIOConfig.cmake: Debian 12's config names
+# /usr/include/opencv4 as an include path even when OpenCV is not installed.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+pkg_check_modules(SHARP REQUIRED IMPORTED_TARGET libsharp)
+pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
+find_package(OpenEXR REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+# fogmap::core: the numerics, Image and the kernels; no I/O. OpenMP is the
+# one thread runtime (src/core/parallel.h).
 add_library(fogmap_core STATIC
   src/core/quadrature.cpp
   src/core/special_f.cpp
@@ -36,37 +56,47 @@ add_library(fogmap_core STATIC
   src/core/latlong.cpp
   src/core/direct.cpp
   src/core/parallel.cpp)
-target_include_directories(fogmap_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
-find_package(Threads REQUIRED)
-target_link_libraries(fogmap_core PUBLIC Threads::Threads PRIVATE fogmap_warnings)
+target_include_directories(fogmap_core PUBLIC ${FOGMAP_INCLUDE_DIRS})
+target_link_libraries(fogmap_core PUBLIC Threads::Threads PRIVATE OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
 
-# --- spherical harmonics, image I/O and the convolve pipeline --------------
-# pkg-config rather than OpenImageIOConfig.cmake: Debian 12's config names
-# /usr/include/opencv4 as an include path even when OpenCV is not installed.
-pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
-find_package(OpenMP REQUIRED)
-pkg_check_modules(SHARP REQUIRED IMPORTED_TARGET libsharp)
-pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
-find_package(OpenEXR REQUIRED)
-find_package(nlohmann_json 3 REQUIRED)
-add_library(fogmap_pipeline STATIC
-  src/sh/sh_transform.cpp
-  src/io/image_io.cpp
-  src/pipeline/latlong_sh.cpp
-  src/pipeline/split.cpp
-  src/pipeline/convolve.cpp
-  src/pipeline/bench.cpp
-  src/pipeline/bench_convolve.cpp)
-target_link_libraries(fogmap_pipeline PUBLIC fogmap_core
-  PRIVATE PkgConfig::OIIO OpenEXR::OpenEXR PkgConfig::SHARP PkgConfig::OCIO OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fogmap_warnings)
-target_compile_definitions(fogmap_pipeline PRIVATE FOGMAP_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# fogmap::sh: spherical harmonics of lat-long maps, the one place that knows libsharp.
+add_library(fogmap_sh STATIC src/sh/sh_transform.cpp src/sh/latlong_sh.cpp)
+target_link_libraries(fogmap_sh PUBLIC fogmap_core PRIVATE PkgConfig::SHARP OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
+
+# fogmap::io: files and colour (OpenImageIO, OpenEXR, OpenColorIO).
+add_library(fogmap_io STATIC src/io/image_io.cpp)
+target_compile_definitions(fogmap_io PRIVATE FOGMAP_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/fogmap")
+target_link_libraries(fogmap_io PUBLIC fogmap_core PRIVATE PkgConfig::OIIO OpenEXR::OpenEXR PkgConfig::OCIO $<BUILD_INTERFACE:fogmap_warnings>)
+
+# fogmap::pipeline: the convolve job (split and SH methods, reports).
+add_library(fogmap_pipeline STATIC src/pipeline/split.cpp src/pipeline/convolve.cpp)
+target_link_libraries(fogmap_pipeline PUBLIC fogmap_core fogmap_sh fogmap_io PRIVATE nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
+
+foreach(layer core sh io pipeline)
+  set_target_properties(fogmap_${layer} PROPERTIES EXPORT_NAME ${layer})
+  add_library(fogmap::${layer} ALIAS fogmap_${layer})
+endforeach()
+# fogmap::fogmap: every layer (what a consumer links).
+add_library(fogmap_all INTERFACE)
+target_link_libraries(fogmap_all INTERFACE fogmap_pipeline)
+set_target_properties(fogmap_all PROPERTIES EXPORT_NAME fogmap)
+add_library(fogmap::fogmap ALIAS fogmap_all)
+
+# The bench: speed against error, with its own references (not installed as a library).
+add_library(fogmap_bench STATIC src/bench/bench.cpp src/bench/bench_convolve.cpp)
+target_link_libraries(fogmap_bench PUBLIC fogmap_pipeline PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
+
+# The data (OCIO config, sample map) as the executables look for it: in
+# PREFIX/share/fogmap beside PREFIX/bin, and, in the build tree, in
+# share/fogmap beside the build folder's executables.
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/fogmap)
+foreach(item ocio city.exr)
+  file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/data/${item} ${CMAKE_BINARY_DIR}/share/fogmap/${item} SYMBOLIC)
+endforeach()
 
 # --- the fogmap executable ---------------------------------------------------
 add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp cli/cmd_bench.cpp)
-target_link_libraries(fogmap PRIVATE fogmap_pipeline fogmap_warnings)
-install(DIRECTORY data/ocio DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
-install(TARGETS fogmap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES man/fogmap.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+target_link_libraries(fogmap PRIVATE fogmap_pipeline fogmap_bench $<BUILD_INTERFACE:fogmap_warnings>)
 
 # --- fogview: the OpenGL viewer ----------------------------------------------
 option(FOGMAP_BUILD_VIEWER "Build fogview (GLFW, libepoxy, Dear ImGui, GLM)" ON)
@@ -77,10 +107,32 @@ if(FOGMAP_BUILD_VIEWER)
   find_package(glm REQUIRED)
   add_executable(fogview cli/fogview/main.cpp cli/fogview/environment.cpp cli/fogview/display_transform.cpp cli/args.cpp)
   target_include_directories(fogview PRIVATE /usr/include/imgui/backends)
-  target_link_libraries(fogview PRIVATE fogmap_pipeline PkgConfig::OIIO PkgConfig::OCIO PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::IMGUI glm::glm ${CMAKE_DL_LIBS} fogmap_warnings)
+  target_link_libraries(fogview PRIVATE fogmap_pipeline PkgConfig::OIIO PkgConfig::OCIO PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::IMGUI glm::glm ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:fogmap_warnings>)
+endif()
+
+# --- install: executables, man pages, data, and the library as a CMake and
+# pkg-config package (find_package(fogmap CONFIG) -> fogmap::fogmap) -------
+install(TARGETS fogmap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES man/fogmap.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+if(FOGMAP_BUILD_VIEWER)
   install(TARGETS fogview RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   install(FILES man/fogview.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 endif()
+install(DIRECTORY data/ocio DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
+install(FILES data/city.exr data/README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(TARGETS fogmap_core fogmap_sh fogmap_io fogmap_pipeline fogmap_all EXPORT fogmapTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY src/core src/sh src/io src/pipeline DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fogmap FILES_MATCHING PATTERN "*.h")
+install(FILES src/fogmap.h ${CMAKE_BINARY_DIR}/generated/fogmap_version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fogmap)
+include(CMakePackageConfigHelpers)
+set(FOGMAP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/fogmap)
+install(EXPORT fogmapTargets NAMESPACE fogmap:: DESTINATION ${FOGMAP_CMAKE_DIR})
+configure_package_config_file(cmake/fogmapConfig.cmake.in ${CMAKE_BINARY_DIR}/fogmapConfig.cmake INSTALL_DESTINATION ${FOGMAP_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/fogmapConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/fogmapConfig.cmake ${CMAKE_BINARY_DIR}/fogmapConfigVersion.cmake DESTINATION ${FOGMAP_CMAKE_DIR})
+configure_file(cmake/fogmap.pc.in ${CMAKE_BINARY_DIR}/fogmap.pc @ONLY)
+install(FILES ${CMAKE_BINARY_DIR}/fogmap.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 if(FOGMAP_BUILD_TESTS)
   enable_testing()

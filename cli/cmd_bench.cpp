@@ -1,4 +1,4 @@
-// fogmap bench: speed against error (see src/pipeline/bench.h).
+// fogmap bench: speed against error (see src/bench/bench.h).
 #include <cstdio>
 #include <cmath>
 #include <filesystem>
@@ -9,7 +9,7 @@
 #include "core/error.h"
 #include "exit_codes.h"
 #include "io/image_io.h"
-#include "pipeline/bench.h"
+#include "bench/bench.h"
 
 namespace fogmap::cli {
 namespace {
@@ -76,9 +76,8 @@ int run_bench_command(const std::vector<std::string>& args) {
     std::error_code ec;
     o.executable = std::filesystem::read_symlink("/proc/self/exe", ec).string();
     if (!a.has("no-bundled")) {
-        const std::string config = bundled_ocio_config();  // .../data/ocio/config.ocio or .../share/fogmap/ocio/config.ocio
-        const std::string data = config.empty() ? "" : config.substr(0, config.size() - std::string("ocio/config.ocio").size());
-        o.bundled = data.empty() ? "" : data + "city.exr";
+        const std::string data = data_dir();
+        o.bundled = data.empty() ? "" : data + "/city.exr";
     }
     const BenchResult r = run_bench(o);
     const auto cut = r.markdown.find("## All measurements");

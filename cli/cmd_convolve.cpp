@@ -13,7 +13,6 @@
 #include "core/parallel.h"
 #include "exit_codes.h"
 #include "pipeline/convolve.h"
-#include "sh/sh_transform.h"
 
 namespace fs = std::filesystem;
 
@@ -144,7 +143,6 @@ int run_convolve_command(const std::vector<std::string>& args) {
     if (auto v = a.integer("threads")) {
         if (*v < 1 || *v > 1024) throw_invalid("--threads must lie in [1, 1024]");
         set_thread_count(*v);
-        set_sh_threads(*v);
     }
     const bool quiet = a.has("quiet");
     const bool show_progress = !quiet && isatty(STDERR_FILENO);

@@ -45,10 +45,26 @@ if(FOGMAP_BUILD_VIEWER)
   set_tests_properties(fogview.screenshots PROPERTIES TIMEOUT 600)
 endif()
 
-# fogmap bench --quick checks its own claims (error falls with lmax, the fast
-# airlight bound, exact beats npsf away from Tsv = 1) and exits 7 if one fails.
-add_test(NAME bench.quick COMMAND $<TARGET_FILE:fogmap> bench --quick -q -o ${CMAKE_CURRENT_BINARY_DIR}/bench-quick)
-set_tests_properties(bench.quick PROPERTIES TIMEOUT 300)
+# The installed tree: headers, libraries, CMake and pkg-config packages, data;
+# a consumer project builds and runs against it.
+set(install_prefix ${CMAKE_CURRENT_BINARY_DIR}/installed)
+add_test(NAME install.consumer COMMAND ${CMAKE_COMMAND}
+  -DBUILD=${PROJECT_BINARY_DIR} -DPREFIX=${install_prefix} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer
+  -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DGENERATOR=${CMAKE_GENERATOR} -DCXX=${CMAKE_CXX_COMPILER}
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
+set_tests_properties(install.consumer PROPERTIES FIXTURES_SETUP installed TIMEOUT 300)
+
+# fogmap bench --quick, run from the installed tree (it finds its sample map
+# and OCIO config under PREFIX/share/fogmap), checks its own claims (error
+# falls with lmax, the fast airlight bound, exact beats npsf away from Tsv = 1,
+# split within its bound) and exits 7 if one fails.
+add_test(NAME bench.quick COMMAND ${install_prefix}/bin/fogmap bench --quick -q -o ${CMAKE_CURRENT_BINARY_DIR}/bench-quick)
+set_tests_properties(bench.quick PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED installed)
+
+# The build configures without the viewer and without the tests.
+add_test(NAME build.configures_without_viewer_and_tests COMMAND ${CMAKE_COMMAND}
+  -S ${PROJECT_SOURCE_DIR} -B ${CMAKE_CURRENT_BINARY_DIR}/minimal-build -G ${CMAKE_GENERATOR}
+  -DFOGMAP_BUILD_VIEWER=OFF -DFOGMAP_BUILD_TESTS=OFF)
 
 # Every default output against the brute-force per-pixel truth (slow: a few minutes of brute force).
 add_executable(fogmap_split_tests test_split.cpp)

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "io/image_io.h"
-#include "pipeline/latlong_sh.h"
+#include "sh/latlong_sh.h"
 
 namespace fogmap::test {
 

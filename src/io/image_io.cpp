@@ -58,17 +58,33 @@ bool is_cube_map(const OIIO::ImageSpec& spec) {
 
 }  // namespace
 
+std::string data_dir() {
+    // $FOGMAP_DATA; beside the executable as installed (PREFIX/bin ->
+    // PREFIX/share/fogmap) or in the build tree (build/share/fogmap); the
+    // install prefix this library was configured with.
+    std::vector<fs::path> candidates;
+    if (const char* env = std::getenv("FOGMAP_DATA"); env && *env) candidates.emplace_back(env);
+    if (const std::string dir = executable_dir(); !dir.empty()) {
+        candidates.push_back(fs::path(dir) / "../share/fogmap");
+        candidates.push_back(fs::path(dir) / "share/fogmap");
+    }
+    candidates.emplace_back(FOGMAP_INSTALL_DATA_DIR);
+    std::error_code ec;
+    for (const fs::path& c : candidates)
+        if (fs::exists(c / "ocio/config.ocio", ec)) return fs::weakly_canonical(c, ec).string();
+    return "";
+}
+
 std::string bundled_ocio_config() {
-    const std::string dir = executable_dir();
-    for (const std::string& candidate : {dir + "/../share/fogmap/ocio/config.ocio", std::string(FOGMAP_SOURCE_DATA_DIR) + "/ocio/config.ocio"})
-        if (!dir.empty() && fs::exists(candidate)) return fs::weakly_canonical(candidate).string();
-    return fs::exists(std::string(FOGMAP_SOURCE_DATA_DIR) + "/ocio/config.ocio") ? std::string(FOGMAP_SOURCE_DATA_DIR) + "/ocio/config.ocio" : "";
+    const std::string dir = data_dir();
+    return dir.empty() ? "" : (fs::path(dir) / "ocio/config.ocio").string();
 }
 
 Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& info) {
     std::error_code ec;
     if (!fs::exists(path, ec)) fail(Error::Kind::UnreadableInput, path + ": no such file");
     if (fs::is_directory(path, ec)) fail(Error::Kind::UnreadableInput, path + ": is a directory, not an image");
+    OIIO::attribute("threads", thread_count());  // OIIO's decoder threads follow --threads too
     auto in = OIIO::ImageInput::open(path);
     if (!in) fail(Error::Kind::UnreadableInput, path + ": cannot read: " + OIIO::geterror());
     const OIIO::ImageSpec spec = in->spec();

@@ -50,7 +50,11 @@ size_t write_exr(const std::string& path, const Image& image, const Metadata& me
 // into place). Throws Error(OutputFailure) naming the file.
 void write_text_file(const std::string& path, const std::string& text);
 
-// The bundled OCIO config (data/ocio/config.ocio) as installed or in the source tree.
+// fogmap's data folder (the OCIO config, the sample map city.exr): $FOGMAP_DATA,
+// else PREFIX/share/fogmap beside the executable's bin/ (or share/fogmap in the
+// build folder), else the configured install prefix's. "" if none has it.
+std::string data_dir();
+// data_dir()/ocio/config.ocio, or "".
 std::string bundled_ocio_config();
 
 }  // namespace fogmap

@@ -10,7 +10,7 @@
 #include "core/error.h"
 #include "core/kernel.h"
 #include "fogmap_version.h"
-#include "pipeline/latlong_sh.h"
+#include "sh/latlong_sh.h"
 #include "pipeline/split.h"
 #include "sh/sh_transform.h"
 

@@ -7,7 +7,7 @@
 #include "core/direct.h"
 #include "core/latlong.h"
 #include "core/zonal.h"
-#include "pipeline/latlong_sh.h"
+#include "sh/latlong_sh.h"
 #include "sh/sh_transform.h"
 
 namespace fogmap {

@@ -1,7 +1,5 @@
 #include "sh/sh_transform.h"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 
@@ -141,8 +139,20 @@ std::vector<double> real_sh(const ShCoefficients& c, int bands) {
     return out;
 }
 
-void set_sh_threads(int threads) {
-    if (threads > 0) omp_set_num_threads(threads);
+ShCoefficients sh_analysis_unwrapped(const RingMap& map, int lmax) {
+    ShCoefficients out;
+    out.lmax = lmax;
+    out.alm.assign(ShCoefficients::count(lmax), {0.0, 0.0});
+    sharp_geom_info* geom;
+    sharp_alm_info* alm;
+    sharp_make_fejer1_geom_info(map.height, map.width, map.phi0, 1, map.width, &geom);
+    sharp_make_triangular_alm_info(lmax, lmax, 1, &alm);
+    void* a = out.alm.data();
+    const void* m = map.values.data();
+    sharp_execute(SHARP_MAP2ALM, 0, &a, const_cast<void**>(&m), geom, alm, SHARP_DP, nullptr, nullptr);
+    sharp_destroy_alm_info(alm);
+    sharp_destroy_geom_info(geom);
+    return out;
 }
 
 }  // namespace fogmap

@@ -49,7 +49,8 @@ ShCoefficients sh_multiply(const ShCoefficients& in, const std::vector<double>& 
 // c_l0 = a_l0, c_lm = sqrt2 (-1)^m Re a_lm, c_l,-m = -sqrt2 (-1)^m Im a_lm.
 std::vector<double> real_sh(const ShCoefficients& coefficients, int bands);
 
-// Threads used by the transforms (OpenMP inside libsharp).
-void set_sh_threads(int threads);
+// sh_analysis as one bare libsharp call (no checks, no RAII owners): the
+// bench's baseline for what the wrapper costs.
+ShCoefficients sh_analysis_unwrapped(const RingMap& map, int lmax);
 
 }  // namespace fogmap

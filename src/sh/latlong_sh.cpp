@@ -1,4 +1,4 @@
-#include "pipeline/latlong_sh.h"
+#include "sh/latlong_sh.h"
 
 #include "core/latlong.h"
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/image.h"
-#include "pipeline/bench.h"
+#include "bench/bench.h"
 
 namespace fogmap {
 

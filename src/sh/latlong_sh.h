@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "core/zonal.h"
-#include "io/image_io.h"
+#include "core/image.h"
 #include "sh/sh_transform.h"
 
 namespace fogmap {

@@ -7,7 +7,7 @@
 //   input resolves, without a window, in double;
 // - point-light formulations against the stable reference (itself checked
 //   against brute-force quadrature of eq. 5 by the test suite).
-#include "pipeline/bench.h"
+#include "bench/bench.h"
 
 #include <algorithm>
 #include <chrono>
@@ -28,15 +28,11 @@
 #include "core/psf.h"
 #include "core/special_f.h"
 #include "core/zonal.h"
-#include "pipeline/bench_convolve.h"
-#include "pipeline/latlong_sh.h"
+#include "bench/bench_convolve.h"
+#include "io/image_io.h"
+#include "sh/latlong_sh.h"
 #include "reference/psf_table.h"
 
-extern "C" {
-#include <libsharp/sharp.h>
-#include <libsharp/sharp_almhelpers.h>
-#include <libsharp/sharp_geomhelpers.h>
-}
 
 namespace fs = std::filesystem;
 
@@ -346,20 +342,7 @@ BenchResult run_bench(const BenchOptions& o) {
         {
             const RingMap map = to_ring_map(img, 0);
             const double wrapped = median_seconds(repeats, [&] { sh_analysis(map, lmax_all); });
-            ShCoefficients direct_alm;
-            direct_alm.lmax = lmax_all;
-            direct_alm.alm.resize(ShCoefficients::count(lmax_all));
-            const double direct = median_seconds(repeats, [&] {
-                sharp_geom_info* geom;
-                sharp_alm_info* alm;
-                sharp_make_fejer1_geom_info(map.height, map.width, map.phi0, 1, map.width, &geom);
-                sharp_make_triangular_alm_info(lmax_all, lmax_all, 1, &alm);
-                void* a = direct_alm.alm.data();
-                const void* m = map.values.data();
-                sharp_execute(SHARP_MAP2ALM, 0, &a, const_cast<void**>(&m), geom, alm, SHARP_DP, nullptr, nullptr);
-                sharp_destroy_alm_info(alm);
-                sharp_destroy_geom_info(geom);
-            });
+            const double direct = median_seconds(repeats, [&] { sh_analysis_unwrapped(map, lmax_all); });
             rows.push_back({name, "sh analysis", "lmax " + std::to_string(lmax_all) + ", one channel", wrapped, 0, 0, 0, wrapped / direct, "over libsharp direct"});
             const ShCoefficients c = sh_analysis(map, lmax_all);
             const double synth = median_seconds(repeats, [&] { sh_synthesis(c, map.width, map.height, map.phi0); });

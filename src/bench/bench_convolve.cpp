@@ -6,7 +6,7 @@
 //   degrees from it (where the clamped cosine's kink sits);
 // - scale: the whole run at growing sizes in a child process, for its time
 //   split into read, compute and write, and its peak memory.
-#include "pipeline/bench_convolve.h"
+#include "bench/bench_convolve.h"
 
 #include <sys/resource.h>
 #include <sys/wait.h>

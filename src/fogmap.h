@@ -1,0 +1,27 @@
+// fogmap: analytic single-scattering fog for image-based lighting, as a
+// library. One header for all of it; link the CMake target fogmap::fogmap
+// (find_package(fogmap CONFIG)) or pkg-config's fogmap.
+//
+//   fogmap::core      numerics: F(u,v), airlight, PSF/NPSF, kernels, Image
+//   fogmap::sh        spherical harmonics of lat-long maps (libsharp)
+//   fogmap::io        reading and writing maps (OpenImageIO, OpenEXR, OCIO)
+//   fogmap::pipeline  the convolve job: fogged, airlight and prefiltered maps
+#pragma once
+
+#include "fogmap_version.h"
+
+#include "core/airlight.h"
+#include "core/error.h"
+#include "core/image.h"
+#include "core/kernel.h"
+#include "core/latlong.h"
+#include "core/parallel.h"
+#include "core/psf.h"
+#include "core/special_f.h"
+#include "core/surface.h"
+#include "core/zonal.h"
+#include "sh/latlong_sh.h"
+#include "sh/sh_transform.h"
+#include "io/image_io.h"
+#include "pipeline/convolve.h"
+#include "pipeline/split.h"
