@@ -45,6 +45,8 @@ find_package(nlohmann_json 3 REQUIRED)
 
 # fogmap::core: the numerics, Image and the kernels; no I/O. OpenMP is the
 # one thread runtime (src/core/parallel.h).
+# One file per kernel (src/core/kernels/list.h names them).
+file(GLOB kernel_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/kernels/*.cpp)
 add_library(fogmap_core STATIC
   src/core/quadrature.cpp
   src/core/special_f.cpp
@@ -53,6 +55,7 @@ add_library(fogmap_core STATIC
   src/core/zonal.cpp
   src/core/surface.cpp
   src/core/kernel.cpp
+  ${kernel_sources}
   src/core/latlong.cpp
   src/core/direct.cpp
   src/core/parallel.cpp)
@@ -123,7 +126,7 @@ install(FILES data/city.exr data/README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(TARGETS fogmap_core fogmap_sh fogmap_io fogmap_pipeline fogmap_all EXPORT fogmapTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY src/core src/sh src/io src/pipeline DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fogmap FILES_MATCHING PATTERN "*.h")
+install(DIRECTORY src/core src/sh src/io src/pipeline DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fogmap FILES_MATCHING PATTERN "*.h" PATTERN kernels EXCLUDE)
 install(FILES src/fogmap.h ${CMAKE_BINARY_DIR}/generated/fogmap_version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fogmap)
 include(CMakePackageConfigHelpers)
 set(FOGMAP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/fogmap)

@@ -1,6 +1,7 @@
 // fogmap kernel: print a kernel's zonal multipliers and values, or the
 // airlight of one point-light ray by the three formulations.
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <numbers>
 #include <random>
@@ -9,6 +10,7 @@
 #include "commands.h"
 #include "core/airlight.h"
 #include "core/error.h"
+#include "core/kernel.h"
 #include "core/psf.h"
 #include "core/special_f.h"
 #include "core/zonal.h"
@@ -20,10 +22,11 @@ namespace {
 
 const std::vector<OptionSpec>& kernel_options() {
     static const std::vector<OptionSpec> spec = {
-        {"kernel", "NAME", "psf (default), cosine or phong"},
+        {"kernel", "SPEC", "NAME[:param=value,...] of any kernel --list shows (default psf)"},
+        {"list", "", "list every kernel with its parameters"},
         {"tsv", "T", "optical thickness source-viewer (psf exact and factored)"},
-        {"psf", "MODEL", "exact (default), npsf or factored (eq. 20-22)"},
-        {"exponent", "S", "Phong exponent for --kernel phong"},
+        {"psf", "MODEL", "exact (default), npsf or factored (eq. 20-22), for --kernel psf"},
+        {"exponent", "S", "Phong exponent for --kernel phong (same as phong:s=S)"},
         {"lmax", "L", "highest band of the multipliers, 0..65535 (default 32)"},
         {"gamma", "G1,G2,...", "angles in radians at which to print the kernel"},
         {"format", "FMT", "json (default) or csv"},
@@ -112,10 +115,60 @@ int run_accuracy(const ParsedArgs& a) {
     return kExitOk;
 }
 
+// The registry spec of --kernel, with the older spellings: --kernel psf
+// [--psf exact|npsf|factored] --tsv T, and --kernel phong --exponent S.
+std::string kernel_spec(const ParsedArgs& a, std::string& model) {
+    const std::string name = a.value("kernel").value_or("psf");
+    if (name == "psf") {
+        PsfModel m = PsfModel::Exact;
+        try {
+            m = parse_psf_model(a.value("psf").value_or("exact"));
+        } catch (const Error& e) {
+            throw_invalid(std::string("--psf: ") + e.what());
+        }
+        model = to_string(m);
+        if (m == PsfModel::Npsf) return "npsf";
+        const double tsv = require_number(a, "tsv");
+        if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid("--tsv must be finite and >= 0");
+        return (m == PsfModel::Exact ? "psf:tsv=" : "psf-factored:tsv=") + json_number(tsv);
+    }
+    if (a.has("psf")) throw_invalid("--psf applies to --kernel psf only");
+    if (name == "phong") {
+        const double s = require_number(a, "exponent");
+        if (!(s >= 0.0) || !std::isfinite(s)) throw_invalid("--exponent must be finite and >= 0");
+        return "phong:s=" + json_number(s);
+    }
+    return name;
+}
+
+int run_list(const std::string& format) {
+    if (format != "text" && format != "json") throw_invalid("--format: --list prints text or json, got '" + format + "'");
+    if (format == "json") {
+        std::cout << "[";
+        bool first_kernel = true;
+        for (const KernelInfo& k : kernel_registry()) {
+            std::cout << (first_kernel ? "\n" : ",\n") << "  {\"name\": " << json_string(k.name) << ", \"params\": [";
+            for (size_t i = 0; i < k.params.size(); ++i)
+                std::cout << (i ? ", " : "") << "{\"name\": " << json_string(k.params[i].name) << ", \"description\": " << json_string(k.params[i].description) << "}";
+            std::cout << "], \"description\": " << json_string(k.description) << "}";
+            first_kernel = false;
+        }
+        std::cout << "\n]\n";
+        return kExitOk;
+    }
+    for (const KernelInfo& k : kernel_registry()) {
+        std::string usage = k.name;
+        for (size_t i = 0; i < k.params.size(); ++i) usage += (i ? "," : ":") + k.params[i].name + "=VALUE";
+        std::printf("%-26s %s\n", usage.c_str(), k.description.c_str());
+        for (const auto& p : k.params) std::printf("%-26s   %s: %s\n", "", p.name.c_str(), p.description.c_str());
+    }
+    return kExitOk;
+}
+
 std::string kernel_help() {
     return "usage: fogmap kernel --tsv T [--psf exact|npsf|factored] [--lmax L] [--gamma g1,g2,...] [--format json|csv]\n"
-           "       fogmap kernel --kernel cosine [--lmax L]\n"
-           "       fogmap kernel --kernel phong --exponent S [--lmax L]\n"
+           "       fogmap kernel --kernel NAME[:param=value,...] [--lmax L] [--gamma g1,g2,...]\n"
+           "       fogmap kernel --list [--format json]\n"
            "       fogmap kernel --point --gamma G --dsv D --dvp D2|inf --beta B\n"
            "       fogmap kernel --accuracy [--samples N]\n\n"
            "Prints the zonal multipliers Lambda_0..L of a filter and its value at the given angles,\n"
@@ -135,44 +188,30 @@ int run_kernel(const std::vector<std::string>& args) {
     if (a.has("point")) return run_point(a);
     if (a.has("accuracy")) return run_accuracy(a);
 
-    const std::string kernel = a.value("kernel").value_or("psf");
-    const std::string format = a.value("format").value_or("json");
+    const std::string format = a.value("format").value_or(a.has("list") ? "text" : "json");
+    if (a.has("list")) return run_list(format);
     if (format != "json" && format != "csv") throw_invalid("--format: expected json or csv, got '" + format + "'");
     const int lmax = a.integer("lmax").value_or(32);
     if (lmax < 0 || lmax > 65535) throw_invalid("--lmax must lie in [0, 65535]");
     const std::vector<double> gammas = gamma_list(a);
 
-    std::vector<double> lambda, values;
-    std::string header;
-    if (kernel == "psf") {
-        PsfModel model = PsfModel::Exact;
+    std::string model;  // the PSF model, for --kernel psf
+    ZonalKernel kernel = [&] {
         try {
-            model = parse_psf_model(a.value("psf").value_or("exact"));
+            return make_kernel(kernel_spec(a, model));
         } catch (const Error& e) {
-            throw_invalid(std::string("--psf: ") + e.what());
+            if (e.kind() != Error::Kind::InvalidArgument) throw;
+            const std::string what = e.what();
+            throw_invalid(what.rfind("--", 0) == 0 ? what : "--kernel: " + what);
         }
-        double tsv = 1.0;
-        if (model != PsfModel::Npsf) tsv = require_number(a, "tsv");
-        else if (a.has("tsv")) tsv = require_number(a, "tsv");
-        if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid("--tsv must be finite and >= 0");
-        lambda = model == PsfModel::Exact ? zonal_psf_exact(tsv, lmax) : model == PsfModel::Npsf ? zonal_npsf(lmax) : zonal_psf_factored(tsv, lmax);
-        for (double g : gammas)
-            values.push_back(model == PsfModel::Exact ? psf_exact(g, tsv) : model == PsfModel::Npsf ? npsf(g) : psf_factored(g, tsv));
-        header = "\"kernel\": \"psf\", \"psf\": \"" + std::string(to_string(model)) + "\"";
-        if (model != PsfModel::Npsf || a.has("tsv")) header += ", \"tsv\": " + json_number(tsv);
-    } else if (kernel == "cosine") {
-        lambda = zonal_clamped_cosine(lmax);
-        for (double g : gammas) values.push_back(std::max(0.0, std::cos(g)));
-        header = "\"kernel\": \"cosine\"";
-    } else if (kernel == "phong") {
-        const double s = require_number(a, "exponent");
-        if (!(s >= 0.0) || !std::isfinite(s)) throw_invalid("--exponent must be finite and >= 0");
-        lambda = zonal_phong(s, lmax);
-        for (double g : gammas) values.push_back((s + 1.0) / (2.0 * std::numbers::pi) * std::pow(std::max(0.0, std::cos(g)), s));
-        header = "\"kernel\": \"phong\", \"exponent\": " + json_number(s);
-    } else {
-        throw_invalid("--kernel: expected psf, cosine or phong, got '" + kernel + "'");
-    }
+    }();
+    const std::vector<double> lambda = kernel.multipliers(lmax);
+    std::vector<double> values;
+    for (double g : gammas) values.push_back(kernel.value(g));
+    std::string header = "\"kernel\": \"" + (model.empty() ? kernel.name() : std::string("psf")) + "\"";
+    if (!model.empty()) header += ", \"psf\": \"" + model + "\"";
+    for (const auto& [key, v] : kernel.params()) header += ", \"" + key + "\": " + json_number(v);
+    header += ", \"spec\": " + json_string(kernel.spec());
 
     if (format == "json") {
         std::cout << "{" << header << ", \"lmax\": " << lmax << ", \"lambda\": " << json_array(lambda)

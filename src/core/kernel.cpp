@@ -6,8 +6,7 @@
 #include <sstream>
 
 #include "core/error.h"
-#include "core/psf.h"
-#include "core/zonal.h"
+#include "core/kernels/list_decl.h"
 
 namespace fogmap {
 namespace {
@@ -15,10 +14,6 @@ constexpr double kPi = std::numbers::pi;
 constexpr double kTableMinGamma = 1e-9;
 constexpr int kTableNodes = 2048;
 
-double check_tsv(double tsv, const char* kernel) {
-    if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid(std::string(kernel) + ": tsv must be finite and >= 0");
-    return tsv;
-}
 }  // namespace
 
 ZonalKernel::ZonalKernel(std::string name, std::vector<std::pair<std::string, double>> params, Value value, Multipliers multipliers,
@@ -56,73 +51,11 @@ double LogGammaTable::operator()(double gamma) const {
     return v / gamma;
 }
 
-ZonalKernel psf_kernel(double tsv) {
-    check_tsv(tsv, "psf");
-    KernelFeatures f;
-    f.core = tsv * std::exp(-tsv) / 4.0;  // PSF -> Tsv e^-Tsv / (4 gamma), docs/design.md section 3
-    f.support = kPi;
-    if (tsv == 0.0)  // beta = 0: no scattering at all (docs/design.md section 3)
-        return ZonalKernel("psf", {{"tsv", 0.0}}, [](double) { return 0.0; }, [](int lmax) { return std::vector<double>(lmax + 1, 0.0); }, {});
-    auto table = std::make_shared<LogGammaTable>([tsv](double g) { return psf_exact(g, tsv); });
-    return ZonalKernel("psf", {{"tsv", tsv}}, [table](double g) { return (*table)(g); },
-                       [tsv](int lmax) { return zonal_psf_exact(tsv, lmax); }, f);
-}
-
-ZonalKernel npsf_kernel() {
-    KernelFeatures f;
-    f.core = 0.25;  // NPSF = PSF(Tsv = 1) e: core e^-1 / 4 * e
-    f.support = kPi;
-    auto table = std::make_shared<LogGammaTable>([](double g) { return npsf(g); });
-    return ZonalKernel("npsf", {}, [table](double g) { return (*table)(g); }, [](int lmax) { return zonal_npsf(lmax); }, f);
-}
-
-ZonalKernel psf_factored_kernel(double tsv) {
-    check_tsv(tsv, "psf-factored");
-    const double scale = tsv * std::exp(-tsv);  // eq. 22
-    const ZonalKernel n = npsf_kernel();
-    KernelFeatures f = n.features();
-    f.core *= scale;
-    return ZonalKernel("psf-factored", {{"tsv", tsv}}, [n, scale](double g) { return scale * n.value(g); },
-                       [n, scale](int lmax) {
-                           auto lambda = n.multipliers(lmax);
-                           for (double& v : lambda) v *= scale;
-                           return lambda;
-                       },
-                       f);
-}
-
-ZonalKernel cosine_kernel() {
-    KernelFeatures f;
-    f.kink = kPi / 2;
-    f.support = kPi / 2;
-    f.clamped_cosine = 1.0;
-    return ZonalKernel("cosine", {}, [](double g) { return std::max(std::cos(g), 0.0); }, [](int lmax) { return zonal_clamped_cosine(lmax); }, f);
-}
-
-ZonalKernel phong_kernel(double s) {
-    if (!(s >= 0.0) || !std::isfinite(s)) throw_invalid("phong: s must be finite and >= 0");
-    KernelFeatures f;
-    if (s < 3.0) f.kink = kPi / 2;                // cos^s is only C^(s-1) at the horizon
-    if (s >= 2.0) f.width = 1.0 / std::sqrt(s);   // cos^s ~ exp(-s gamma^2 / 2)
-    // cos^s < 1e-12: beyond it the lobe is dropped.
-    f.support = s > 0.0 ? std::min(kPi / 2, std::acos(std::exp(std::log(1e-12) / s))) : kPi / 2;
-    const double norm = (s + 1.0) / (2.0 * kPi);
-    if (s == 1.0) f.clamped_cosine = norm;
-    return ZonalKernel("phong", {{"s", s}},
-                       [s, norm](double g) {
-                           const double c = std::cos(g);
-                           return c > 0.0 ? norm * std::pow(c, s) : 0.0;
-                       },
-                       [s](int lmax) { return zonal_phong(s, lmax); }, f);
-}
-
 const std::vector<KernelInfo>& kernel_registry() {
     static const std::vector<KernelInfo> registry = {
-        {"psf", "tsv", "exact airlight point-spread function for optical thickness tsv (eq. 20, Dvp = inf)"},
-        {"psf-factored", "tsv", "the paper's factorisation tsv e^-tsv NPSF (eq. 22); exact only at tsv = 1"},
-        {"npsf", "", "normalised point-spread function (eq. 21)"},
-        {"cosine", "", "clamped cosine max(cos gamma, 0): irradiance E"},
-        {"phong", "s", "normalised Phong lobe (s+1)/(2 pi) max(cos gamma, 0)^s"},
+#define FOGMAP_KERNEL(id) kernel_info_##id(),
+#include "core/kernels/list.h"
+#undef FOGMAP_KERNEL
     };
     return registry;
 }
@@ -152,19 +85,18 @@ ZonalKernel make_kernel(const std::string& spec) {
         for (const auto& k : kernel_registry()) names += (names.empty() ? "" : ", ") + k.name;
         throw_invalid("unknown kernel '" + name + "' (known: " + names + ")");
     }
-    double value = 0.0;
-    bool have = false;
+    std::vector<double> values(info->params.size());
+    std::vector<bool> given(info->params.size(), false);
     for (const auto& [key, v] : params) {
-        if (key != info->params) throw_invalid("kernel '" + name + "' has no parameter '" + key + "'");
-        value = v;
-        have = true;
+        size_t i = 0;
+        while (i < info->params.size() && info->params[i].name != key) ++i;
+        if (i == info->params.size()) throw_invalid("kernel '" + name + "' has no parameter '" + key + "'");
+        values[i] = v;
+        given[i] = true;
     }
-    if (!info->params.empty() && !have) throw_invalid("kernel '" + name + "' needs " + info->params + "=VALUE");
-    if (name == "psf") return psf_kernel(value);
-    if (name == "psf-factored") return psf_factored_kernel(value);
-    if (name == "npsf") return npsf_kernel();
-    if (name == "cosine") return cosine_kernel();
-    return phong_kernel(value);
+    for (size_t i = 0; i < info->params.size(); ++i)
+        if (!given[i]) throw_invalid("kernel '" + name + "' needs " + info->params[i].name + "=VALUE");
+    return info->make(values);
 }
 
 }  // namespace fogmap

@@ -49,26 +49,36 @@ private:
     KernelFeatures features_;
 };
 
+// One entry of the registry. A kernel lives in one file of src/core/kernels/
+// that defines its KernelInfo, and one line of src/core/kernels/list.h.
 struct KernelInfo {
+    struct Param {
+        std::string name, description;
+    };
     std::string name;
-    std::string params;       // "tsv" or "s" or ""
+    std::vector<Param> params;  // all required, in this order
     std::string description;
+    // Builds the kernel from values in the order of `params` (already named
+    // and counted by make_kernel; make checks their ranges).
+    std::function<ZonalKernel(const std::vector<double>& values)> make;
 };
 
-// The registry: psf (exact airlight PSF, eq. 20), psf-factored (eq. 22),
-// npsf (eq. 21), cosine (clamped cosine, irradiance), phong (normalised lobe).
+// Every kernel: psf (exact airlight PSF, eq. 20), psf-factored (eq. 22),
+// npsf (eq. 21), cosine (clamped cosine, irradiance), phong (normalised
+// lobe), vmf (von Mises-Fisher lobe), in the order of kernels/list.h.
 const std::vector<KernelInfo>& kernel_registry();
 
 // Builds a kernel from "name" or "name:key=value,...". Throws Error
 // (InvalidArgument) naming the spec for an unknown name or a bad parameter.
 ZonalKernel make_kernel(const std::string& spec);
 
-// Direct constructors (what make_kernel dispatches to).
+// Direct constructors (what the registry's entries build).
 ZonalKernel psf_kernel(double tsv);
 ZonalKernel psf_factored_kernel(double tsv);
 ZonalKernel npsf_kernel();
 ZonalKernel cosine_kernel();
 ZonalKernel phong_kernel(double exponent);
+ZonalKernel vmf_kernel(double kappa);
 
 // A fast, accurate K(gamma) for the airlight kernels: gamma K(gamma), which is
 // bounded and smooth in log gamma, tabulated on 2048 nodes of log gamma in

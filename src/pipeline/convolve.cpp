@@ -226,16 +226,15 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     // 3. Kernels. The airlight PSF: exact for this Tsv, or the factorisation.
     t = Clock::now();
     const double attenuation = std::exp(-o.tsv);  // eq. 27
-    const std::vector<double> npsf_lambda = zonal_npsf(analysis_lmax);
-    std::vector<double> psf_lambda = o.psf == PsfModel::Exact ? zonal_psf_exact(o.tsv, analysis_lmax) : npsf_lambda;
-    if (o.psf != PsfModel::Exact)
-        for (double& v : psf_lambda) v *= o.tsv * std::exp(-o.tsv);  // eq. 22
+    const ZonalKernel psf = o.psf == PsfModel::Exact ? psf_kernel(o.tsv) : psf_factored_kernel(o.tsv);  // eq. 20 or 22
+    const std::vector<double> npsf_lambda = npsf_kernel().multipliers(analysis_lmax);
+    const std::vector<double> psf_lambda = psf.multipliers(analysis_lmax);
     std::vector<double> fogged_lambda(psf_lambda);  // attenuated + airlight in SH (eq. 26)
     for (double& v : fogged_lambda) v += attenuation;
     seconds["kernels"] = seconds_since(t);
 
     Metadata meta;
-    meta.strings = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:psf", to_string(o.psf)}, {"fogmap:window", to_string(o.window)},
+    meta.strings = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:psf", to_string(o.psf)}, {"fogmap:kernel", psf.spec()}, {"fogmap:window", to_string(o.window)},
                     {"fogmap:input", o.input}, {"fogmap:colorspace", info.colorspace}, {"oiio:ColorSpace", "Linear Rec.709 (sRGB)"}};
     meta.floats = {{"fogmap:tsv", static_cast<float>(o.tsv)}};
     if (o.beta >= 0) meta.floats.push_back({"fogmap:beta", static_cast<float>(o.beta)});
@@ -285,7 +284,6 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     const bool need_prefilter = wants("irradiance") || wants("specular");
     Image fogged_map;  // what the prefiltered outputs of the split method see
     if (split && (need_airlight || need_prefilter)) {
-        const ZonalKernel psf = o.psf == PsfModel::Exact ? psf_kernel(o.tsv) : psf_factored_kernel(o.tsv);
         AirlightResult air = airlight_split(input, psf, full_lmax, {[&](double f) { progress("airlight", f); }});
         Image fogged = std::move(air.image);
         auto emit_air = [&](const std::string& file, const Image& image, const std::string& kind) {
