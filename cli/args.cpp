@@ -74,9 +74,24 @@ ParsedArgs parse_args(const std::vector<std::string>& args, const std::vector<Op
             if (s.name == name) return &s;
         return nullptr;
     };
+    auto store = [&](const std::string& name, const std::string& shown, const std::string& value) {
+        if (!parsed.values_.emplace(name, value).second) throw_invalid(shown + " is given twice");
+    };
+    // The value after a flag; refuses a missing one and another option in its place.
+    auto next_value = [&](size_t& i, const std::string& shown, const OptionSpec& s) {
+        if (i + 1 >= args.size()) throw_invalid(shown + " needs a value (" + s.value + ")");
+        const std::string& v = args[i + 1];
+        if (v.size() > 2 && v.compare(0, 2, "--") == 0) throw_invalid(shown + " needs a value (" + s.value + "), got the option " + v);
+        return args[++i];
+    };
+    bool options_done = false;
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string& a = args[i];
-        if (a.size() > 2 && a.compare(0, 2, "--") == 0) {
+        if (options_done) {
+            parsed.positional_.push_back(a);
+        } else if (a == "--") {
+            options_done = true;  // everything after "--" is positional (a file named "-x")
+        } else if (a.size() > 2 && a.compare(0, 2, "--") == 0) {
             std::string name = a.substr(2), inline_value;
             const bool has_inline = name.find('=') != std::string::npos;
             if (has_inline) {
@@ -89,12 +104,7 @@ ParsedArgs parse_args(const std::vector<std::string>& args, const std::vector<Op
                 if (has_inline) throw_invalid("--" + name + " takes no value");
                 parsed.flags_.insert(name);
             } else {
-                if (has_inline) {
-                    parsed.values_[name] = inline_value;
-                } else {
-                    if (i + 1 >= args.size()) throw_invalid("--" + name + " needs a value (" + s->value + ")");
-                    parsed.values_[name] = args[++i];
-                }
+                store(name, "--" + name, has_inline ? inline_value : next_value(i, "--" + name, *s));
             }
         } else if (a.size() > 1 && a[0] == '-' && !(std::isdigit(static_cast<unsigned char>(a[1])) || a[1] == '.')) {
             const OptionSpec* s = nullptr;
@@ -104,8 +114,7 @@ ParsedArgs parse_args(const std::vector<std::string>& args, const std::vector<Op
             if (s->value.empty()) {
                 parsed.flags_.insert(s->name);
             } else {
-                if (i + 1 >= args.size()) throw_invalid(a + " needs a value (" + s->value + ")");
-                parsed.values_[s->name] = args[++i];
+                store(s->name, a + " (--" + s->name + ")", next_value(i, a, *s));
             }
         } else {
             parsed.positional_.push_back(a);

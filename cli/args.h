@@ -1,4 +1,6 @@
-// A small command-line parser: --name value, --name=value, --flag, positionals.
+// A small command-line parser: --name value, --name=value, -x value, --flag,
+// positionals, and "--" before positionals that begin with a dash. A value
+// option given twice, and an option where a value should be, are errors.
 #pragma once
 #include <map>
 #include <optional>

@@ -12,6 +12,12 @@ target_link_libraries(fogmap_tests PRIVATE fogmap_core fogmap_warnings GTest::gt
 include(GoogleTest)
 gtest_discover_tests(fogmap_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
+# The command-line parser, as a unit.
+add_executable(fogmap_args_tests test_args.cpp ${PROJECT_SOURCE_DIR}/cli/args.cpp)
+target_include_directories(fogmap_args_tests PRIVATE ${PROJECT_SOURCE_DIR}/cli)
+target_link_libraries(fogmap_args_tests PRIVATE fogmap_core fogmap_warnings GTest::gtest GTest::gtest_main)
+gtest_discover_tests(fogmap_args_tests DISCOVERY_TIMEOUT 60)
+
 # The CLI is tested through the installed interface: the real executable.
 add_test(NAME cli.kernel COMMAND ${CMAKE_COMMAND}
   -DFOGMAP=$<TARGET_FILE:fogmap> -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_kernel.cmake)
