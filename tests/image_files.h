@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <string>
 
+#include "core/latlong.h"
 #include "io/image_io.h"
 #include "sh/latlong_sh.h"
 
@@ -31,7 +32,7 @@ std::string write_latlong(const std::filesystem::path& dir, const std::string& n
     std::vector<float> px(static_cast<size_t>(w) * h * 3);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
-            const Direction d = latlong_direction(x, y, w, h);
+            const Vec3 d = latlong_centre(x, y, w, h);
             const double xyz[3] = {d.x, d.y, d.z};
             const float v = static_cast<float>(f(xyz));
             for (int c = 0; c < 3; ++c) px[3 * (static_cast<size_t>(y) * w + x) + c] = v;

@@ -25,6 +25,7 @@
 
 #include "core/airlight.h"
 #include "core/error.h"
+#include "core/latlong.h"
 #include "core/psf.h"
 #include "core/special_f.h"
 #include "core/zonal.h"
@@ -61,10 +62,10 @@ Image synthetic(const std::string& name, int w, int h) {
     img.width = w;
     img.height = h;
     img.rgb.assign(img.pixels() * 3, 0.0f);
-    const Direction sun = latlong_direction(w * 3 / 8, h / 3, w, h);
+    const Vec3 sun = latlong_centre(w * 3 / 8, h / 3, w, h);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
-            const Direction d = latlong_direction(x, y, w, h);
+            const Vec3 d = latlong_centre(x, y, w, h);
             float v = 0.0f;
             if (name == "furnace") v = 1.0f;
             else if (name == "horizon" || name == "tiny" || name == "large") v = d.y > 0 ? 10.0f : 0.2f;  // a sharp bright horizon
@@ -76,17 +77,12 @@ Image synthetic(const std::string& name, int w, int h) {
 
 using reference::PsfTable;
 
-double angle_between(const Direction& a, const Direction& b) {
-    const double cx = a.y * b.z - a.z * b.y, cy = a.z * b.x - a.x * b.z, cz = a.x * b.y - a.y * b.x;
-    return std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), a.x * b.x + a.y * b.y + a.z * b.z);
-}
-
 // Direct airlight at input pixel (xo, yo): sum over pixels of L_p times the
 // PSF integrated over the pixel: polar for the pixel itself (tangent plane,
 // 512 azimuths), 4x4 sub-samples within 16 pixel heights, centre beyond.
 std::array<double, 3> direct_airlight(const Image& img, const PsfTable& psf, int xo, int yo) {
     const int w = img.width, h = img.height;
-    const Direction o = latlong_direction(xo, yo, w, h);
+    const Vec3 o = latlong_centre(xo, yo, w, h);
     std::array<double, 3> sum{0, 0, 0};
     const double dlat = kPi / h, dlon = 2 * kPi / w, near = 16 * dlat;
     for (int y = 0; y < h; ++y) {
@@ -107,13 +103,13 @@ std::array<double, 3> direct_airlight(const Image& img, const PsfTable& psf, int
                 }
                 weight = s * 2 * kPi / m;
             } else {
-                const double g = angle_between(o, latlong_direction(x, y, w, h));
+                const double g = angle_between(o, latlong_centre(x, y, w, h));
                 if (g < near) {
                     weight = 0;
                     for (int sy = 0; sy < 4; ++sy)
                         for (int sx = 0; sx < 4; ++sx) {
                             const double lat = lat_top - dlat * (sy + 0.5) / 4, lon = kPi - dlon * (x + (sx + 0.5) / 4);
-                            const Direction d{std::sin(lon) * std::cos(lat), std::sin(lat), std::cos(lon) * std::cos(lat)};
+                            const Vec3 d = direction(lon, lat);
                             const double lt = lat_top - dlat * sy / 4;
                             weight += psf.psf(angle_between(o, d)) * (dlon / 4) * (std::sin(lt) - std::sin(lt - dlat / 4));
                         }

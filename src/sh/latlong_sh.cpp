@@ -22,11 +22,6 @@ RingMap to_ring_map(const Image& image, int channel) {
     return map;
 }
 
-Direction latlong_direction(int x, int y, int width, int height) {
-    const Vec3 d = latlong_centre(x, y, width, height);  // the one definition: core/latlong.h
-    return {d.x, d.y, d.z};
-}
-
 ShCoefficients analyse_channel(const Image& image, int channel, int lmax) { return sh_analysis(to_ring_map(image, channel), lmax); }
 
 Image synthesize(const ShCoefficients (&rgb)[3], int width, int height, const std::function<void(int)>& on_channel) {

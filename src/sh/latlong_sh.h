@@ -16,13 +16,6 @@ namespace fogmap {
 // phi0 = -pi + pi / W.
 RingMap to_ring_map(const Image& image, int channel);
 
-// Direction of the centre of pixel (x, y) of a width x height lat-long map
-// (OpenEXR's convention: longitude pi - 2 pi (x + .5)/W, latitude
-// pi/2 - pi (y + .5)/H, direction (sin lon cos lat, sin lat, cos lon cos lat)).
-struct Direction {
-    double x, y, z;
-};
-Direction latlong_direction(int x, int y, int width, int height);
 ShCoefficients analyse_channel(const Image& image, int channel, int lmax);
 // on_channel(c), if given, is called as each channel is done (progress).
 Image synthesize(const ShCoefficients (&rgb)[3], int width, int height, const std::function<void(int)>& on_channel = {});

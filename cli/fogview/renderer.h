@@ -1,0 +1,52 @@
+// fogview's OpenGL side: shaders, fogmap's maps and tables as textures, and
+// one frame of either mode. Needs a current OpenGL 4.1 core context for its
+// whole life.
+#pragma once
+#include <epoxy/gl.h>
+
+#include <memory>
+#include <string>
+
+#include "display_transform.h"
+#include "environment.h"
+#include "options.h"
+
+namespace fogview {
+
+class Renderer {
+public:
+    // `maps` may be null (point-light mode only); it must outlive the renderer.
+    Renderer(const DisplayTransform& display, const EnvironmentMaps* maps);
+    ~Renderer();
+    Renderer(const Renderer&) = delete;
+    Renderer& operator=(const Renderer&) = delete;
+
+    // Draws a w x h frame into the bound framebuffer; linear: scene-linear
+    // output (for EXR screenshots) instead of the display transform.
+    void render(const ViewState& state, int w, int h, bool linear);
+
+private:
+    struct Gpu;
+    const DisplayTransform& display_;
+    const EnvironmentMaps* maps_;
+    std::unique_ptr<Gpu> gpu_;
+};
+
+// A float framebuffer of w x h, bound while it lives.
+class OffscreenTarget {
+public:
+    OffscreenTarget(int w, int h);
+    ~OffscreenTarget();
+    OffscreenTarget(const OffscreenTarget&) = delete;
+    OffscreenTarget& operator=(const OffscreenTarget&) = delete;
+
+private:
+    GLuint fbo_ = 0, color_ = 0;
+};
+
+// Reads the bound framebuffer and writes it to `path` (.png display-referred
+// 8-bit, .exr scene-linear float) through a temporary file renamed into
+// place. Throws fogmap::Error(OutputFailure) naming the file.
+void write_screenshot(const std::string& path, int w, int h, bool linear);
+
+}  // namespace fogview
