@@ -101,51 +101,87 @@ void scatter_bright(const std::vector<BrightPixel>& pixels, int width, int heigh
     const KernelFeatures& f = kernel.features();
     const double cosine = f.clamped_cosine;  // > 0: K = cosine max(cos, 0)
     struct Source {
+        int x;
         Cell cell;
         Vec3 centre, moment;  // moment = integral of omega over the cell
-        double lat, lon, radius;
+        double lon, radius;
         double rgb[3];
     };
-    std::vector<Source> sources;
-    sources.reserve(pixels.size());
-    for (const BrightPixel& p : pixels) {
-        Source s;
-        s.cell = pixel_cell(in, p.x, p.y);
-        s.centre = in.centre(p.x, p.y);
-        s.moment = cell_vector_integral(s.cell);
-        s.lat = in.lat_of_row_edge(p.y + 0.5);
-        s.lon = in.lon_of_column_edge(p.x + 0.5);
-        s.radius = cell_radius(s.cell, s.centre);
-        for (int c = 0; c < 3; ++c) s.rgb[c] = p.rgb[c];
-        sources.push_back(s);
+    // The sources by input row.
+    struct Row {
+        int y;
+        double lat, radius;  // radius: the largest of its cells
+        std::vector<Source> sources;
+    };
+    std::vector<Row> rows;
+    {
+        std::vector<BrightPixel> sorted = pixels;
+        std::stable_sort(sorted.begin(), sorted.end(), [](const BrightPixel& a, const BrightPixel& b) { return a.y < b.y; });
+        for (const BrightPixel& p : sorted) {
+            if (rows.empty() || rows.back().y != p.y) rows.push_back({p.y, in.lat_of_row_edge(p.y + 0.5), 0.0, {}});
+            Source s;
+            s.x = p.x;
+            s.cell = pixel_cell(in, p.x, p.y);
+            s.centre = in.centre(p.x, p.y);
+            s.moment = cell_vector_integral(s.cell);
+            s.lon = in.lon_of_column_edge(p.x + 0.5);
+            s.radius = cell_radius(s.cell, s.centre);
+            for (int c = 0; c < 3; ++c) s.rgb[c] = p.rgb[c];
+            rows.back().radius = std::max(rows.back().radius, s.radius);
+            rows.back().sources.push_back(s);
+        }
     }
+    // A lat-long grid is invariant under rotation in longitude: when the
+    // output's columns are whole multiples of the input's, the weight of
+    // source column xs at output column x depends only on xs - ratio x, so
+    // within one (output row, input row) pair each weight is computed once
+    // and shared by every source of the row that needs it.
+    const bool invariant = width % out.width == 0;
+    const int ratio = invariant ? width / out.width : 0;
     const size_t stride = 3 * static_cast<size_t>(out.width);
     parallel_for(out.height, [&](int y) {
         const double lat_o = og.lat_of_row_edge(y + 0.5);
         std::vector<double> acc(stride, 0.0);
-        for (const Source& s : sources) {
-            const double reach = f.support + s.radius;
-            if (std::abs(lat_o - s.lat) > reach) continue;
-            // Output columns within reach of the source: |lon_o - lon_s| <= dlon.
-            const double dlon = longitude_reach(lat_o, s.lat, reach);
-            if (dlon < 0.0) continue;
-            int x0 = 0, x1 = out.width - 1;
-            if (dlon < kPi) {
-                // Column x has centre longitude pi - 2 pi (x + 0.5) / W.
-                const double xc = (kPi - s.lon) * out.width / (2.0 * kPi) - 0.5, dx = dlon * out.width / (2.0 * kPi);
-                x0 = static_cast<int>(std::floor(xc - dx)) - 1;
-                x1 = static_cast<int>(std::ceil(xc + dx)) + 1;
-                if (x1 - x0 + 1 >= out.width) x0 = 0, x1 = out.width - 1;
+        std::vector<double> cache(invariant ? width : 0, std::nan(""));
+        std::vector<int> cached;
+        for (const Row& row : rows) {
+            if (std::abs(lat_o - row.lat) > f.support + row.radius) continue;
+            for (const Source& s : row.sources) {
+                const double reach = f.support + s.radius;
+                // Output columns within reach of the source: |lon_o - lon_s| <= dlon.
+                const double dlon = longitude_reach(lat_o, row.lat, reach);
+                if (dlon < 0.0) continue;
+                int x0 = 0, x1 = out.width - 1;
+                if (dlon < kPi) {
+                    // Column x has centre longitude pi - 2 pi (x + 0.5) / W.
+                    const double xc = (kPi - s.lon) * out.width / (2.0 * kPi) - 0.5, dx = dlon * out.width / (2.0 * kPi);
+                    x0 = static_cast<int>(std::floor(xc - dx)) - 1;
+                    x1 = static_cast<int>(std::ceil(xc + dx)) + 1;
+                    if (x1 - x0 + 1 >= out.width) x0 = 0, x1 = out.width - 1;
+                }
+                for (int xx = x0; xx <= x1; ++xx) {
+                    const int x = ((xx % out.width) + out.width) % out.width;
+                    auto weight = [&] {
+                        const Vec3 axis = og.centre(x, y);
+                        const double d = angle_between(axis, s.centre);
+                        if (d - s.radius > f.support) return 0.0;
+                        // Wholly above the horizon of the axis: the clamped cosine is linear there.
+                        return cosine > 0.0 && d + s.radius < kPi / 2 ? cosine * dot(axis, s.moment) : cell_integral(kernel, axis, s.cell);
+                    };
+                    double w;
+                    if (invariant) {
+                        const int delta = ((s.x - ratio * x) % width + width) % width;
+                        if (std::isnan(cache[delta])) cache[delta] = weight(), cached.push_back(delta);
+                        w = cache[delta];
+                    } else {
+                        w = weight();
+                    }
+                    if (w != 0.0)
+                        for (int c = 0; c < 3; ++c) acc[3 * x + c] += w * s.rgb[c];
+                }
             }
-            for (int xx = x0; xx <= x1; ++xx) {
-                const int x = ((xx % out.width) + out.width) % out.width;
-                const Vec3 axis = og.centre(x, y);
-                const double d = angle_between(axis, s.centre);
-                if (d - s.radius > f.support) continue;
-                // Wholly above the horizon of the axis: the clamped cosine is linear there.
-                const double w = cosine > 0.0 && d + s.radius < kPi / 2 ? cosine * dot(axis, s.moment) : cell_integral(kernel, axis, s.cell);
-                for (int c = 0; c < 3; ++c) acc[3 * x + c] += w * s.rgb[c];
-            }
+            for (int delta : cached) cache[delta] = std::nan("");
+            cached.clear();
         }
         float* o = out.rgb.data() + y * stride;
         for (size_t k = 0; k < stride; ++k) o[k] += static_cast<float>(acc[k]);

@@ -284,12 +284,15 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     const bool need_prefilter = wants("irradiance") || wants("specular");
     Image fogged_map;  // what the prefiltered outputs of the split method see
     if (split && (need_airlight || need_prefilter)) {
+        const auto t_air = Clock::now();
         AirlightResult air = airlight_split(input, psf, full_lmax, {[&](double f) { progress("airlight", f); }});
+        const double air_seconds = seconds_since(t_air);
         Image fogged = std::move(air.image);
         auto emit_air = [&](const std::string& file, const Image& image, const std::string& kind) {
             OutputRecord& rec = emit(file, image, air.lmax, air.far_error, kind);
             rec.method = "split";
             rec.estimated_error = air.far_error;
+            rec.seconds = air_seconds;
         };
         if (wants("airlight")) emit_air("airlight.exr", fogged, "airlight");
         for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(attenuation) * input.rgb[i];
@@ -314,9 +317,12 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     t = Clock::now();
     const double write_before_prefilter = write_seconds;
     auto emit_prefiltered = [&](const std::string& file, const ZonalKernel& lobe, const std::string& kind) {
+        const auto t_lobe = Clock::now();
         PrefilterResult r = prefilter_split(fogged_map, lobe, o.tolerance, full_lmax, o.min_prefilter_height);
+        const double lobe_seconds = seconds_since(t_lobe);
         const int w = r.image.width, h = r.image.height;
         OutputRecord& rec = emit(file, r.image, r.lmax, r.estimated_error, kind);
+        rec.seconds = lobe_seconds;
         rec.method = r.method;
         rec.estimated_error = r.estimated_error;
         rec.bright_pixels = r.bright_pixels;
@@ -437,6 +443,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
             e["method"] = r.method;
             e["estimated_error"] = r.estimated_error;
             e["bright_pixels"] = r.bright_pixels;
+            e["seconds"] = r.seconds;
         }
         outputs.push_back(e);
     }

@@ -57,6 +57,7 @@ struct OutputRecord {
     std::string method;             // split, stencil or sh
     double estimated_error = -1.0;  // split: per-pixel error estimate relative to the bound (-1: none)
     size_t bright_pixels = 0;
+    double seconds = 0.0;           // compute time of this output (not its writing)
 };
 
 struct ConvolveResult {

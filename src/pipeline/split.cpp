@@ -161,7 +161,8 @@ AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lm
 
     NearField near;
     near.radius = r.near_radius;
-    near.far = ZonalKernel("far", {}, far, {}, KernelFeatures{0.0, -1.0, 0.0, kPi});
+    // Its scale is gamma_b: the cell rules resolve it as they would a lobe that wide.
+    near.far = ZonalKernel("far", {}, far, {}, KernelFeatures{0.0, -1.0, gb, kPi});
     stencil_accumulate(input, psf, near, far_image);
     r.image = std::move(far_image);
     progress(1.0);
@@ -195,18 +196,27 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
     // The mean includes the bright pixels, so a map that is one sun on black
     // has its sun moved out whole.
     const size_t max_bright = std::max<size_t>(4096, map.pixels() / 64);
-    for (double k : {30.0, 10.0, 3.0}) {
+    // A lobe without a kink whose spectrum ends within the cap may need no
+    // split at all: try the whole map through SH first (k = inf), and keep it
+    // if it converges within the bound; else move the bright pixels out.
+    std::vector<double> thresholds{30.0, 10.0, 3.0};
+    if (lobe.features().kink < 0.0 && needed <= cap) thresholds.insert(thresholds.begin(), INFINITY);
+    // The band ladder's top: for a lobe without a kink, one doubling past
+    // `needed`, so that the last band that matters is confirmed by the next
+    // (beyond `needed` its spectrum falls faster than geometrically).
+    const int top = lobe.features().kink < 0.0 ? std::min(cap, 2 * needed) : std::min(cap, needed);
+    for (double k : thresholds) {
         const double tau = k * mean_lum;
         Image rest = map;
         std::vector<BrightPixel> bright = split_bright(rest, tau);
         const bool last = k == 3.0 || bright.size() > max_bright;
         ShCoefficients sh[3];
-        for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(rest, c, std::min(cap, needed));
-        const std::vector<double> lambda(spectrum.begin(), spectrum.begin() + std::min(cap, needed) + 1);
+        for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(rest, c, top);
+        const std::vector<double> lambda(spectrum.begin(), spectrum.begin() + top + 1);
 
         std::vector<int> bands;
-        for (int b = 8; b < std::min(cap, needed); b *= 2) bands.push_back(b);
-        bands.push_back(std::min(cap, needed));
+        for (int b = 8; b < top; b *= 2) bands.push_back(b);
+        bands.push_back(top);
         int chosen = bands.back();
         double error = 0.0;
         Image out;
