@@ -67,7 +67,7 @@ add_library(fogmap_sh STATIC src/sh/sh_transform.cpp src/sh/latlong_sh.cpp)
 target_link_libraries(fogmap_sh PUBLIC fogmap_core PRIVATE PkgConfig::SHARP OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::io: files and colour (OpenImageIO, OpenEXR, OpenColorIO).
-add_library(fogmap_io STATIC src/io/image_io.cpp)
+add_library(fogmap_io STATIC src/io/image_io.cpp src/io/output_safety.cpp)
 target_compile_definitions(fogmap_io PRIVATE FOGMAP_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/fogmap")
 target_link_libraries(fogmap_io PUBLIC fogmap_core PRIVATE PkgConfig::OIIO OpenEXR::OpenEXR PkgConfig::OCIO $<BUILD_INTERFACE:fogmap_warnings>)
 

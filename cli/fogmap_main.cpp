@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "exit_codes.h"
 #include "fogmap_version.h"
+#include "io/output_safety.h"
 
 namespace {
 
@@ -23,6 +24,8 @@ const char* kUsage =
 }  // namespace
 
 int main(int argc, char** argv) {
+    // Before any thread: Ctrl-C and SIGTERM remove partial outputs, exit 130 / 143.
+    fogmap::install_interrupt_cleanup("fogmap");
     std::vector<std::string> args(argv + 1, argv + argc);
     if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
         std::cout << kUsage;

@@ -30,6 +30,13 @@ target_compile_definitions(fogmap_pipeline_tests PRIVATE
 add_dependencies(fogmap_pipeline_tests fogmap)
 gtest_discover_tests(fogmap_pipeline_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
+# Interruption, a full disk, concurrent and killed runs, through the real executable.
+add_executable(fogmap_hardening_tests test_hardening.cpp)
+target_link_libraries(fogmap_hardening_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO)
+target_compile_definitions(fogmap_hardening_tests PRIVATE FOGMAP_EXE="$<TARGET_FILE:fogmap>")
+add_dependencies(fogmap_hardening_tests fogmap)
+gtest_discover_tests(fogmap_hardening_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
 # Every option that --help lists is documented in the man page.
 set(viewer_args "")
 if(FOGMAP_BUILD_VIEWER)

@@ -15,6 +15,7 @@
 #include "image_files.h"
 #include "pipeline/convolve.h"
 #include "scratch.h"
+#include "spawn.h"
 
 namespace fs = std::filesystem;
 using namespace fogmap;
@@ -139,4 +140,21 @@ TEST(Fogview, BadInputFailsCleanly) {
     EXPECT_EQ(WEXITSTATUS(std::system((exe + " --mode bogus 2>/dev/null").c_str())), 2);
     EXPECT_EQ(WEXITSTATUS(std::system((exe + " --mode points --screenshot /tmp/x.jpg 2>/dev/null").c_str())), 2);
     EXPECT_EQ(WEXITSTATUS(std::system((exe + " " + fs::temp_directory_path().string() + " --screenshot " + (test::scratch_dir("bad-folder") / "x.png").string() + " 2>/dev/null").c_str())), 3);
+}
+
+// A screenshot that cannot be written whole (writes fail past 8 KB, as on a
+// full disk) exits 5 naming the file, and leaves neither it nor a temp file.
+TEST(Fogview, FullDiskScreenshotFailsWithoutAFile) {
+    const fs::path dir = test::scratch_dir("fogview-full");
+    for (const char* name : {"shot.png", "shot.exr"}) {
+        const fs::path shot = dir / name;
+        const test::Outcome r = test::spawn(FOGVIEW_EXE, {"--mode", "points", "--size", "320x180", "--screenshot", shot.string()}, {8 * 1024});
+        EXPECT_EQ(r.exit_code, 5) << name << ": " << r.stderr_text;
+        EXPECT_NE(r.stderr_text.find(shot.string()), std::string::npos) << r.stderr_text;
+        EXPECT_TRUE(fs::is_empty(dir)) << name;
+    }
+    // Unlimited, the same command writes the file.
+    const test::Outcome ok = test::spawn(FOGVIEW_EXE, {"--mode", "points", "--size", "320x180", "--screenshot", (dir / "shot.png").string()});
+    EXPECT_EQ(ok.exit_code, 0) << ok.stderr_text;
+    EXPECT_GT(fs::file_size(dir / "shot.png"), 8u * 1024);
 }

@@ -23,6 +23,7 @@
 #include "display_transform.h"
 #include "environment.h"
 #include "fogmap_version.h"
+#include "io/output_safety.h"
 #include "options.h"
 #include "renderer.h"
 
@@ -224,12 +225,15 @@ int run(const std::vector<std::string>& argv) {
     // Environment maps: an output folder, or an input map convolved now.
     std::unique_ptr<EnvironmentMaps> maps;
     std::string work_dir;
+    std::unique_ptr<fogmap::RemoveOnInterrupt> work_dir_guard;
     if (!o.source.empty()) {
         const std::string& source = o.source;
         if (fs::is_directory(source)) {
             maps = std::make_unique<EnvironmentMaps>(load_output_folder(source));
         } else {
+            fogmap::remove_stale_partials(fs::temp_directory_path(), "fogview-");  // left by fogviews that were killed
             work_dir = (fs::temp_directory_path() / ("fogview-" + std::to_string(getpid()))).string();
+            work_dir_guard = std::make_unique<fogmap::RemoveOnInterrupt>(work_dir);
             const double tsv = o.tsv.value_or(0.5);
             try {
                 maps = std::make_unique<EnvironmentMaps>(convolve_and_load(source, tsv, work_dir, isatty(STDERR_FILENO)));
@@ -273,6 +277,8 @@ int run(const std::vector<std::string>& argv) {
 }  // namespace fogview
 
 int main(int argc, char** argv) {
+    // Before any thread: Ctrl-C and SIGTERM remove fogview's work folder, exit 130 / 143.
+    fogmap::install_interrupt_cleanup("fogview");
     try {
         return fogview::run(std::vector<std::string>(argv + 1, argv + argc));
     } catch (const fogmap::Error& e) {

@@ -1,5 +1,6 @@
 #include "renderer.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 #include "core/airlight.h"
 #include "core/error.h"
 #include "core/surface.h"
+#include "io/image_io.h"
 #include "shaders.h"
 
 namespace fs = std::filesystem;
@@ -275,25 +277,26 @@ void write_screenshot(const std::string& path, int w, int h, bool linear) {
     for (int y = 0; y < h; ++y)  // GL rows start at the bottom
         for (int x = 0; x < w; ++x)
             for (int c = 0; c < 3; ++c) image.rgb[3 * (static_cast<size_t>(y) * w + x) + c] = rgba[4 * (static_cast<size_t>(h - 1 - y) * w + x) + c];
-    const fs::path target(path), temp = target.parent_path() / ("." + target.filename().string() + ".tmp" + target.extension().string());
+    // Encoded in memory, then written by fogmap::write_file, which checks every
+    // write (an image writer may not report a full disk) and leaves no partial file.
+    OIIO::Filesystem::IOVecOutput encoded;
+    auto fail = [&](OIIO::ImageOutput* out) {
+        const std::string reason = out ? out->geterror() : OIIO::geterror();
+        throw Error(Error::Kind::OutputFailure, path + ": cannot encode the screenshot" + (reason.empty() ? std::string() : ": " + reason));
+    };
+    auto out = OIIO::ImageOutput::create(path);
+    if (!out || !out->set_ioproxy(&encoded)) fail(out.get());
     if (linear) {
-        // fogmap's write_exr sets envmap=latlong, which a screenshot is not; use OIIO.
-        auto out = OIIO::ImageOutput::create(temp.string());
         OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::FLOAT);
         spec.attribute("compression", "zip");
-        if (!out || !out->open(temp.string(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, image.rgb.data()) || !out->close())
-            throw Error(Error::Kind::OutputFailure, path + ": cannot write the screenshot");
+        if (!out->open(path, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, image.rgb.data()) || !out->close()) fail(out.get());
     } else {
         std::vector<unsigned char> bytes(image.rgb.size());
         for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<unsigned char>(std::lround(255 * std::clamp(image.rgb[i], 0.0f, 1.0f)));
-        auto out = OIIO::ImageOutput::create(temp.string());
         OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::UINT8);
-        if (!out || !out->open(temp.string(), spec) || !out->write_image(OIIO::TypeDesc::UINT8, bytes.data()) || !out->close())
-            throw Error(Error::Kind::OutputFailure, path + ": cannot write the screenshot");
+        if (!out->open(path, spec) || !out->write_image(OIIO::TypeDesc::UINT8, bytes.data()) || !out->close()) fail(out.get());
     }
-    std::error_code ec;
-    fs::rename(temp, target, ec);
-    if (ec) throw Error(Error::Kind::OutputFailure, path + ": " + ec.message());
+    fogmap::write_file(path, encoded.buffer().data(), encoded.buffer().size());
 }
 
 }  // namespace fogview

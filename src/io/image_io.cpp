@@ -15,11 +15,14 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <cerrno>
 #include <filesystem>
 #include <memory>
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "io/output_safety.h"
 
 namespace OCIO = OCIO_NAMESPACE;
 namespace fs = std::filesystem;
@@ -154,15 +157,6 @@ Imf::Compression exr_compression(const std::string& name) {
 
 // The last step of every atomic write: the finished temporary file takes
 // the target's name (or is removed, and the error names the target).
-void move_into_place(const fs::path& temp, const fs::path& target) {
-    std::error_code ec;
-    fs::rename(temp, target, ec);
-    if (ec) {
-        fs::remove(temp, ec);
-        fail(Error::Kind::OutputFailure, target.string() + ": cannot move into place: " + ec.message());
-    }
-}
-
 }  // namespace
 
 // EXRs are written with OpenEXR itself: OpenImageIO stores an "envmap"
@@ -212,18 +206,23 @@ size_t write_exr(const std::string& path, const Image& image, const Metadata& me
     return clamped;
 }
 
-void write_text_file(const std::string& path, const std::string& text) {
+void write_file(const std::string& path, const void* data, size_t size) {
     const fs::path target(path);
     const fs::path temp = target.parent_path() / ("." + target.filename().string() + ".tmp-" + std::to_string(getpid()));
     std::error_code ec;
     FILE* f = std::fopen(temp.c_str(), "wb");
-    const bool written = f && std::fwrite(text.data(), 1, text.size(), f) == text.size();
+    int reason = f ? 0 : errno;
+    const bool written = f && std::fwrite(data, 1, size, f) == size;
+    if (f && !written) reason = errno;
     const bool closed = f && std::fclose(f) == 0;
+    if (f && written && !closed) reason = errno;
     if (!written || !closed) {
         fs::remove(temp, ec);
-        fail(Error::Kind::OutputFailure, path + ": cannot write");
+        fail(Error::Kind::OutputFailure, path + ": cannot write: " + std::strerror(reason ? reason : EIO));
     }
     move_into_place(temp, target);
 }
+
+void write_text_file(const std::string& path, const std::string& text) { write_file(path, text.data(), text.size()); }
 
 }  // namespace fogmap

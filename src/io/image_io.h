@@ -46,8 +46,10 @@ struct WriteOptions {
 // Error(OutputFailure) naming the file.
 size_t write_exr(const std::string& path, const Image& image, const Metadata& metadata, const WriteOptions& options);
 
-// Writes `text` to `path` atomically (a temporary file beside it, renamed
-// into place). Throws Error(OutputFailure) naming the file.
+// Writes bytes (or text) to `path` atomically: a temporary file beside it,
+// every write and the close checked, flushed to disk, renamed into place.
+// Throws Error(OutputFailure) naming the file and the OS reason.
+void write_file(const std::string& path, const void* data, size_t size);
 void write_text_file(const std::string& path, const std::string& text);
 
 // fogmap's data folder (the OCIO config, the sample map city.exr): $FOGMAP_DATA,

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/kernel.h"
 #include "fogmap_version.h"
+#include "io/output_safety.h"
 #include "sh/latlong_sh.h"
 #include "pipeline/split.h"
 #include "sh/sh_transform.h"
@@ -101,9 +102,14 @@ std::vector<std::string> planned_files(const ConvolveOptions& o) {
 // output folder. Each output is written there as soon as it is made (and
 // its pixels released); only when the whole job has succeeded are they
 // moved into place, so a failure leaves no partial output behind.
+// The folder is locked for the run (a second run into it refuses), the
+// partial folders of runs that died are removed, and this run's is removed
+// if it is interrupted (io/output_safety.h).
 class Staging {
 public:
-    explicit Staging(const fs::path& folder) : folder_(folder), stage_(folder / (".fogmap-partial-" + std::to_string(getpid()))) {
+    explicit Staging(const fs::path& folder)
+        : lock_(folder), folder_(folder), stage_(folder / (kPartialPrefix + std::to_string(getpid()))), remove_on_interrupt_(stage_) {
+        remove_stale_partials(folder, kPartialPrefix);
         std::error_code ec;
         fs::remove_all(stage_, ec);
         fs::create_directories(stage_, ec);
@@ -130,12 +136,17 @@ public:
             fs::create_directories(target.parent_path(), ec);
             fs::rename(stage_ / file, target, ec);
             if (ec) throw Error(Error::Kind::OutputFailure, target.string() + ": cannot move into place: " + ec.message());
+            if (target.parent_path() != folder_) sync_folder(target.parent_path());
         }
+        sync_folder(folder_);
         files_.clear();
     }
 
 private:
+    static constexpr const char* kPartialPrefix = ".fogmap-partial-";
+    FolderLock lock_;
     fs::path folder_, stage_;
+    RemoveOnInterrupt remove_on_interrupt_;
     std::vector<std::string> files_;
 };
 
