@@ -39,6 +39,7 @@ const std::vector<OptionSpec>& convolve_options() {
         {"ocio-config", "FILE", "OpenColorIO config (default: $OCIO, else the bundled one)"},
         {"fix-nonfinite", "HOW", "repair NaN/Inf pixels: black or neighbors (default: refuse the input)"},
         {"keep-negative", "", "keep negative pixels (default: clamp them to 0 and count them)"},
+        {"max-pixels", "N", "refuse inputs of more pixels (default 134217728 = 16384x8192)"},
         {"threads", "N", "worker threads (default: all cores); results are identical at any count"},
         {"quiet", "", "no progress and no summary", "q"},
         {"help", "", "show this help", "h"},
@@ -140,6 +141,10 @@ int run_convolve_command(const std::vector<std::string>& args) {
         else throw_invalid("--fix-nonfinite: expected black or neighbors, got '" + *v + "'");
     }
     o.keep_negative = a.has("keep-negative");
+    if (auto v = a.number("max-pixels")) {
+        if (!(*v >= 1.0 && *v <= 1e15) || *v != std::floor(*v)) throw_invalid("--max-pixels must be a whole number in [1, 1e15]");
+        o.max_pixels = static_cast<size_t>(*v);
+    }
     if (auto v = a.integer("threads")) {
         if (*v < 1 || *v > 1024) throw_invalid("--threads must lie in [1, 1024]");
         set_thread_count(*v);

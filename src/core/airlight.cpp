@@ -61,6 +61,10 @@ double airlight_integral(double tsv, double gamma, double umax) {
     if (!(umax > 0.0)) return 0.0;
     const double k = 2.0 * tsv * std::cos(c);  // 2 T sin(gamma/2)
     if (k == 0.0) return umax;
+    // Very large k: the integrand is exp(-k u / sin c) (1 + O(u)) and J = sin(c) / k
+    // to a relative O(1/k) (Laplace), below 1e-12 here; quadrature would chase a
+    // feature of width 1/k (and never end for k ~ 1e150).
+    if (k > 1e12) return std::sin(c) / k * -std::expm1(-k * umax / std::sin(c));
     // The integrand has two features that need breakpoints, or bisection
     // spends thousands of steps finding them:
     // - for large k it falls off within scale = sin(c)/k of u = 0; since

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -83,22 +84,93 @@ std::string bundled_ocio_config() {
     return dir.empty() ? "" : (fs::path(dir) / "ocio/config.ocio").string();
 }
 
-Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& info) {
+namespace {
+
+// Bytes of memory the system can give now (MemAvailable), 0 if unknown.
+size_t available_memory() {
+    std::FILE* f = std::fopen("/proc/meminfo", "r");
+    if (!f) return 0;
+    char line[256];
+    size_t kb = 0;
+    while (std::fgets(line, sizeof line, f))
+        if (std::sscanf(line, "MemAvailable: %zu kB", &kb) == 1) break;
+    std::fclose(f);
+    return kb * 1024;
+}
+
+std::string gigabytes(double bytes) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f GB", bytes / 1e9);
+    return buf;
+}
+
+// Which of the file's channels become R, G and B: R,G,B by name; else Y
+// (or a single channel) for all three. Alpha is ignored, and said so.
+std::array<int, 3> colour_channels(const std::string& path, const OIIO::ImageSpec& spec, ReadInfo& info) {
+    auto find = [&](const char* name) {
+        for (int c = 0; c < spec.nchannels; ++c)
+            if (spec.channel_name(c) == name) return c;
+        return -1;
+    };
+    std::string names;
+    for (int c = 0; c < spec.nchannels; ++c) names += (c ? "," : "") + std::string(spec.channel_name(c));
+    const int r = find("R"), g = find("G"), b = find("B"), y = find("Y");
+    const bool alpha = spec.alpha_channel >= 0 || find("A") >= 0;
+    std::array<int, 3> pick;
+    if (r >= 0 && g >= 0 && b >= 0) pick = {r, g, b};
+    else if (y >= 0) pick = {y, y, y};
+    else if (spec.nchannels == 1 || (spec.nchannels == 2 && alpha)) pick = {0, 0, 0};
+    else if (spec.nchannels >= 3 && r < 0 && g < 0 && b < 0 && !alpha) pick = {0, 1, 2};  // unnamed channels: the first three
+    else fail(Error::Kind::BadInput, path + ": has channels " + names + "; fogmap needs R,G,B, or Y (or one channel) for a grey map");
+    if (alpha) info.warnings.push_back(path + ": its alpha channel is ignored (an environment map has no coverage)");
+    return pick;
+}
+
+}  // namespace
+
+Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& info, size_t max_pixels) {
     std::error_code ec;
     if (!fs::exists(path, ec)) fail(Error::Kind::UnreadableInput, path + ": no such file");
     if (fs::is_directory(path, ec)) fail(Error::Kind::UnreadableInput, path + ": is a directory, not an image");
+    // A FIFO, a device or a socket would block or never end: refused before it is opened.
+    if (!fs::is_regular_file(path, ec)) fail(Error::Kind::UnreadableInput, path + ": is not a regular file (a pipe, device or socket); give an image file");
+    if (::access(path.c_str(), R_OK) != 0) fail(Error::Kind::UnreadableInput, path + ": cannot read: " + std::strerror(errno));
     OIIO::attribute("threads", thread_count());  // OIIO's decoder threads follow --threads too
     auto in = OIIO::ImageInput::open(path);
     if (!in) fail(Error::Kind::UnreadableInput, path + ": cannot read: " + OIIO::geterror());
     const OIIO::ImageSpec spec = in->spec();
     info.format = in->format_name();
+    if (spec.deep) fail(Error::Kind::BadInput, path + ": is a deep image; fogmap needs a flat lat-long map");
+    if (in->seek_subimage(1, 0)) {
+        std::string parts;
+        for (int i = 0; in->seek_subimage(i, 0); ++i) {
+            const std::string name = in->spec().get_string_attribute("oiio:subimagename");
+            parts += (i ? ", " : "") + std::to_string(i) + (name.empty() ? "" : " (" + name + ")");
+        }
+        fail(Error::Kind::BadInput, path + ": has several parts or subimages (" + parts + "); write the one to use to its own file");
+    }
+    in->seek_subimage(0, 0);
     if (is_cube_map(spec)) fail(Error::Kind::BadInput, path + ": is a cube map; fogmap needs a lat-long (2:1) environment map");
     if (spec.width < 1 || spec.height < 1 || spec.nchannels < 1) fail(Error::Kind::BadInput, path + ": empty image");
+    // The sphere is the display window; pixels outside a smaller data window are unknown.
+    if (spec.x != spec.full_x || spec.y != spec.full_y || spec.width != spec.full_width || spec.height != spec.full_height)
+        fail(Error::Kind::BadInput, path + ": its data window (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " at " + std::to_string(spec.x) +
+                                        "," + std::to_string(spec.y) + ") is not its display window (" + std::to_string(spec.full_width) + "x" +
+                                        std::to_string(spec.full_height) + "); a lat-long map must cover the whole sphere");
     if (spec.width != 2 * spec.height)
         fail(Error::Kind::BadInput, path + ": is " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
                                         "; a lat-long environment map must be twice as wide as it is high");
-    const int channels = std::min(spec.nchannels, 3);
-    std::vector<float> raw(static_cast<size_t>(spec.width) * spec.height * channels);
+    // The header alone must not decide how much memory is taken.
+    const size_t pixels = static_cast<size_t>(spec.width) * spec.height;
+    const std::string size = std::to_string(spec.width) + "x" + std::to_string(spec.height);
+    if (pixels > max_pixels)
+        fail(Error::Kind::BadInput, path + ": is " + size + " (" + std::to_string(pixels) + " pixels), more than --max-pixels " + std::to_string(max_pixels));
+    const double needed = static_cast<double>(pixels) * (4.0 * spec.nchannels + 12.0);
+    if (const size_t free = available_memory(); free > 0 && needed > static_cast<double>(free))
+        fail(Error::Kind::BadInput, path + ": is " + size + "; reading it needs " + gigabytes(needed) + " of memory and " + gigabytes(free) + " is available");
+    const std::array<int, 3> pick = colour_channels(path, spec, info);
+    const int channels = spec.nchannels;
+    std::vector<float> raw(pixels * channels);
     if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data()))
         fail(Error::Kind::UnreadableInput, path + ": cannot decode: " + in->geterror());
     in->close();
@@ -108,7 +180,7 @@ Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& i
     image.height = spec.height;
     image.rgb.resize(image.pixels() * 3);
     for (size_t p = 0; p < image.pixels(); ++p)
-        for (int c = 0; c < 3; ++c) image.rgb[3 * p + c] = raw[p * channels + std::min(c, channels - 1)];
+        for (int c = 0; c < 3; ++c) image.rgb[3 * p + c] = raw[p * channels + pick[c]];
 
     // Colour: --colorspace, else the file's own, else by bit depth.
     OCIO::ConstConfigRcPtr config = load_config(color, info.config);

@@ -23,11 +23,17 @@ struct ReadInfo {
     std::vector<std::string> warnings;
 };
 
-// Reads any image OpenImageIO can, as scene-linear float RGB (one channel
-// is replicated; alpha and extra channels are dropped). Throws Error:
+// Reads any image OpenImageIO can, as scene-linear float RGB (channels by
+// name: R,G,B, else Y or a lone channel replicated; alpha is dropped, with a
+// warning). Throws Error:
 // UnreadableInput when the file cannot be opened or decoded, BadInput when
 // it is a cube map, InvalidArgument for an unknown --colorspace.
-Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& info);
+// Refused before anything is allocated: a file that is not a regular file
+// (UnreadableInput), more pixels than max_pixels or than memory can hold, a
+// deep, multi-part or cropped (data window inside the display window) file,
+// channels other than R,G,B or Y (BadInput).
+constexpr size_t kDefaultMaxPixels = size_t{16384} * 8192;
+Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& info, size_t max_pixels = kDefaultMaxPixels);
 
 struct Metadata {
     std::vector<std::pair<std::string, std::string>> strings;

@@ -129,6 +129,16 @@ public:
         files_.push_back(file);
         return p.string();
     }
+    // The files staged so far, with their sizes in bytes.
+    Json manifest() const {
+        Json files = Json::array();
+        for (const std::string& file : files_) {
+            std::error_code ec;
+            const auto bytes = fs::file_size(stage_ / file, ec);
+            files.push_back({{"file", file}, {"bytes", ec ? 0 : bytes}});
+        }
+        return files;
+    }
     void commit() {
         for (const std::string& file : files_) {
             const fs::path target = folder_ / file;
@@ -203,7 +213,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     auto t = Clock::now();
     progress("read", 0.0);
     ReadInfo info;
-    Image input = read_image(o.input, o.color, info);
+    Image input = read_image(o.input, o.color, info, o.max_pixels);
     const PixelRepairs repairs = repair_pixels(input, o);
     const int input_width = input.width, input_height = input.height;
     seconds["read"] = seconds_since(t);
@@ -460,8 +470,12 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     }
     report["outputs"] = outputs;
     std::vector<std::string> warnings = info.warnings;
+    if (std::exp(-o.tsv) == 0.0)  // Tsv > 745: La <= beta I0 e^-Tsv / (4 Dsv sin gamma) (airlight.h) underflows too
+        warnings.push_back("Tsv " + Json(o.tsv).dump() + ": the environment is extinguished: e^-Tsv and the airlight are below the smallest double, so every output is 0");
     warnings.insert(warnings.end(), result.warnings.begin(), result.warnings.end());
     report["warnings"] = warnings;
+    // The whole set this run wrote (report.json aside), so a consumer can tell it is complete.
+    report["files"] = staging.manifest();
     result.report_json = report.dump(2) + "\n";
     if (wants("report")) write_text_file(staging.path("report.json"), result.report_json);
     staging.commit();

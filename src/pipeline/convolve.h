@@ -44,6 +44,7 @@ struct ConvolveOptions {
     ColorOptions color;
     NonFinitePolicy nonfinite = NonFinitePolicy::Error;
     bool keep_negative = false;
+    size_t max_pixels = kDefaultMaxPixels;  // larger inputs are refused before they are read
     std::function<void(const std::string& stage, double fraction)> progress;  // may be empty
 };
 
