@@ -81,7 +81,10 @@ ParsedArgs parse_args(const std::vector<std::string>& args, const std::vector<Op
     auto next_value = [&](size_t& i, const std::string& shown, const OptionSpec& s) {
         if (i + 1 >= args.size()) throw_invalid(shown + " needs a value (" + s.value + ")");
         const std::string& v = args[i + 1];
-        if (v.size() > 2 && v.compare(0, 2, "--") == 0) throw_invalid(shown + " needs a value (" + s.value + "), got the option " + v);
+        bool is_option = v.size() > 2 && v.compare(0, 2, "--") == 0;
+        for (const auto& other : spec)
+            if (!other.alias.empty() && v == "-" + other.alias) is_option = true;
+        if (is_option) throw_invalid(shown + " needs a value (" + s.value + "), got the option " + v);
         return args[++i];
     };
     bool options_done = false;

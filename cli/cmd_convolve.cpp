@@ -80,6 +80,7 @@ int run_convolve_command(const std::vector<std::string>& args) {
 
     ConvolveOptions o;
     o.output_dir = *a.value("output");
+    if (o.output_dir.empty()) throw_invalid("-o/--output: the folder name is empty");
     if (a.has("tsv") && (a.has("beta") || a.has("distance"))) throw_invalid("give either --tsv or --beta with --distance, not both");
     if (a.has("tsv")) {
         o.tsv = *a.number("tsv");
@@ -91,6 +92,7 @@ int run_convolve_command(const std::vector<std::string>& args) {
         if (!(o.beta >= 0.0) || !std::isfinite(o.beta)) throw_invalid("--beta must be finite and >= 0");
         if (!(o.distance > 0.0) || !std::isfinite(o.distance)) throw_invalid("--distance must be finite and > 0");
         o.tsv = o.beta * o.distance;
+        if (!std::isfinite(o.tsv)) throw_invalid("--beta times --distance overflows (Tsv = beta * distance must be finite)");
     } else {
         throw_invalid("give the medium: --tsv T, or --beta B --distance D");
     }
@@ -104,6 +106,10 @@ int run_convolve_command(const std::vector<std::string>& args) {
         o.phong = a.number_list("phong");
         for (double s : o.phong)
             if (!(s >= 0.0 && s <= 1e6)) throw_invalid("--phong: exponents must lie in [0, 1e6]");
+        for (size_t i = 0; i < o.phong.size(); ++i)
+            for (size_t j = 0; j < i; ++j)
+                if (specular_name(o.phong[i]) == specular_name(o.phong[j]))
+                    throw_invalid("--phong: " + specular_name(o.phong[i]) + " is asked for twice");
     }
     if (auto v = a.value("method")) o.method = parse_method(*v);
     if (auto v = a.number("tolerance")) {

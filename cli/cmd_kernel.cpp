@@ -185,6 +185,7 @@ int run_kernel(const std::vector<std::string>& args) {
         return kExitOk;
     }
     if (!a.positional().empty()) throw_invalid("unexpected argument '" + a.positional()[0] + "'");
+    if (a.has("point") && a.has("accuracy")) throw_invalid("--point and --accuracy are different reports; give one");
     if (a.has("point")) return run_point(a);
     if (a.has("accuracy")) return run_accuracy(a);
 

@@ -37,6 +37,14 @@ target_compile_definitions(fogmap_hardening_tests PRIVATE FOGMAP_EXE="$<TARGET_F
 add_dependencies(fogmap_hardening_tests fogmap)
 gtest_discover_tests(fogmap_hardening_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# Messages and exit codes for a user's mistakes.
+set(viewer_exe "")
+if(FOGMAP_BUILD_VIEWER)
+  set(viewer_exe -DVIEWER=$<TARGET_FILE:fogview>)
+endif()
+add_test(NAME cli.messages COMMAND ${CMAKE_COMMAND} -DFOGMAP=$<TARGET_FILE:fogmap> ${viewer_exe}
+  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli-messages -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_messages.cmake)
+
 # Every option that --help lists is documented in the man page.
 set(viewer_args "")
 if(FOGMAP_BUILD_VIEWER)

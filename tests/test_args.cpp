@@ -58,6 +58,7 @@ TEST(Args, ErrorsNameTheFlag) {
     EXPECT_EQ(error_of({"--tsv"}), "--tsv needs a value (T)");
     EXPECT_EQ(error_of({"-o"}), "-o needs a value (DIR)");
     EXPECT_EQ(error_of({"--output", "--tsv", "1"}), "--output needs a value (DIR), got the option --tsv");
+    EXPECT_EQ(error_of({"--tsv", "-o", "out"}), "--tsv needs a value (T), got the option -o");
     EXPECT_EQ(error_of({"--quiet=yes"}), "--quiet takes no value");
     EXPECT_EQ(error_of({"--tsv", "1", "--tsv=2"}), "--tsv is given twice");
     EXPECT_EQ(error_of({"-o", "a", "--output", "b"}), "--output is given twice");

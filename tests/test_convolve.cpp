@@ -224,3 +224,10 @@ TEST(Convolve, BatchSubfoldersAndInputProtection) {
     EXPECT_EQ(slurp(victim), before);
     EXPECT_FALSE(fs::exists(dir / "inplace" / "airlight.exr"));
 }
+
+// Specular file names are stable for every exponent --phong accepts.
+TEST(Convolve, SpecularNamesAreStable) {
+    EXPECT_EQ(specular_name(16), "specular_s0016");
+    EXPECT_EQ(specular_name(1e6), "specular_s1000000");
+    EXPECT_EQ(specular_name(2.5), "specular_s2.5");
+}

@@ -158,3 +158,24 @@ TEST(Fogview, FullDiskScreenshotFailsWithoutAFile) {
     EXPECT_EQ(ok.exit_code, 0) << ok.stderr_text;
     EXPECT_GT(fs::file_size(dir / "shot.png"), 8u * 1024);
 }
+
+// A folder fogview did not quite expect still shows: a stray specular_s*.exr
+// that is not one of fogmap's names is skipped, an incomplete basis/ falls
+// back to the exact maps, and both are said on stderr.
+TEST(Fogview, OddFoldersFallBackWithAWarning) {
+    const fs::path dir = test::scratch_dir("fogview-odd");
+    for (const char* f : {"fogged.exr", "irradiance.exr", "specular_s0016.exr"}) fs::copy_file(maps_dir() / f, dir / f);
+    fs::copy_file(maps_dir() / "specular_s0016.exr", dir / "specular_s1e+06.exr");
+    fs::create_directories(dir / "basis");
+    fs::copy_file(maps_dir() / "basis" / "L.exr", dir / "basis" / "L.exr");
+    const fs::path shot = dir / "shot.exr";
+    const test::Outcome r = test::spawn(FOGVIEW_EXE, {dir.string(), "--size", "33x33", "--screenshot", shot.string()});
+    EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
+    EXPECT_NE(r.stderr_text.find("basis is incomplete"), std::string::npos) << r.stderr_text;
+    EXPECT_TRUE(fs::exists(shot));
+    fs::remove_all(dir / "basis");
+    fs::remove(dir / "specular_s0016.exr");
+    const test::Outcome bare = test::spawn(FOGVIEW_EXE, {dir.string(), "--size", "33x33", "--screenshot", shot.string()});
+    EXPECT_EQ(bare.exit_code, 0) << bare.stderr_text;
+    EXPECT_NE(bare.stderr_text.find("has no specular_s*.exr maps"), std::string::npos) << bare.stderr_text;
+}

@@ -54,7 +54,11 @@ EnvironmentMaps load_output_folder(const std::string& dir_name) {
     for (const auto& entry : fs::directory_iterator(dir)) {
         std::smatch match;
         const std::string name = entry.path().filename().string();
-        if (std::regex_match(name, match, pattern)) found.push_back(std::stod(match[1]));
+        if (!std::regex_match(name, match, pattern)) continue;
+        char* end = nullptr;
+        const double s = std::strtod(match[1].str().c_str(), &end);
+        if (*end == '\0' && s >= 0.0 && fogmap::specular_name(s) + ".exr" == name) found.push_back(s);  // else not one of fogmap's: skipped
+
     }
     std::sort(found.begin(), found.end());
     for (double target : {16.0, 64.0, 256.0, 1024.0}) {
@@ -69,9 +73,15 @@ EnvironmentMaps load_output_folder(const std::string& dir_name) {
     for (double s : m.exponents) m.specular.push_back(read_exr(dir / (fogmap::specular_name(s) + ".exr")));
 
     const fs::path basis = dir / "basis";
-    m.has_basis = fs::exists(basis / "L.exr") && fs::exists(basis / "npsf.exr") && fs::exists(basis / "irradiance_L.exr");
+    m.has_basis = fs::exists(basis / "L.exr") && fs::exists(basis / "npsf.exr") && fs::exists(basis / "irradiance_L.exr") &&
+                  fs::exists(basis / "irradiance_npsf.exr");
     for (double s : m.exponents)
-        m.has_basis = m.has_basis && fs::exists(basis / (fogmap::specular_name(s) + "_L.exr"));
+        m.has_basis = m.has_basis && fs::exists(basis / (fogmap::specular_name(s) + "_L.exr")) && fs::exists(basis / (fogmap::specular_name(s) + "_npsf.exr"));
+    if (!m.has_basis && fs::is_directory(basis))
+        std::fprintf(stderr, "fogview: warning: %s is incomplete; showing the exact maps only (no live Tsv, no clear-day view)\n", basis.c_str());
+    if (m.exponents.empty())
+        std::fprintf(stderr, "fogview: warning: %s has no specular_s*.exr maps; only the diffuse sphere is drawn\n", dir.c_str());
+
     if (m.has_basis) {
         m.L = read_exr(basis / "L.exr");
         m.npsf = read_exr(basis / "npsf.exr");
@@ -97,7 +107,11 @@ EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const st
             std::fprintf(stderr, "\rfogview: convolving: %-10s %3d%%", stage.c_str(), static_cast<int>(std::lround(100 * f)));
             if (stage == "done") std::fputc('\n', stderr);
         };
-    fogmap::run_convolve(o);
+    // A viewer shows the map: NaN/Inf pixels are repaired from their
+    // neighbours (fogmap convolve refuses them unless --fix-nonfinite).
+    o.nonfinite = fogmap::NonFinitePolicy::Neighbors;
+    const fogmap::ConvolveResult result = fogmap::run_convolve(o);
+    for (const std::string& w : result.warnings) std::fprintf(stderr, "fogview: warning: %s\n", w.c_str());
     return load_output_folder(work_dir);
 }
 

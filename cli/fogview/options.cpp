@@ -120,13 +120,16 @@ ViewerOptions parse_viewer_options(const std::vector<std::string>& argv) {
         std::string item;
         while (std::getline(ss, item, ';')) {
             auto c = parse_floats("--lights", item);
-            if (c.size() != 4 || !(c[3] >= 0)) fogmap::throw_invalid("--lights: expected X,Y,Z,I;... with I >= 0");
+            if (c.size() != 4 || !(c[3] >= 0) || !std::all_of(c.begin(), c.end(), [](float x) { return std::isfinite(x); }))
+                fogmap::throw_invalid("--lights: expected X,Y,Z,I;... finite, with I >= 0");
             s.lights.push_back({{c[0], c[1], c[2]}, {c[3], c[3], c[3]}});
         }
         if (s.lights.empty() || s.lights.size() > 8) fogmap::throw_invalid("--lights: give 1 to 8 lights");
     }
     if (auto v = a.value("size")) {
-        if (std::sscanf(v->c_str(), "%dx%d", &o.width, &o.height) != 2 || o.width < 1 || o.height < 1 || o.width > 16384 || o.height > 16384)
+        int used = 0;
+        if (std::sscanf(v->c_str(), "%dx%d%n", &o.width, &o.height, &used) != 2 || used != static_cast<int>(v->size()) || o.width < 1 || o.height < 1 ||
+            o.width > 16384 || o.height > 16384)
             fogmap::throw_invalid("--size: expected WxH, got '" + *v + "'");
     }
     o.screenshot = a.value("screenshot").value_or("");

@@ -41,16 +41,18 @@ std::string executable_dir() {
 
 OCIO::ConstConfigRcPtr load_config(const ColorOptions& color, std::string& used) {
     std::string path = color.ocio_config;
+    std::string named = "--ocio-config";  // where the path came from, for the message
     if (path.empty()) {
         const char* env = std::getenv("OCIO");
         path = (env && *env) ? env : bundled_ocio_config();
+        named = (env && *env) ? "$OCIO" : "the bundled OCIO config";
     }
     if (path.empty()) fail(Error::Kind::InvalidArgument, "no OCIO config: set $OCIO or pass --ocio-config FILE");
     try {
         used = path;
         return OCIO::Config::CreateFromFile(path.c_str());
     } catch (const OCIO::Exception& e) {
-        fail(Error::Kind::InvalidArgument, "--ocio-config " + path + ": " + e.what());
+        fail(Error::Kind::InvalidArgument, named + " " + path + ": " + e.what());
     }
 }
 

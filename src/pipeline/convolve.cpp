@@ -184,7 +184,7 @@ const std::set<std::string>& known_outputs() {
 
 std::string specular_name(double exponent) {
     char buf[64];
-    if (exponent == std::floor(exponent) && exponent < 1e6) std::snprintf(buf, sizeof buf, "specular_s%04d", static_cast<int>(exponent));
+    if (exponent == std::floor(exponent) && exponent <= 1e15) std::snprintf(buf, sizeof buf, "specular_s%04.0f", exponent);
     else std::snprintf(buf, sizeof buf, "specular_s%g", exponent);
     return buf;
 }

@@ -1,0 +1,31 @@
+# Messages and exit codes for mistakes a user makes, through the real
+# executables (no display needed: fogview checks its options first).
+# -DFOGMAP=... -DVIEWER=... (optional) -DWORK=<scratch folder>
+function(run_expect expected_rc pattern)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL expected_rc)
+    message(FATAL_ERROR "${ARGN}: exit ${rc}, expected ${expected_rc}\n${out}${err}")
+  endif()
+  if(NOT "${out}${err}" MATCHES "${pattern}")
+    message(FATAL_ERROR "${ARGN}: output does not match '${pattern}':\n${out}${err}")
+  endif()
+endfunction()
+
+file(REMOVE_RECURSE ${WORK})
+file(MAKE_DIRECTORY ${WORK})
+file(WRITE ${WORK}/a-file "not a folder")
+set(map ${WORK}/missing.exr)
+
+run_expect(2 "-o/--output: the folder name is empty" ${FOGMAP} convolve ${map} --output= --tsv 1)
+run_expect(2 "--tsv needs a value \\(T\\), got the option -o" ${FOGMAP} convolve ${map} --tsv -o out)
+run_expect(2 "--phong: specular_s0001 is asked for twice" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --phong 1,1)
+run_expect(2 "--beta times --distance overflows" ${FOGMAP} convolve ${map} -o ${WORK}/o --beta 1e200 --distance 1e200)
+run_expect(2 "--tsv is given twice" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --tsv 2)
+run_expect(2 "--point and --accuracy are different reports" ${FOGMAP} kernel --point --accuracy)
+# The bench checks its output folder before measuring anything.
+run_expect(5 "a-file: cannot create the output folder" ${FOGMAP} bench --quick -o ${WORK}/a-file)
+if(VIEWER)
+  run_expect(2 "--size: expected WxH, got '320x180junk'" ${VIEWER} --mode points --size 320x180junk)
+  run_expect(2 "--lights: expected X,Y,Z,I;... finite" ${VIEWER} --mode points --lights 0,2,2,inf)
+endif()
+file(REMOVE_RECURSE ${WORK})
