@@ -45,11 +45,23 @@ void for_each_tap(const LatLongGrid& g, int y, double radius, const F& visit) {
 std::vector<Tap> build_stencil(const LatLongGrid& g, int y, const ZonalKernel& kernel, const NearField& near) {
     std::vector<Tap> taps;
     const Vec3 o = g.centre(0, y);
+    // Columns d and W - d are mirror images about the meridian of the output
+    // centre (column 0), so a zonal kernel gives them one weight: each is
+    // integrated once, by its distance min(d, W - d).
+    std::vector<double> by_distance(g.width / 2 + 1);
+    std::vector<char> known(g.width / 2 + 1);
+    int current_row = -1;
     for_each_tap(g, y, near.radius, [&](int row, int offset) {
-        const Cell cell = pixel_cell(g, offset, row);
-        double w = cell_integral(kernel, o, cell);
-        if (near.far) w -= cell_integral(*near.far, o, cell);
-        taps.push_back({row, offset, w});
+        if (row != current_row) std::fill(known.begin(), known.end(), 0), current_row = row;
+        const int distance = std::min(offset, g.width - offset);
+        if (!known[distance]) {
+            const Cell cell = pixel_cell(g, distance, row);
+            double w = cell_integral(kernel, o, cell);
+            if (near.far) w -= cell_integral(*near.far, o, cell);
+            by_distance[distance] = w;
+            known[distance] = 1;
+        }
+        taps.push_back({row, offset, by_distance[distance]});
     });
     return taps;
 }
@@ -74,18 +86,32 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
     parallel_for(h, [&](int y) {
         const bool mirrored = y >= north;
         const std::vector<Tap>& taps = stencils[mirrored ? h - 1 - y : y];
-        std::vector<double> acc(stride, 0.0);
-        for (const Tap& t : taps) {
-            const int row = mirrored ? h - 1 - t.row : t.row;
-            const float* in = input.rgb.data() + row * stride;
-            const size_t shift = 3 * static_cast<size_t>(t.offset), split = stride - shift;
-            const double wt = t.weight;
-            // out(x) += w L(x + offset), wrapping in longitude: two runs.
-            for (size_t k = 0; k < split; ++k) acc[k] += wt * in[k + shift];
-            for (size_t k = split; k < stride; ++k) acc[k] += wt * in[k - split];
-        }
+        // out(x) += w L(x + offset), wrapping in longitude. The row is done in
+        // blocks of columns whose sums stay in the first-level cache while
+        // every tap passes over them (the same sums, in the same order).
+        constexpr size_t kBlock = 768;  // values: 6 KB of doubles
+        double acc[kBlock];
         float* o = out.rgb.data() + y * stride;
-        for (size_t k = 0; k < stride; ++k) o[k] = static_cast<float>(o[k] + acc[k]);
+        for (size_t k0 = 0; k0 < stride; k0 += kBlock) {
+            const size_t n = std::min(kBlock, stride - k0);
+            std::fill(acc, acc + n, 0.0);
+            for (const Tap& t : taps) {
+                const int row = mirrored ? h - 1 - t.row : t.row;
+                const float* in = input.rgb.data() + row * stride;
+                const size_t shift = 3 * static_cast<size_t>(t.offset);
+                const double wt = t.weight;
+                // Source index (k + shift) mod stride, in at most two runs.
+                size_t k = 0, src = (k0 + shift) % stride;
+                while (k < n) {
+                    const size_t run = std::min(n - k, stride - src);
+                    const float* s = in + src;
+                    for (size_t i = 0; i < run; ++i) acc[k + i] += wt * s[i];
+                    k += run;
+                    src = 0;
+                }
+            }
+            for (size_t i = 0; i < n; ++i) o[k0 + i] = static_cast<float>(o[k0 + i] + acc[i]);
+        }
     });
 }
 
