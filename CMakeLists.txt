@@ -58,7 +58,8 @@ add_library(fogmap_core STATIC
   ${kernel_sources}
   src/core/latlong.cpp
   src/core/direct.cpp
-  src/core/parallel.cpp)
+  src/core/parallel.cpp
+  src/core/progress.cpp)
 target_include_directories(fogmap_core PUBLIC ${FOGMAP_INCLUDE_DIRS})
 target_link_libraries(fogmap_core PUBLIC Threads::Threads PRIVATE OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
 

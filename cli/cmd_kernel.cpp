@@ -1,5 +1,7 @@
 // fogmap kernel: print a kernel's zonal multipliers and values, or the
 // airlight of one point-light ray by the three formulations.
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -11,6 +13,7 @@
 #include "core/airlight.h"
 #include "core/error.h"
 #include "core/kernel.h"
+#include "core/progress.h"
 #include "core/psf.h"
 #include "core/special_f.h"
 #include "core/zonal.h"
@@ -196,6 +199,11 @@ int run_kernel(const std::vector<std::string>& args) {
     if (lmax < 0 || lmax > 65535) throw_invalid("--lmax must lie in [0, 65535]");
     const std::vector<double> gammas = gamma_list(a);
 
+    // A band of thousands takes a while: show how far it is, on a terminal.
+    if (isatty(STDERR_FILENO))
+        set_work_progress([](const char* what, double f) {
+            std::fprintf(stderr, "\rfogmap kernel: %s %3d%%%s", what, static_cast<int>(100 * f), f >= 1.0 ? "\n" : "");
+        });
     std::string model;  // the PSF model, for --kernel psf
     ZonalKernel kernel = [&] {
         try {

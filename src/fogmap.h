@@ -16,6 +16,7 @@
 #include "core/kernel.h"
 #include "core/latlong.h"
 #include "core/parallel.h"
+#include "core/progress.h"
 #include "core/psf.h"
 #include "core/special_f.h"
 #include "core/surface.h"

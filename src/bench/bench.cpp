@@ -530,12 +530,14 @@ BenchResult run_bench(const BenchOptions& o) {
     // --- Files.
     fs::create_directories(o.output_dir);
     {
-        std::ofstream csv(fs::path(o.output_dir) / "bench.csv");
+        std::ostringstream csv;
         csv << "map,family,setting,seconds,rel_l2,max_rel,most_negative,baseline_ratio,note\n";
         for (const auto& r : rows)
             csv << r.map << "," << r.family << ",\"" << r.setting << "\"," << fmt(r.seconds, "%.6g") << "," << fmt(r.rel_l2, "%.6g") << "," << fmt(r.max_rel, "%.6g") << ","
                 << fmt(r.most_negative, "%.6g") << "," << fmt(r.baseline_ratio, "%.4g") << ",\"" << r.note << "\"\n";
-        std::ofstream(fs::path(o.output_dir) / "bench.md") << result.markdown;
+        // Checked, flushed and renamed into place (io/image_io.h): a full disk fails, it leaves no half file.
+        write_text_file((fs::path(o.output_dir) / "bench.csv").string(), csv.str());
+        write_text_file((fs::path(o.output_dir) / "bench.md").string(), result.markdown);
     }
     {
         // The plot shows the first real map (the bundled one), else the horizon.
@@ -551,10 +553,11 @@ BenchResult run_bench(const BenchOptions& o) {
                 point_curves[fam].push_back({r.seconds, std::max(r.max_rel, 1e-17)});
             }
         }
-        std::ofstream svg(fs::path(o.output_dir) / "bench.svg");
+        std::ostringstream svg;
         svg << "<svg xmlns='http://www.w3.org/2000/svg' width='1060' height='360' font-family='sans-serif'>\n<rect width='1060' height='360' fill='white'/>\n"
             << svg_plot(sh_curves, "time (s, median)", "relative L2 error", "SH outputs on " + plot_map + " (curve: lmax sweep)", 0, 0)
             << svg_plot(point_curves, "time per evaluation (s)", "max error / La(inf)", "point-light airlight", 530, 0) << "</svg>\n";
+        write_text_file((fs::path(o.output_dir) / "bench.svg").string(), svg.str());
     }
     return result;
 }

@@ -1,10 +1,13 @@
 #include "core/zonal.h"
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numbers>
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "core/progress.h"
 #include "core/psf.h"
 #include "core/quadrature.h"
 
@@ -36,6 +39,9 @@ std::vector<double> zonal_multipliers(const std::function<double(double)>& kerne
     const int panels = static_cast<int>(edges.size()) - 1, per_chunk = 16;
     const int chunks = (panels + per_chunk - 1) / per_chunk;
     std::vector<std::vector<double>> partial(chunks);
+    // Above a few thousand bands this takes seconds to minutes: say how far it is.
+    const bool report = lmax >= 4096 && work_progress_wanted();
+    std::atomic<int> done{0};
     parallel_for(chunks, [&](int c) {
         std::vector<double>& acc = partial[c];
         acc.assign(lmax + 1, 0.0);
@@ -57,6 +63,10 @@ std::vector<double> zonal_multipliers(const std::function<double(double)>& kerne
                     p1 = p2;
                 }
             }
+        }
+        if (report) {
+            const int n = done.fetch_add(1) + 1;
+            if (n % std::max(1, chunks / 100) == 0 || n == chunks) report_work_progress("multipliers", static_cast<double>(n) / chunks);
         }
     });
     std::vector<double> sum(lmax + 1, 0.0);

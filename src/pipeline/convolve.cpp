@@ -2,9 +2,11 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -76,27 +78,41 @@ PixelRepairs repair_pixels(Image& image, const ConvolveOptions& o) {
     return r;
 }
 
-// The files a run will make, in the order it makes them.
-std::vector<std::string> planned_files(const ConvolveOptions& o) {
+// The prefiltered lobes of a run, in the order they are made: the cosine
+// (irradiance), then a Phong lobe per --phong exponent.
+std::vector<std::pair<std::string, std::string>> lobes(const ConvolveOptions& o) {  // (file stem, kernel spec)
+    std::vector<std::pair<std::string, std::string>> out;
+    if (o.outputs.count("irradiance")) out.emplace_back("irradiance", "cosine");
+    if (o.outputs.count("specular"))
+        for (double s : o.phong) out.emplace_back(specular_name(s), phong_kernel(s).spec());
+    return out;
+}
+
+}  // namespace
+
+std::vector<PlannedOutput> plan_outputs(const ConvolveOptions& o) {
     auto wants = [&](const char* name) { return o.outputs.count(name) > 0; };
-    std::vector<std::string> files;
-    if (wants("attenuated")) files.push_back("attenuated.exr");
-    if (wants("fogged")) files.push_back("fogged.exr");
-    if (wants("airlight")) files.push_back("airlight.exr");
-    if (wants("irradiance")) files.push_back("irradiance.exr");
-    if (wants("specular"))
-        for (double s : o.phong) files.push_back(specular_name(s) + ".exr");
+    std::vector<PlannedOutput> plan;
+    if (wants("attenuated")) plan.push_back({"attenuated.exr", "attenuated", ""});
+    if (wants("airlight")) plan.push_back({"airlight.exr", "airlight", ""});
+    if (wants("fogged")) plan.push_back({"fogged.exr", "fogged", ""});
+    for (const auto& [stem, spec] : lobes(o)) plan.push_back({stem + ".exr", stem == "irradiance" ? "irradiance" : "specular", spec});
     if (wants("basis")) {
-        for (const char* f : {"basis/L.exr", "basis/npsf.exr", "basis/irradiance_L.exr", "basis/irradiance_npsf.exr"}) files.push_back(f);
-        for (double s : o.phong) {
-            files.push_back("basis/" + specular_name(s) + "_L.exr");
-            files.push_back("basis/" + specular_name(s) + "_npsf.exr");
+        plan.push_back({"basis/L.exr", "basis", ""});
+        plan.push_back({"basis/npsf.exr", "basis", ""});
+        std::vector<std::pair<std::string, std::string>> basis_lobes{{"irradiance", "cosine"}};
+        for (double s : o.phong) basis_lobes.emplace_back(specular_name(s), phong_kernel(s).spec());
+        for (const auto& [stem, spec] : basis_lobes) {
+            plan.push_back({"basis/" + stem + "_L.exr", "basis", spec});
+            plan.push_back({"basis/" + stem + "_npsf.exr", "basis", spec});
         }
     }
-    if (wants("sh")) files.push_back("sh.json");
-    if (wants("report")) files.push_back("report.json");
-    return files;
+    if (wants("sh")) plan.push_back({"sh.json", "sh", ""});
+    if (wants("report")) plan.push_back({"report.json", "report", ""});
+    return plan;
 }
+
+namespace {
 
 // Where the outputs go while the job runs: a hidden folder inside the
 // output folder. Each output is written there as soon as it is made (and
@@ -204,9 +220,10 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     //    replace the input.
     std::error_code ec;
     const fs::path input_path = fs::weakly_canonical(o.input, ec);
-    for (const std::string& file : planned_files(o))
-        if (fs::weakly_canonical(fs::path(o.output_dir) / file, ec) == input_path)
-            throw Error(Error::Kind::OutputFailure, (fs::path(o.output_dir) / file).string() + ": would overwrite the input; choose another output folder");
+    const std::vector<PlannedOutput> plan = plan_outputs(o);
+    for (const PlannedOutput& p : plan)
+        if (fs::weakly_canonical(fs::path(o.output_dir) / p.file, ec) == input_path)
+            throw Error(Error::Kind::OutputFailure, (fs::path(o.output_dir) / p.file).string() + ": would overwrite the input; choose another output folder");
 
     Json seconds = Json::object();
     // 1. Read, to scene-linear.
@@ -265,7 +282,11 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     size_t clamped_half = 0;
     double write_seconds = 0.0;
     // Each output is written the moment it is made; the image is released.
-    auto emit = [&](const std::string& file, const Image& image, int lmax, double error, const std::string& kind) -> OutputRecord& {
+    // Each output is one of the plan's; its kind and metadata come from there.
+    auto emit = [&](const std::string& file, const Image& image, int lmax, double error) -> OutputRecord& {
+        auto planned = std::find_if(plan.begin(), plan.end(), [&](const PlannedOutput& p) { return p.file == file; });
+        if (planned == plan.end()) throw std::logic_error(file + " is made but was not planned");
+        const std::string& kind = planned->kind;
         const auto t_write = Clock::now();
         OutputRecord record;
         record.file = file;
@@ -277,7 +298,8 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         Metadata m = meta;
         m.ints.push_back({"fogmap:lmax", lmax});
         m.strings.push_back({"fogmap:output", kind});
-        if (kind == "irradiance" || file.find("irradiance") != std::string::npos)
+        if (!planned->lobe.empty()) m.strings.push_back({"fogmap:lobe", planned->lobe});
+        if (planned->lobe == "cosine")
             m.strings.push_back({"fogmap:irradiance", "E (irradiance; divide by pi for the radiance of a white Lambertian surface)"});
         clamped_half += write_exr(staging.path(file), image, m, o.write);
         write_seconds += seconds_since(t_write);
@@ -300,7 +322,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     if (wants("attenuated")) {
         Image att = input;
         for (float& v : att.rgb) v *= static_cast<float>(attenuation);
-        emit("attenuated.exr", att, full_lmax, 0.0, "attenuated");
+        emit("attenuated.exr", att, full_lmax, 0.0);
     }
     const bool need_prefilter = wants("irradiance") || wants("specular");
     Image fogged_map;  // what the prefiltered outputs of the split method see
@@ -309,15 +331,15 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         AirlightResult air = airlight_split(input, psf, full_lmax, {[&](double f) { progress("airlight", f); }});
         const double air_seconds = seconds_since(t_air);
         Image fogged = std::move(air.image);
-        auto emit_air = [&](const std::string& file, const Image& image, const std::string& kind) {
-            OutputRecord& rec = emit(file, image, air.lmax, air.far_error, kind);
+        auto emit_air = [&](const std::string& file, const Image& image) {
+            OutputRecord& rec = emit(file, image, air.lmax, air.far_error);
             rec.method = "split";
             rec.estimated_error = air.far_error;
             rec.seconds = air_seconds;
         };
-        if (wants("airlight")) emit_air("airlight.exr", fogged, "airlight");
+        if (wants("airlight")) emit_air("airlight.exr", fogged);
         for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(attenuation) * input.rgb[i];
-        if (wants("fogged")) emit_air("fogged.exr", fogged, "fogged");
+        if (wants("fogged")) emit_air("fogged.exr", fogged);
         fogged_map = std::move(fogged);
         if (!wants("basis")) input = Image{};  // no later output reads the input itself
     } else if (need_airlight) {
@@ -326,10 +348,10 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         const int l = analysis_lmax;
         Image air = filter_image(input_sh, psf_lambda, o.window, l, input.width, input.height, [&](int c) { progress("airlight", (c + 1) / 3.0); });
         const double err = truncation_error(psf_lambda, power, l, o.window);
-        if (wants("airlight")) emit("airlight.exr", air, l, err, "airlight");
+        if (wants("airlight")) emit("airlight.exr", air, l, err);
         if (wants("fogged")) {
             for (size_t i = 0; i < air.rgb.size(); ++i) air.rgb[i] += static_cast<float>(attenuation) * input.rgb[i];
-            emit("fogged.exr", air, l, err, "fogged");
+            emit("fogged.exr", air, l, err);
         }
     }
     seconds["airlight"] = seconds_since(t) - write_seconds;
@@ -337,12 +359,12 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     // 5. Prefiltered lighting: irradiance and Phong lobes of the fogged map.
     t = Clock::now();
     const double write_before_prefilter = write_seconds;
-    auto emit_prefiltered = [&](const std::string& file, const ZonalKernel& lobe, const std::string& kind) {
+    auto emit_prefiltered = [&](const std::string& file, const ZonalKernel& lobe) {
         const auto t_lobe = Clock::now();
         PrefilterResult r = prefilter_split(fogged_map, lobe, o.tolerance, full_lmax, o.min_prefilter_height);
         const double lobe_seconds = seconds_since(t_lobe);
         const int w = r.image.width, h = r.image.height;
-        OutputRecord& rec = emit(file, r.image, r.lmax, r.estimated_error, kind);
+        OutputRecord& rec = emit(file, r.image, r.lmax, r.estimated_error);
         rec.seconds = lobe_seconds;
         rec.method = r.method;
         rec.estimated_error = r.estimated_error;
@@ -354,43 +376,35 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     };
     const auto cosine = zonal_clamped_cosine(analysis_lmax);
     const auto irradiance_lambda = product(fogged_lambda, cosine);
-    if (wants("irradiance")) {
-        progress("irradiance", 0.0);
+    // Every prefiltered output of the plan: its lobe through the split method,
+    // or the fogged lambda times the lobe's through SH alone.
+    const std::vector<std::pair<std::string, std::string>> prefiltered = lobes(o);
+    for (size_t i = 0; i < prefiltered.size(); ++i) {
+        const auto& [stem, spec] = prefiltered[i];
+        progress(stem == "irradiance" ? "irradiance" : "specular", static_cast<double>(i) / prefiltered.size());
+        const ZonalKernel lobe = make_kernel(spec);
         if (split) {
-            emit_prefiltered("irradiance.exr", cosine_kernel(), "irradiance");
-        } else {
-            const int l = band_for(irradiance_lambda);
-            const int h = grid_height(l, input.height);
-            emit("irradiance.exr", filtered(irradiance_lambda, 2 * h, h, l), l, truncation_error(irradiance_lambda, power, l, o.window), "irradiance");
+            emit_prefiltered(stem + ".exr", lobe);
+            continue;
         }
-    }
-    if (wants("specular")) {
-        for (size_t i = 0; i < o.phong.size(); ++i) {
-            progress("specular", static_cast<double>(i) / o.phong.size());
-            const std::string file = specular_name(o.phong[i]) + ".exr";
-            if (split) {
-                emit_prefiltered(file, phong_kernel(o.phong[i]), "specular");
-                continue;
-            }
-            const auto lambda = product(fogged_lambda, zonal_phong(o.phong[i], analysis_lmax));
-            const int l = band_for(lambda);
-            const int h = grid_height(l, input.height);
-            emit(file, filtered(lambda, 2 * h, h, l), l, truncation_error(lambda, power, l, o.window), "specular");
-        }
+        const auto lambda = product(fogged_lambda, lobe.multipliers(analysis_lmax));
+        const int l = band_for(lambda);
+        const int h = grid_height(l, input.height);
+        emit(stem + ".exr", filtered(lambda, 2 * h, h, l), l, truncation_error(lambda, power, l, o.window));
     }
     fogged_map = Image{};
     // Basis for run-time Tsv: the same filters on L and on L conv NPSF (eq. 22):
     // fogged(T) = e^-T X[L] + T e^-T X[L conv NPSF].
     if (wants("basis")) {
         const int full = analysis_lmax;
-        emit("basis/L.exr", input, full, 0.0, "basis");
-        emit("basis/npsf.exr", filtered(npsf_lambda, input.width, input.height, full), full, truncation_error(npsf_lambda, power, full, o.window), "basis");
+        emit("basis/L.exr", input, full, 0.0);
+        emit("basis/npsf.exr", filtered(npsf_lambda, input.width, input.height, full), full, truncation_error(npsf_lambda, power, full, o.window));
         auto both = [&](const std::string& stem, const std::vector<double>& lobe) {
             const int l = band_for(product(fogged_lambda, lobe));
             const int h = grid_height(l, input.height);
-            emit("basis/" + stem + "_L.exr", filtered(lobe, 2 * h, h, l), l, truncation_error(lobe, power, l, o.window), "basis");
+            emit("basis/" + stem + "_L.exr", filtered(lobe, 2 * h, h, l), l, truncation_error(lobe, power, l, o.window));
             const auto with_npsf = product(npsf_lambda, lobe);
-            emit("basis/" + stem + "_npsf.exr", filtered(with_npsf, 2 * h, h, l), l, truncation_error(with_npsf, power, l, o.window), "basis");
+            emit("basis/" + stem + "_npsf.exr", filtered(with_npsf, 2 * h, h, l), l, truncation_error(with_npsf, power, l, o.window));
         };
         both("irradiance", cosine);
         for (double s : o.phong) both(specular_name(s), zonal_phong(s, analysis_lmax));

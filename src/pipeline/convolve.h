@@ -68,6 +68,18 @@ struct ConvolveResult {
     std::vector<std::string> warnings;
 };
 
+// One file a run makes: its path in the output folder, what it is
+// (attenuated airlight fogged irradiance specular basis sh report) and, for
+// prefiltered lighting, the kernel spec of its lobe ("cosine", "phong:s=16").
+struct PlannedOutput {
+    std::string file;
+    std::string kind;
+    std::string lobe;
+};
+// The outputs `options` asks for, in the order a run makes them: what the
+// run checks against its input before it starts, and what it emits.
+std::vector<PlannedOutput> plan_outputs(const ConvolveOptions& options);
+
 // Runs the whole job. Throws Error; on failure no output file is left
 // half-written (each is written to a temporary file and renamed).
 ConvolveResult run_convolve(const ConvolveOptions& options);
