@@ -40,6 +40,7 @@ find_package(OpenMP REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(SHARP REQUIRED IMPORTED_TARGET libsharp)
 pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
+pkg_check_modules(FFTW REQUIRED IMPORTED_TARGET fftw3)
 find_package(OpenEXR REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
@@ -61,7 +62,7 @@ add_library(fogmap_core STATIC
   src/core/parallel.cpp
   src/core/progress.cpp)
 target_include_directories(fogmap_core PUBLIC ${FOGMAP_INCLUDE_DIRS})
-target_link_libraries(fogmap_core PUBLIC Threads::Threads PRIVATE OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
+target_link_libraries(fogmap_core PUBLIC Threads::Threads PRIVATE OpenMP::OpenMP_CXX PkgConfig::FFTW $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::sh: spherical harmonics of lat-long maps, the one place that knows libsharp.
 add_library(fogmap_sh STATIC src/sh/sh_transform.cpp src/sh/latlong_sh.cpp)

@@ -7,7 +7,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libopenimageio-dev libopenexr-dev libopencolorio-dev
-  libsharp-dev
+  libsharp-dev libfftw3-dev
   libglm-dev libglfw3-dev libepoxy-dev libimgui-dev
   nlohmann-json3-dev
   libgtest-dev

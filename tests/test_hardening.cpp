@@ -45,7 +45,7 @@ std::string sky(const fs::path& dir, int w) {
 // folder holds nothing (no temp file, no partial folder, no lock file).
 TEST(Hardening, InterruptedRunLeavesNothing) {
     const fs::path dir = test::scratch_dir("interrupt");
-    const std::string input = sky(dir, 512);
+    const std::string input = sky(dir, 1024);  // a run of several seconds
     for (const auto& [sig, code] : {std::pair{SIGTERM, 143}, std::pair{SIGINT, 130}}) {
         const fs::path out = dir / ("out" + std::to_string(sig));
         const test::Outcome r = test::spawn(kFogmap, {"convolve", input, "-o", out.string(), "--tsv", "0.5", "-q"}, {-1, sig, 700});

@@ -2,9 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <map>
 #include <numbers>
 
 #include "core/parallel.h"
+
+#include <fftw3.h>
 
 namespace fogmap {
 namespace {
@@ -74,6 +78,56 @@ size_t stencil_taps(int width, int height, double radius) {
     return n;
 }
 
+namespace {
+
+// A stencil's taps in one input row, when there are at least this many
+// (all but the rim of the disc; near the poles whole rows), are applied as a
+// circular correlation through the FFT: O(W log W) instead of O(W taps).
+// Measured on forest at 2048x1024: the airlight's near field 4.5 s -> 1.7 s.
+constexpr size_t kFftTaps = 24;
+
+// FFTW plans and buffers of one row length. Plans are made once, before the
+// parallel loops (FFTW's planner is not thread-safe); fftw_execute_dft_* on
+// other arrays of the same alignment (all come from fftw_malloc) is.
+struct RowFft {
+    int n = 0, bins = 0;
+    fftw_plan forward = nullptr, backward = nullptr;
+    explicit RowFft(int width) : n(width), bins(width / 2 + 1) {
+        double* real = fftw_alloc_real(n);
+        fftw_complex* spec = fftw_alloc_complex(bins);
+        forward = fftw_plan_dft_r2c_1d(n, real, spec, FFTW_ESTIMATE);
+        backward = fftw_plan_dft_c2r_1d(n, spec, real, FFTW_ESTIMATE);
+        fftw_free(real);
+        fftw_free(spec);
+    }
+    ~RowFft() {
+        fftw_destroy_plan(forward);
+        fftw_destroy_plan(backward);
+    }
+    RowFft(const RowFft&) = delete;
+    RowFft& operator=(const RowFft&) = delete;
+};
+
+struct FftBuffer {
+    double* real;
+    fftw_complex* spec;
+    explicit FftBuffer(const RowFft& f) : real(fftw_alloc_real(f.n)), spec(fftw_alloc_complex(f.bins)) {}
+    ~FftBuffer() {
+        fftw_free(real);
+        fftw_free(spec);
+    }
+    FftBuffer(const FftBuffer&) = delete;
+    FftBuffer& operator=(const FftBuffer&) = delete;
+};
+
+// The taps of one input row of a stencil, applied through the FFT.
+struct SpectralRow {
+    int row;
+    std::vector<Tap> taps;
+};
+
+}  // namespace
+
 void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const NearField& near, Image& out) {
     const LatLongGrid g{input.width, input.height};
     const int w = input.width, h = input.height;
@@ -82,35 +136,97 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
     std::vector<std::vector<Tap>> stencils(north);
     parallel_for(north, [&](int y) { stencils[y] = build_stencil(g, y, kernel, near); });
 
+    // Input rows with many taps in a stencil leave its tap list: they are
+    // applied as correlations through the FFT.
+    std::vector<std::vector<SpectralRow>> spectral(north);
+    for (int y = 0; y < north; ++y) {
+        std::vector<Tap>& taps = stencils[y];
+        std::vector<Tap> kept;
+        for (size_t i = 0; i < taps.size();) {
+            size_t j = i;
+            while (j < taps.size() && taps[j].row == taps[i].row) ++j;
+            // Only with a far field: a stencil alone (a non-negative kernel on a
+            // non-negative map) must stay exactly non-negative, which rounding
+            // in the FFT (~1e-16 of the row's largest term) would not keep.
+            if (j - i < kFftTaps || !near.far) kept.insert(kept.end(), taps.begin() + i, taps.begin() + j);
+            else spectral[y].push_back({taps[i].row, std::vector<Tap>(taps.begin() + i, taps.begin() + j)});
+            i = j;
+        }
+        taps = std::move(kept);
+    }
+    const RowFft fft(w);
     const size_t stride = 3 * static_cast<size_t>(w);
-    parallel_for(h, [&](int y) {
-        const bool mirrored = y >= north;
-        const std::vector<Tap>& taps = stencils[mirrored ? h - 1 - y : y];
-        // out(x) += w L(x + offset), wrapping in longitude. The row is done in
-        // blocks of columns whose sums stay in the first-level cache while
-        // every tap passes over them (the same sums, in the same order).
-        constexpr size_t kBlock = 768;  // values: 6 KB of doubles
-        double acc[kBlock];
-        float* o = out.rgb.data() + y * stride;
-        for (size_t k0 = 0; k0 < stride; k0 += kBlock) {
-            const size_t n = std::min(kBlock, stride - k0);
-            std::fill(acc, acc + n, 0.0);
-            for (const Tap& t : taps) {
-                const int row = mirrored ? h - 1 - t.row : t.row;
-                const float* in = input.rgb.data() + row * stride;
-                const size_t shift = 3 * static_cast<size_t>(t.offset);
-                const double wt = t.weight;
-                // Source index (k + shift) mod stride, in at most two runs.
-                size_t k = 0, src = (k0 + shift) % stride;
-                while (k < n) {
-                    const size_t run = std::min(n - k, stride - src);
-                    const float* s = in + src;
-                    for (size_t i = 0; i < run; ++i) acc[k + i] += wt * s[i];
-                    k += run;
-                    src = 0;
-                }
+
+    // Output rows in runs of consecutive rows, so that the spectra of the
+    // input rows a run reads are made once for it (a sliding window: input
+    // rows behind the current output row's reach are dropped).
+    constexpr int kRun = 16;
+    parallel_for((h + kRun - 1) / kRun, [&](int item) {
+        FftBuffer buffer(fft);
+        std::map<int, std::vector<std::complex<double>>> spectra;  // input row -> 3 channels x bins
+        auto spectrum_of = [&](int row) -> const std::vector<std::complex<double>>& {
+            auto it = spectra.find(row);
+            if (it != spectra.end()) return it->second;
+            std::vector<std::complex<double>> sp(3 * static_cast<size_t>(fft.bins));
+            const float* in = input.rgb.data() + row * stride;
+            for (int c = 0; c < 3; ++c) {
+                for (int x = 0; x < w; ++x) buffer.real[x] = in[3 * x + c];
+                fftw_execute_dft_r2c(fft.forward, buffer.real, buffer.spec);
+                for (int k = 0; k < fft.bins; ++k) sp[c * fft.bins + k] = {buffer.spec[k][0], buffer.spec[k][1]};
             }
-            for (size_t i = 0; i < n; ++i) o[k0 + i] = static_cast<float>(o[k0 + i] + acc[i]);
+            return spectra.emplace(row, std::move(sp)).first->second;
+        };
+        std::vector<std::complex<double>> sum(3 * static_cast<size_t>(fft.bins)), weights(fft.bins);
+        for (int y = item * kRun; y < std::min(h, (item + 1) * kRun); ++y) {
+            const bool mirrored = y >= north;
+            const int sy = mirrored ? h - 1 - y : y;
+            const std::vector<Tap>& taps = stencils[sy];
+            float* o = out.rgb.data() + y * stride;
+            // out(x) += w L(x + offset), wrapping in longitude. The row is done in
+            // blocks of columns whose sums stay in the first-level cache while
+            // every tap passes over them.
+            constexpr size_t kBlock = 768;  // values: 6 KB of doubles
+            double acc[kBlock];
+            for (size_t k0 = 0; k0 < stride; k0 += kBlock) {
+                const size_t n = std::min(kBlock, stride - k0);
+                std::fill(acc, acc + n, 0.0);
+                for (const Tap& t : taps) {
+                    const int row = mirrored ? h - 1 - t.row : t.row;
+                    const float* in = input.rgb.data() + row * stride;
+                    const size_t shift = 3 * static_cast<size_t>(t.offset);
+                    const double wt = t.weight;
+                    // Source index (k + shift) mod stride, in at most two runs.
+                    size_t k = 0, src = (k0 + shift) % stride;
+                    while (k < n) {
+                        const size_t run = std::min(n - k, stride - src);
+                        const float* s = in + src;
+                        for (size_t i = 0; i < run; ++i) acc[k + i] += wt * s[i];
+                        k += run;
+                        src = 0;
+                    }
+                }
+                for (size_t i = 0; i < n; ++i) o[k0 + i] = static_cast<float>(o[k0 + i] + acc[i]);
+            }
+            if (spectral[sy].empty()) continue;
+            // The correlation out(x) = sum_d w(d) L(x + d) is conj(W(k)) L(k) in
+            // the DFT; summed over the spectral rows, then one inverse per channel.
+            int lowest = h;
+            for (const SpectralRow& sr : spectral[sy]) lowest = std::min(lowest, mirrored ? h - 1 - sr.row : sr.row);
+            spectra.erase(spectra.begin(), spectra.lower_bound(lowest));
+            std::fill(sum.begin(), sum.end(), 0.0);
+            for (const SpectralRow& sr : spectral[sy]) {
+                std::fill(buffer.real, buffer.real + w, 0.0);
+                for (const Tap& t : sr.taps) buffer.real[t.offset] = t.weight;
+                fftw_execute_dft_r2c(fft.forward, buffer.real, buffer.spec);
+                for (int k = 0; k < fft.bins; ++k) weights[k] = {buffer.spec[k][0], -buffer.spec[k][1]};  // conjugated
+                const std::vector<std::complex<double>>& f = spectrum_of(mirrored ? h - 1 - sr.row : sr.row);
+                for (size_t k = 0; k < sum.size(); ++k) sum[k] += weights[k % fft.bins] * f[k];
+            }
+            for (int c = 0; c < 3; ++c) {
+                for (int k = 0; k < fft.bins; ++k) buffer.spec[k][0] = sum[c * fft.bins + k].real(), buffer.spec[k][1] = sum[c * fft.bins + k].imag();
+                fftw_execute_dft_c2r(fft.backward, buffer.spec, buffer.real);
+                for (int x = 0; x < w; ++x) o[3 * x + c] = static_cast<float>(o[3 * x + c] + buffer.real[x] / w);
+            }
         }
     });
 }
