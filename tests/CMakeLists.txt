@@ -43,7 +43,7 @@ if(FOGMAP_BUILD_VIEWER)
   set(viewer_exe -DVIEWER=$<TARGET_FILE:fogview>)
 endif()
 add_test(NAME cli.messages COMMAND ${CMAKE_COMMAND} -DFOGMAP=$<TARGET_FILE:fogmap> ${viewer_exe}
-  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli-messages -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_messages.cmake)
+  -DMAP=${PROJECT_SOURCE_DIR}/data/city.exr -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli-messages -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_messages.cmake)
 
 # Every option that --help lists is documented in the man page.
 set(viewer_args "")

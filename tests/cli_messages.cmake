@@ -24,6 +24,13 @@ run_expect(2 "--tsv is given twice" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv
 run_expect(2 "--point and --accuracy are different reports" ${FOGMAP} kernel --point --accuracy)
 # The bench checks its output folder before measuring anything.
 run_expect(5 "a-file: cannot create the output folder" ${FOGMAP} bench --quick -o ${WORK}/a-file)
+# A bad $OCIO is named as the variable, not as --ocio-config.
+run_expect(2 "\\$OCIO /nonexistent/config.ocio" ${CMAKE_COMMAND} -E env OCIO=/nonexistent/config.ocio ${FOGMAP} convolve ${MAP} -o ${WORK}/o --tsv 1)
+# Long kernel work shows its progress on a terminal (script gives it one).
+find_program(SCRIPT script)
+if(SCRIPT)
+  run_expect(0 "multipliers 100%" ${SCRIPT} -qec "${FOGMAP} kernel --tsv 1 --lmax 4096 > /dev/null" /dev/null)
+endif()
 if(VIEWER)
   run_expect(2 "--size: expected WxH, got '320x180junk'" ${VIEWER} --mode points --size 320x180junk)
   run_expect(2 "--lights: expected X,Y,Z,I;... finite" ${VIEWER} --mode points --lights 0,2,2,inf)
