@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <nlohmann/json.hpp>
 
@@ -359,9 +360,22 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     // 5. Prefiltered lighting: irradiance and Phong lobes of the fogged map.
     t = Clock::now();
     const double write_before_prefilter = write_seconds;
+    // A lobe that is a multiple of the clamped cosine (Phong s = 1 is the
+    // cosine over pi) is that multiple of the first such output: computed once.
+    std::optional<PrefilterResult> cosine_result;
+    double cosine_scale = 0.0;
     auto emit_prefiltered = [&](const std::string& file, const ZonalKernel& lobe) {
         const auto t_lobe = Clock::now();
-        PrefilterResult r = prefilter_split(fogged_map, lobe, o.tolerance, full_lmax, o.min_prefilter_height);
+        const double cosine_multiple = lobe.features().clamped_cosine;
+        PrefilterResult r;
+        if (cosine_multiple > 0.0 && cosine_result) {
+            r = *cosine_result;
+            const float scale = static_cast<float>(cosine_multiple / cosine_scale);
+            for (float& v : r.image.rgb) v *= scale;
+        } else {
+            r = prefilter_split(fogged_map, lobe, o.tolerance, full_lmax, o.min_prefilter_height);
+            if (cosine_multiple > 0.0) cosine_result = r, cosine_scale = cosine_multiple;
+        }
         const double lobe_seconds = seconds_since(t_lobe);
         const int w = r.image.width, h = r.image.height;
         OutputRecord& rec = emit(file, r.image, r.lmax, r.estimated_error);

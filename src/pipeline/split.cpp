@@ -207,11 +207,13 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
     const int top = lobe.features().kink < 0.0 ? std::min(cap, 2 * needed) : std::min(cap, needed);
     for (double k : thresholds) {
         const double tau = k * mean_lum;
-        Image rest = map;
-        std::vector<BrightPixel> bright = split_bright(rest, tau);
+        // The whole map (k = inf) is analysed as it is, with no copy to split.
+        const bool whole = std::isinf(k);
+        Image rest = whole ? Image{} : map;
+        std::vector<BrightPixel> bright = whole ? std::vector<BrightPixel>{} : split_bright(rest, tau);
         const bool last = k == 3.0 || bright.size() > max_bright;
         ShCoefficients sh[3];
-        for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(rest, c, top);
+        for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(whole ? map : rest, c, top);
         const std::vector<double> lambda(spectrum.begin(), spectrum.begin() + top + 1);
 
         std::vector<int> bands;
