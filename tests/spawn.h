@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -23,6 +24,7 @@ struct Spawn {
     long file_size_limit = -1;  // bytes, -1: none
     int signal = 0;             // sent after `delay_ms`, 0: none
     int delay_ms = 0;
+    std::function<bool()> ready = {};  // if set, the delay starts once it holds (polled; 30 s at most)
 };
 
 struct Outcome {
@@ -50,6 +52,7 @@ inline Outcome spawn(const std::string& exe, const std::vector<std::string>& arg
         _exit(127);
     }
     if (how.signal) {
+        for (int i = 0; how.ready && !how.ready() && i < 3000; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
         std::this_thread::sleep_for(std::chrono::milliseconds(how.delay_ms));
         kill(pid, how.signal);
     }

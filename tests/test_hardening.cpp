@@ -48,7 +48,14 @@ TEST(Hardening, InterruptedRunLeavesNothing) {
     const std::string input = sky(dir, 1024);  // a run of several seconds
     for (const auto& [sig, code] : {std::pair{SIGTERM, 143}, std::pair{SIGINT, 130}}) {
         const fs::path out = dir / ("out" + std::to_string(sig));
-        const test::Outcome r = test::spawn(kFogmap, {"convolve", input, "-o", out.string(), "--tsv", "0.5", "-q"}, {-1, sig, 700});
+        // The signal comes once the run is writing (its partial folder exists), however loaded the machine.
+        auto writing = [&] {
+            std::error_code ec;
+            for (fs::directory_iterator it(out, ec), end; !ec && it != end; it.increment(ec))
+                if (it->path().filename().string().rfind(".fogmap-partial-", 0) == 0) return true;
+            return false;
+        };
+        const test::Outcome r = test::spawn(kFogmap, {"convolve", input, "-o", out.string(), "--tsv", "0.5", "-q"}, {-1, sig, 200, writing});
         EXPECT_EQ(r.exit_code, code) << r.stderr_text;
         EXPECT_NE(r.stderr_text.find("interrupted"), std::string::npos) << r.stderr_text;
         EXPECT_EQ(entries(out), std::vector<std::string>{}) << "signal " << sig;
