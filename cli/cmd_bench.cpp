@@ -1,9 +1,4 @@
 // fogmap bench: speed against error (see src/bench/bench.h).
-#include <unistd.h>
-
-#include <cerrno>
-#include <cstring>
-#include <filesystem>
 #include <cstdio>
 #include <cmath>
 #include <filesystem>
@@ -14,6 +9,7 @@
 #include "core/error.h"
 #include "exit_codes.h"
 #include "io/image_io.h"
+#include "io/output_safety.h"
 #include "bench/bench.h"
 
 namespace fogmap::cli {
@@ -60,15 +56,7 @@ int run_bench_command(const std::vector<std::string>& args) {
     o.inputs = a.positional();
     o.output_dir = *a.value("output");
     if (o.output_dir.empty()) throw_invalid("-o/--output: the folder name is empty");
-    // The output folder is checked before minutes of measuring, not after.
-    {
-        std::error_code ec;
-        std::filesystem::create_directories(o.output_dir, ec);
-        if (!std::filesystem::is_directory(o.output_dir))
-            throw Error(Error::Kind::OutputFailure, o.output_dir + ": cannot create the output folder" + (ec ? ": " + ec.message() : ": a file of that name exists"));
-        if (::access(o.output_dir.c_str(), W_OK) != 0)
-            throw Error(Error::Kind::OutputFailure, o.output_dir + ": cannot write to the output folder: " + std::strerror(errno));
-    }
+    prepare_output_folder(o.output_dir);  // before minutes of measuring, not after
     o.quick = a.has("quick");
     o.repeats = a.integer("repeats").value_or(o.quick ? 3 : 5);
     if (o.repeats < 1 || o.repeats > 1000) throw_invalid("--repeats must lie in [1, 1000]");

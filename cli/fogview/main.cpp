@@ -17,6 +17,7 @@
 #include <glm/gtc/type_ptr.hpp>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "../exit_codes.h"
 #include "core/error.h"
@@ -67,6 +68,20 @@ public:
 
 private:
     GLFWwindow* window_ = nullptr;
+};
+
+// fogview's work folder for an input map it convolves itself: removed when
+// fogview ends, whatever the path out, an interrupt included.
+struct WorkFolder {
+    fs::path path;
+    fogmap::RemoveOnInterrupt on_interrupt;
+    explicit WorkFolder(fs::path p) : path(std::move(p)), on_interrupt(path) {}
+    ~WorkFolder() {
+        std::error_code ec;
+        fs::remove_all(path, ec);
+    }
+    WorkFolder(const WorkFolder&) = delete;
+    WorkFolder& operator=(const WorkFolder&) = delete;
 };
 
 // Dear ImGui on a GLFW window, shut down on every path out.
@@ -224,34 +239,18 @@ int run(const std::vector<std::string>& argv) {
 
     // Environment maps: an output folder, or an input map convolved now.
     std::unique_ptr<EnvironmentMaps> maps;
-    std::string work_dir;
-    std::unique_ptr<fogmap::RemoveOnInterrupt> work_dir_guard;
+    std::optional<WorkFolder> work;
     if (!o.source.empty()) {
         const std::string& source = o.source;
         if (fs::is_directory(source)) {
             maps = std::make_unique<EnvironmentMaps>(load_output_folder(source));
         } else {
             fogmap::remove_stale_partials(fs::temp_directory_path(), "fogview-");  // left by fogviews that were killed
-            work_dir = (fs::temp_directory_path() / ("fogview-" + std::to_string(getpid()))).string();
-            work_dir_guard = std::make_unique<fogmap::RemoveOnInterrupt>(work_dir);
-            const double tsv = o.tsv.value_or(0.5);
-            try {
-                maps = std::make_unique<EnvironmentMaps>(convolve_and_load(source, tsv, work_dir, isatty(STDERR_FILENO)));
-            } catch (...) {
-                std::error_code ec;
-                fs::remove_all(work_dir, ec);
-                throw;
-            }
+            work.emplace(fs::temp_directory_path() / ("fogview-" + std::to_string(getpid())));
+            maps = std::make_unique<EnvironmentMaps>(convolve_and_load(source, o.tsv.value_or(0.5), work->path.string(), isatty(STDERR_FILENO)));
         }
         s.tsv = static_cast<float>(maps->exact_tsv);
     }
-    struct Cleanup {
-        std::string dir;
-        ~Cleanup() {
-            std::error_code ec;
-            if (!dir.empty()) fs::remove_all(dir, ec);
-        }
-    } cleanup{work_dir};
     if (auto v = o.tsv) {
         if (maps && !maps->has_basis && std::abs(*v - maps->exact_tsv) > 1e-6)
             fogmap::throw_invalid("--tsv: this folder has no basis/ maps, so it shows only Tsv = " + std::to_string(maps->exact_tsv));

@@ -220,7 +220,8 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
                 fftw_execute_dft_r2c(fft.forward, buffer.real, buffer.spec);
                 for (int k = 0; k < fft.bins; ++k) weights[k] = {buffer.spec[k][0], -buffer.spec[k][1]};  // conjugated
                 const std::vector<std::complex<double>>& f = spectrum_of(mirrored ? h - 1 - sr.row : sr.row);
-                for (size_t k = 0; k < sum.size(); ++k) sum[k] += weights[k % fft.bins] * f[k];
+                for (int c = 0; c < 3; ++c)
+                    for (int k = 0; k < fft.bins; ++k) sum[c * fft.bins + k] += weights[k] * f[c * fft.bins + k];
             }
             for (int c = 0; c < 3; ++c) {
                 for (int k = 0; k < fft.bins; ++k) buffer.spec[k][0] = sum[c * fft.bins + k].real(), buffer.spec[k][1] = sum[c * fft.bins + k].imag();

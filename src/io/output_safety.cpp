@@ -46,6 +46,14 @@ Interrupts& interrupts() {
 
 }  // namespace
 
+void prepare_output_folder(const fs::path& folder) {
+    std::error_code ec;
+    fs::create_directories(folder, ec);
+    if (!fs::is_directory(folder))
+        throw Error(Error::Kind::OutputFailure, folder.string() + ": cannot create the output folder: " + (ec ? ec.message() : "a file of that name exists"));
+    if (::access(folder.c_str(), W_OK) != 0) fail_os(folder.string() + ": cannot write to the output folder");
+}
+
 void sync_file(const fs::path& path) { sync_path(path, O_RDONLY); }
 void sync_folder(const fs::path& path) { sync_path(path.empty() ? fs::path(".") : path, O_RDONLY | O_DIRECTORY); }
 

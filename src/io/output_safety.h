@@ -16,6 +16,10 @@
 
 namespace fogmap {
 
+// Creates `folder` if missing and checks it can take files. Throws
+// Error(OutputFailure) naming it: a file of that name, no permission.
+void prepare_output_folder(const std::filesystem::path& folder);
+
 // fsync of a file or a folder; throws Error(OutputFailure) with the OS reason.
 void sync_file(const std::filesystem::path& path);
 void sync_folder(const std::filesystem::path& path);

@@ -79,13 +79,19 @@ PixelRepairs repair_pixels(Image& image, const ConvolveOptions& o) {
     return r;
 }
 
-// The prefiltered lobes of a run, in the order they are made: the cosine
-// (irradiance), then a Phong lobe per --phong exponent.
-std::vector<std::pair<std::string, std::string>> lobes(const ConvolveOptions& o) {  // (file stem, kernel spec)
+// The lobes of a run as (file stem, kernel spec), in the order they are
+// made: the cosine (irradiance), then a Phong lobe per --phong exponent.
+// The basis has all of them; the prefiltered outputs those --outputs asks for.
+std::vector<std::pair<std::string, std::string>> all_lobes(const ConvolveOptions& o) {
+    std::vector<std::pair<std::string, std::string>> out{{"irradiance", "cosine"}};
+    for (double s : o.phong) out.emplace_back(specular_name(s), phong_kernel(s).spec());
+    return out;
+}
+
+std::vector<std::pair<std::string, std::string>> lobes(const ConvolveOptions& o) {
     std::vector<std::pair<std::string, std::string>> out;
-    if (o.outputs.count("irradiance")) out.emplace_back("irradiance", "cosine");
-    if (o.outputs.count("specular"))
-        for (double s : o.phong) out.emplace_back(specular_name(s), phong_kernel(s).spec());
+    for (auto& lobe : all_lobes(o))
+        if (o.outputs.count(lobe.first == "irradiance" ? "irradiance" : "specular")) out.push_back(std::move(lobe));
     return out;
 }
 
@@ -101,9 +107,7 @@ std::vector<PlannedOutput> plan_outputs(const ConvolveOptions& o) {
     if (wants("basis")) {
         plan.push_back({"basis/L.exr", "basis", ""});
         plan.push_back({"basis/npsf.exr", "basis", ""});
-        std::vector<std::pair<std::string, std::string>> basis_lobes{{"irradiance", "cosine"}};
-        for (double s : o.phong) basis_lobes.emplace_back(specular_name(s), phong_kernel(s).spec());
-        for (const auto& [stem, spec] : basis_lobes) {
+        for (const auto& [stem, spec] : all_lobes(o)) {
             plan.push_back({"basis/" + stem + "_L.exr", "basis", spec});
             plan.push_back({"basis/" + stem + "_npsf.exr", "basis", spec});
         }
@@ -236,8 +240,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     const int input_width = input.width, input_height = input.height;
     seconds["read"] = seconds_since(t);
 
-    fs::create_directories(o.output_dir, ec);
-    if (ec || !fs::is_directory(o.output_dir)) throw Error(Error::Kind::OutputFailure, o.output_dir + ": cannot create the output folder: " + ec.message());
+    prepare_output_folder(o.output_dir);
     Staging staging(o.output_dir);
 
     // 2. SH analysis of the input, once, where an output needs it: every band
@@ -420,8 +423,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
             const auto with_npsf = product(npsf_lambda, lobe);
             emit("basis/" + stem + "_npsf.exr", filtered(with_npsf, 2 * h, h, l), l, truncation_error(with_npsf, power, l, o.window));
         };
-        both("irradiance", cosine);
-        for (double s : o.phong) both(specular_name(s), zonal_phong(s, analysis_lmax));
+        for (const auto& [stem, spec] : all_lobes(o)) both(stem, make_kernel(spec).multipliers(analysis_lmax));
     }
     seconds["prefilter"] = seconds_since(t) - (write_seconds - write_before_prefilter);
 
