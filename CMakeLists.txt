@@ -56,6 +56,7 @@ add_library(fogmap_core STATIC
   src/core/zonal.cpp
   src/core/surface.cpp
   src/core/kernel.cpp
+  src/core/runtime_basis.cpp
   ${kernel_sources}
   src/core/latlong.cpp
   src/core/direct.cpp

@@ -26,7 +26,9 @@ const std::vector<OptionSpec>& convolve_options() {
         {"beta", "B", "scattering coefficient (with --distance, instead of --tsv)"},
         {"distance", "D", "distance to the environment (with --beta)"},
         {"psf", "MODEL", "exact (default: the exact PSF for this Tsv) or npsf (the paper's factorisation, eq. 22)"},
-        {"outputs", "LIST", "comma list of attenuated,airlight,fogged,irradiance,specular,basis,sh,report (default all but attenuated,basis)"},
+        {"outputs", "LIST", "comma list of attenuated,airlight,fogged,irradiance,specular,basis,runtime,sh,report (default all but attenuated,basis,runtime)"},
+        {"tsv-range", "A:B", "runtime: the Tsv range of the run-time basis, 0 < A <= B <= 20 (default 0.05:10)"},
+        {"tvp-range", "0:C", "runtime: objects up to optical depth C are fitted, C > 0 or inf (default 0:inf)"},
         {"phong", "S1,S2,...", "Phong exponents of the specular maps (default 1,4,16,64,256,1024)"},
         {"method", "NAME", "split (default: exact near field and bright sources, SH for the rest) or sh (SH alone)"},
         {"tolerance", "X", "split: per-pixel bound |out - truth| <= X (|truth| + 1e-3 mean); sh: energy fraction lost (default 1e-3)"},
@@ -110,6 +112,25 @@ int run_convolve_command(const std::vector<std::string>& args) {
             for (size_t j = 0; j < i; ++j)
                 if (specular_name(o.phong[i]) == specular_name(o.phong[j]))
                     throw_invalid("--phong: " + specular_name(o.phong[i]) + " is asked for twice");
+    }
+    if (auto v = a.value("tsv-range")) {
+        const size_t colon = v->find(':');
+        char* end_a = nullptr;
+        char* end_b = nullptr;
+        const std::string first = v->substr(0, colon), second = colon == std::string::npos ? "" : v->substr(colon + 1);
+        const double lo = std::strtod(first.c_str(), &end_a), hi = std::strtod(second.c_str(), &end_b);
+        if (colon == std::string::npos || first.empty() || second.empty() || *end_a || *end_b || !(lo > 0.0 && hi >= lo && hi <= 20.0))
+            throw_invalid("--tsv-range: expected A:B with 0 < A <= B <= 20, got '" + *v + "'");
+        o.tsv_range_min = lo;
+        o.tsv_range_max = hi;
+    }
+    if (auto v = a.value("tvp-range")) {
+        char* end = nullptr;
+        const std::string upper = v->rfind("0:", 0) == 0 ? v->substr(2) : "";
+        const double hi = upper == "inf" ? INFINITY : std::strtod(upper.c_str(), &end);
+        if (upper.empty() || (upper != "inf" && *end) || !(hi > 0.0))
+            throw_invalid("--tvp-range: expected 0:C with C > 0, or 0:inf, got '" + *v + "'");
+        o.tvp_range_max = hi;
     }
     if (auto v = a.value("method")) o.method = parse_method(*v);
     if (auto v = a.number("tolerance")) {

@@ -7,7 +7,8 @@ add_executable(fogmap_tests
   test_psf_zonal.cpp
   test_surface.cpp
   test_latlong.cpp
-  test_kernels.cpp)
+  test_kernels.cpp
+  test_runtime_basis.cpp)
 target_link_libraries(fogmap_tests PRIVATE fogmap_core fogmap_warnings GTest::gtest GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(fogmap_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -96,6 +96,13 @@ double airlight_integral_infinite(double tsv, double gamma) {
     return airlight_integral(tsv, gamma, std::numeric_limits<double>::infinity());
 }
 
+double airlight_half_angle(double tsv, double tvp, double gamma) {
+    // Source at Dsv (cos g, sin g) from the viewer, the surface point at
+    // Dvp on the ray: the angle at the source between them, in units of 1/beta.
+    const double minus_cos = gamma <= kPi / 2 ? -std::cos(gamma) : std::cos(supplement(gamma));
+    return 0.5 * std::atan2(tvp * stable_sin(gamma), tsv + tvp * minus_cos);
+}
+
 SurfacePointGeometry surface_point_geometry(double gamma, double dsv, double dvp) {
     // Viewer at the origin, ray along +x, source at Dsv (cos g, sin g).
     const double sx = dsv * std::cos(gamma) - dvp, sy = dsv * stable_sin(gamma);
@@ -108,12 +115,7 @@ double airlight_reference(const AirlightQuery& q) {
     const double gamma = std::max(q.gamma, kMinGamma);
     const double tsv = q.beta * q.dsv;
     const double sin_g = stable_sin(gamma);
-    double umax = std::numeric_limits<double>::infinity();
-    if (std::isfinite(q.dvp)) {
-        // Angle at the source between viewer and surface point, halved.
-        const double tvp = q.beta * q.dvp;
-        umax = 0.5 * std::atan2(tvp * sin_g, tsv + tvp * (gamma <= kPi / 2 ? -std::cos(gamma) : std::cos(supplement(gamma))));
-    }
+    const double umax = std::isfinite(q.dvp) ? airlight_half_angle(tsv, q.beta * q.dvp, gamma) : std::numeric_limits<double>::infinity();
     const double j = airlight_integral(tsv, gamma, umax);
     return q.beta * q.i0 * std::exp(-tsv) * j / (2.0 * kPi * q.dsv * sin_g);
 }

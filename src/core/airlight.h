@@ -34,6 +34,10 @@ constexpr double kMinGamma = 1e-12;
 double airlight_integral(double tsv, double gamma, double umax);
 // J for Tvp = infinity.
 double airlight_integral_infinite(double tsv, double gamma);
+// The upper limit umax of J for a segment of optical depth tvp (finite,
+// >= 0): half the angle at the source between the viewer and the surface
+// point, in [0, (pi - gamma)/2]. It depends on tvp / tsv only.
+double airlight_half_angle(double tsv, double tvp, double gamma);
 
 // Reference airlight, double precision, stable everywhere (relative error
 // ~1e-12). beta = 0 gives exactly 0.

@@ -63,7 +63,8 @@ struct KernelInfo {
     std::function<ZonalKernel(const std::vector<double>& values)> make;
 };
 
-// Every kernel: psf (exact airlight PSF, eq. 20), psf-factored (eq. 22),
+// Every kernel: psf (exact airlight PSF, eq. 20), depth (its finite-Dvp
+// form, the airlight in front of a surface), psf-factored (eq. 22),
 // npsf (eq. 21), cosine (clamped cosine, irradiance), phong (normalised
 // lobe), vmf (von Mises-Fisher lobe), in the order of kernels/list.h.
 const std::vector<KernelInfo>& kernel_registry();
@@ -74,6 +75,7 @@ ZonalKernel make_kernel(const std::string& spec);
 
 // Direct constructors (what the registry's entries build).
 ZonalKernel psf_kernel(double tsv);
+ZonalKernel depth_kernel(double tsv, double tvp);  // airlight in front of a surface at optical depth tvp
 ZonalKernel psf_factored_kernel(double tsv);
 ZonalKernel npsf_kernel();
 ZonalKernel cosine_kernel();

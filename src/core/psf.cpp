@@ -23,6 +23,19 @@ double psf_exact_times_sin(double gamma, double tsv) {
     return tsv * std::exp(-tsv) * airlight_integral_infinite(tsv, std::max(gamma, kMinGamma)) / (2.0 * std::numbers::pi);
 }
 
+double psf_depth_times_sin(double gamma, double tsv, double tvp) {
+    check(gamma, tsv);
+    if (!(tvp >= 0.0)) throw_invalid("PSF: Tvp must be >= 0 (or inf)");
+    if (std::isinf(tvp)) return psf_exact_times_sin(gamma, tsv);
+    if (tsv == 0.0 || tvp == 0.0) return 0.0;  // no medium, or no path through it
+    const double g = std::max(gamma, kMinGamma);
+    return tsv * std::exp(-tsv) * airlight_integral(tsv, g, airlight_half_angle(tsv, tvp, g)) / (2.0 * std::numbers::pi);
+}
+
+double psf_depth(double gamma, double tsv, double tvp) {
+    return psf_depth_times_sin(gamma, tsv, tvp) / stable_sin(std::max(gamma, kMinGamma));
+}
+
 double npsf_times_sin(double gamma) { return psf_exact_times_sin(gamma, 1.0) * std::numbers::e; }
 
 double psf_exact(double gamma, double tsv) {

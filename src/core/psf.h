@@ -13,6 +13,16 @@ double npsf(double gamma);
 // The paper's factorisation, eq. 22: Tsv e^-Tsv NPSF(gamma). Exact only at Tsv = 1.
 double psf_factored(double gamma, double tsv);
 
+// The airlight between the viewer and a surface point at optical depth Tvp
+// (eq. 5 at finite Dvp) from a unit source at optical distance Tsv, scaled
+// like the PSF: Dsv^2 La / I0 = Tsv e^-Tsv J(Tsv, gamma, umax) / (2 pi sin gamma).
+// Tvp = inf is psf_exact; Tvp -> 0 gives Tvp e^-Tsv / (4 pi), the light one
+// short segment at the viewer scatters towards it (docs/design.md section 11).
+// Bounded at gamma -> 0 for Tvp < Tsv (the segment stops short of the
+// source); for Tvp > Tsv it has the PSF's core, for Tvp = Tsv half of it.
+double psf_depth(double gamma, double tsv, double tvp);
+double psf_depth_times_sin(double gamma, double tsv, double tvp);
+
 // The same kernels times sin(gamma): bounded on [0, pi], what zonal
 // quadrature integrates.
 double psf_exact_times_sin(double gamma, double tsv);

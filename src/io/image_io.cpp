@@ -280,6 +280,39 @@ size_t write_exr(const std::string& path, const Image& image, const Metadata& me
     return clamped;
 }
 
+void write_exr_channels(const std::string& path, int width, int height, int channels, const std::vector<float>& values, const std::string& prefix,
+                        const Metadata& metadata) {
+    if (values.size() != static_cast<size_t>(width) * height * channels) throw std::logic_error(path + ": channel data of the wrong size");
+    const fs::path target(path);
+    const fs::path temp = target.parent_path() / ("." + target.stem().string() + ".tmp-" + std::to_string(getpid()) + ".exr");
+    Imf::Header header(width, height);
+    header.compression() = Imf::ZIP_COMPRESSION;  // lossless: these are numbers, not pictures
+    for (const auto& [k, v] : metadata.strings) header.insert(k, Imf::StringAttribute(v));
+    for (const auto& [k, v] : metadata.floats) header.insert(k, Imf::FloatAttribute(v));
+    for (const auto& [k, v] : metadata.ints) header.insert(k, Imf::IntAttribute(v));
+    std::vector<std::string> names;
+    for (int c = 0; c < channels; ++c) {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%s%02d", prefix.c_str(), c);
+        names.push_back(buf);
+        header.channels().insert(buf, Imf::Channel(Imf::FLOAT));
+    }
+    std::error_code ec;
+    try {
+        Imf::OutputFile file(temp.c_str(), header);
+        Imf::FrameBuffer frame;
+        char* base = reinterpret_cast<char*>(const_cast<float*>(values.data()));
+        const size_t step = sizeof(float);
+        for (int c = 0; c < channels; ++c) frame.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * step, channels * step, channels * step * width));
+        file.setFrameBuffer(frame);
+        file.writePixels(height);
+    } catch (const std::exception& e) {
+        fs::remove(temp, ec);
+        fail(Error::Kind::OutputFailure, path + ": cannot write: " + e.what());
+    }
+    move_into_place(temp, target);
+}
+
 void write_file(const std::string& path, const void* data, size_t size) {
     const fs::path target(path);
     const fs::path temp = target.parent_path() / ("." + target.filename().string() + ".tmp-" + std::to_string(getpid()));

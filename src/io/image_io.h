@@ -52,6 +52,12 @@ struct WriteOptions {
 // Error(OutputFailure) naming the file.
 size_t write_exr(const std::string& path, const Image& image, const Metadata& metadata, const WriteOptions& options);
 
+// Writes a float EXR of `channels` channels named prefix00, prefix01, ...
+// (values interleaved, row-major), atomically and losslessly: a table, not
+// a lat-long map.
+void write_exr_channels(const std::string& path, int width, int height, int channels, const std::vector<float>& values, const std::string& prefix,
+                        const Metadata& metadata);
+
 // Writes bytes (or text) to `path` atomically: a temporary file beside it,
 // every write and the close checked, flushed to disk, renamed into place.
 // Throws Error(OutputFailure) naming the file and the OS reason.

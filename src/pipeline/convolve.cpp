@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include "io/output_safety.h"
 #include "sh/latlong_sh.h"
 #include "pipeline/split.h"
+#include "core/runtime_basis.h"
 #include "sh/sh_transform.h"
 
 namespace fs = std::filesystem;
@@ -112,6 +114,12 @@ std::vector<PlannedOutput> plan_outputs(const ConvolveOptions& o) {
             plan.push_back({"basis/" + stem + "_npsf.exr", "basis", spec});
         }
     }
+    // The run-time basis: its rank comes from the fit, so its maps are
+    // planned as a folder (every file under runtime/).
+    if (wants("runtime")) {
+        plan.push_back({"runtime/", "runtime", ""});
+        plan.push_back({"runtime.json", "runtime", ""});
+    }
     if (wants("sh")) plan.push_back({"sh.json", "sh", ""});
     if (wants("report")) plan.push_back({"report.json", "report", ""});
     return plan;
@@ -199,7 +207,7 @@ Method parse_method(const std::string& name) {
 const char* to_string(Method method) { return method == Method::Split ? "split" : "sh"; }
 
 const std::set<std::string>& known_outputs() {
-    static const std::set<std::string> names = {"attenuated", "airlight", "fogged", "irradiance", "specular", "basis", "sh", "report"};
+    static const std::set<std::string> names = {"attenuated", "airlight", "fogged", "irradiance", "specular", "basis", "runtime", "sh", "report"};
     return names;
 }
 
@@ -227,7 +235,8 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     const fs::path input_path = fs::weakly_canonical(o.input, ec);
     const std::vector<PlannedOutput> plan = plan_outputs(o);
     for (const PlannedOutput& p : plan)
-        if (fs::weakly_canonical(fs::path(o.output_dir) / p.file, ec) == input_path)
+        if (fs::weakly_canonical(fs::path(o.output_dir) / p.file, ec) == input_path ||
+            (p.file.back() == '/' && input_path.string().rfind(fs::weakly_canonical(fs::path(o.output_dir) / p.file, ec).string(), 0) == 0))
             throw Error(Error::Kind::OutputFailure, (fs::path(o.output_dir) / p.file).string() + ": would overwrite the input; choose another output folder");
 
     Json seconds = Json::object();
@@ -288,7 +297,9 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     // Each output is written the moment it is made; the image is released.
     // Each output is one of the plan's; its kind and metadata come from there.
     auto emit = [&](const std::string& file, const Image& image, int lmax, double error) -> OutputRecord& {
-        auto planned = std::find_if(plan.begin(), plan.end(), [&](const PlannedOutput& p) { return p.file == file; });
+        auto planned = std::find_if(plan.begin(), plan.end(), [&](const PlannedOutput& p) {
+            return p.file == file || (p.file.back() == '/' && file.rfind(p.file, 0) == 0);
+        });
         if (planned == plan.end()) throw std::logic_error(file + " is made but was not planned");
         const std::string& kind = planned->kind;
         const auto t_write = Clock::now();
@@ -305,7 +316,9 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         if (!planned->lobe.empty()) m.strings.push_back({"fogmap:lobe", planned->lobe});
         if (planned->lobe == "cosine")
             m.strings.push_back({"fogmap:irradiance", "E (irradiance; divide by pi for the radiance of a white Lambertian surface)"});
-        clamped_half += write_exr(staging.path(file), image, m, o.write);
+        WriteOptions write = o.write;
+        if (kind == "runtime") write.half = false;  // combined with signed coefficients: half would cancel
+        clamped_half += write_exr(staging.path(file), image, m, write);
         write_seconds += seconds_since(t_write);
         result.outputs.push_back(record);
         return result.outputs.back();
@@ -345,7 +358,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(attenuation) * input.rgb[i];
         if (wants("fogged")) emit_air("fogged.exr", fogged);
         fogged_map = std::move(fogged);
-        if (!wants("basis")) input = Image{};  // no later output reads the input itself
+        if (!wants("basis") && !wants("runtime")) input = Image{};  // no later output reads the input itself
     } else if (need_airlight) {
         // The airlight keeps every band the input resolves by default:
         // its 1/gamma core makes the spectrum fall only as 1/l.
@@ -426,6 +439,107 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         for (const auto& [stem, spec] : all_lobes(o)) both(stem, make_kernel(spec).multipliers(analysis_lmax));
     }
     seconds["prefilter"] = seconds_since(t) - (write_seconds - write_before_prefilter);
+
+    // 5b. The run-time basis (docs/design.md section 11): R kernels and their
+    // coefficient table, then each filter of L and of each basis map
+    // B_k = L conv M_k, every map made and written one at a time.
+    Json runtime_json;
+    if (wants("runtime")) {
+        t = Clock::now();
+        const double write_before_runtime = write_seconds;
+        progress("runtime", 0.0);
+        RuntimeBasisOptions ro;
+        ro.tsv_min = o.tsv_range_min;
+        ro.tsv_max = o.tsv_range_max;
+        ro.tvp_max = o.tvp_range_max;
+        ro.tolerance = o.tolerance;
+        ro.min_angle = 0.5 * std::numbers::pi / input_height;  // half a pixel of the background
+        const RuntimeBasis basis = build_runtime_basis(ro);
+        if (!basis.met)
+            result.warnings.push_back("runtime: rank " + std::to_string(basis.rank) + " reaches " + Json(basis.max_error).dump() +
+                                      " of the bound, not --tolerance " + Json(o.tolerance).dump());
+        Json files = Json::object();
+        auto name = [](const std::string& stem, int k) {
+            char buf[32];
+            std::snprintf(buf, sizeof buf, "_b%02d.exr", k);
+            return "runtime/" + stem + buf;
+        };
+        auto emit_runtime = [&](const std::string& file, const Image& image, int lmax, double error) {
+            OutputRecord& rec = emit(file, image, lmax, error);
+            rec.method = "runtime";
+            rec.estimated_error = error;
+        };
+        emit_runtime("runtime/background_L.exr", input, full_lmax, 0.0);
+        // The prefiltered maps of L set each lobe's size; the basis maps' follow it.
+        const std::vector<std::pair<std::string, std::string>> runtime_lobes = all_lobes(o);
+        std::vector<int> lobe_height;
+        for (const auto& [stem, spec] : runtime_lobes) {
+            const PrefilterResult r = prefilter_split(input, make_kernel(spec), o.tolerance, full_lmax, o.min_prefilter_height);
+            lobe_height.push_back(r.image.height);
+            emit_runtime("runtime/" + stem + "_L.exr", r.image, r.lmax, r.estimated_error);
+            files[stem] = {{"L", "runtime/" + stem + "_L.exr"}, {"basis", Json::array()}};
+        }
+        files["background"] = {{"L", "runtime/background_L.exr"}, {"basis", Json::array()}};
+        double worst_map_error = 0.0;
+        for (int k = 0; k < basis.rank; ++k) {
+            progress("runtime", (k + 0.5) / basis.rank);
+            const ZonalKernel kernel = runtime_basis_kernel(basis.tsv_k[k], basis.tvp_k[k]);
+            AirlightResult air = airlight_split(input, kernel, full_lmax);
+            worst_map_error = std::max(worst_map_error, air.far_error);
+            emit_runtime(name("background", k), air.image, air.lmax, air.far_error);
+            files["background"]["basis"].push_back(name("background", k));
+            for (size_t i = 0; i < runtime_lobes.size(); ++i) {
+                const std::string& stem = runtime_lobes[i].first;
+                const PrefilterResult r = prefilter_split(air.image, make_kernel(runtime_lobes[i].second), o.tolerance, full_lmax, lobe_height[i]);
+                if (!r.met) worst_map_error = std::max(worst_map_error, r.estimated_error);
+                emit_runtime(name(stem, k), r.image, r.lmax, r.estimated_error);
+                files[stem]["basis"].push_back(name(stem, k));
+            }
+        }
+        // The coefficient table: one channel per k, rows Tsv, columns depth.
+        const int cols = basis.depth_columns + 1;
+        std::vector<float> coefficients(basis.table.begin(), basis.table.end());
+        Metadata tm = meta;
+        tm.strings.push_back({"fogmap:output", "runtime"});
+        write_exr_channels(staging.path("runtime/coefficients.exr"), cols, basis.rows, basis.rank, coefficients, "c", tm);
+        Json kernels = Json::array();
+        for (int k = 0; k < basis.rank; ++k)
+            kernels.push_back({{"tsv", basis.tsv_k[k]}, {"tvp", std::isinf(basis.tvp_k[k]) ? Json("inf") : Json(basis.tvp_k[k])}});
+        Json table = Json::array();
+        for (int i = 0; i < basis.rows; ++i) {
+            Json row = Json::array();
+            for (int j = 0; j < cols; ++j)
+                row.push_back(std::vector<double>(basis.table.begin() + (static_cast<long>(i) * cols + j) * basis.rank,
+                                                  basis.table.begin() + (static_cast<long>(i) * cols + j + 1) * basis.rank));
+            table.push_back(row);
+        }
+        runtime_json["formula"] = {
+            {"fogged", "X_fogged(Tsv) = e^-Tsv X[L] + Tsv e^-Tsv sum_k c_k(Tsv, inf) X[B_k]"},
+            {"airlight", "La_env(Tsv, Tvp) = min(Tvp, Tsv) e^-Tsv sum_k c_k(Tsv, Tvp) X[B_k]; an object at depth Tvp is e^-Tvp L_surface + La_env"},
+            {"rows", "row = (r(Tsv) - r(tsv_min)) / (r(tsv_max) - r(tsv_min)) (rows - 1), r(T) = ln T + T, Tsv clamped to the range; Catmull-Rom across rows (a row past either end is extrapolated linearly: 2 c_0 - c_1)"},
+            {"columns", "d = min(Tvp / Tsv, 1 - eps); column = (depth_scale d - ln(1 - d)) / depth_max (depth_columns - 1), linear across columns; Tvp = inf is column depth_columns"}};
+        runtime_json["tsv_range"] = {o.tsv_range_min, o.tsv_range_max};
+        runtime_json["tvp_max"] = std::isinf(o.tvp_range_max) ? Json("inf") : Json(o.tvp_range_max);
+        runtime_json["tolerance"] = o.tolerance;
+        runtime_json["min_angle"] = ro.min_angle;
+        runtime_json["rank"] = basis.rank;
+        runtime_json["max_error"] = basis.max_error;
+        runtime_json["met"] = basis.met;
+        runtime_json["error_by_rank"] = basis.error_by_rank;
+        runtime_json["rank1_npsf_error"] = basis.rank1_npsf_error;
+        runtime_json["map_error"] = worst_map_error;
+        runtime_json["rows"] = basis.rows;
+        runtime_json["depth_columns"] = basis.depth_columns;
+        runtime_json["eps"] = basis.eps;
+        runtime_json["depth_scale"] = basis.depth_scale;
+        runtime_json["depth_max"] = basis.depth_max;
+        runtime_json["kernels"] = kernels;
+        runtime_json["maps"] = files;
+        runtime_json["coefficients_exr"] = "runtime/coefficients.exr";
+        runtime_json["coefficients"] = table;
+        write_text_file(staging.path("runtime.json"), runtime_json.dump(1) + "\n");
+        seconds["runtime"] = seconds_since(t) - (write_seconds - write_before_runtime);
+    }
 
     // 6. sh.json and report.json, then every file into place.
     t = Clock::now();

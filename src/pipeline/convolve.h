@@ -1,6 +1,7 @@
 // The main job: a lat-long map in, fog-convolved and prefiltered maps out
 // (paper section 6.4, eq. 25-27).
 #pragma once
+#include <cmath>
 #include <functional>
 #include <set>
 #include <string>
@@ -29,7 +30,7 @@ struct ConvolveOptions {
     double beta = -1.0;         // recorded in metadata when given (with distance)
     double distance = -1.0;
     PsfModel psf = PsfModel::Exact;  // Exact, or Npsf for the paper's factorisation (eq. 22)
-    // attenuated airlight fogged irradiance specular basis sh report
+    // attenuated airlight fogged irradiance specular basis runtime sh report
     std::set<std::string> outputs = {"airlight", "fogged", "irradiance", "specular", "sh", "report"};
     std::vector<double> phong = {1, 4, 16, 64, 256, 1024};
     Method method = Method::Split;
@@ -40,6 +41,10 @@ struct ConvolveOptions {
     int lmax = -1;              // cap on every band limit; -1 = from the tolerance
     Window window = Window::Hann;
     int sh_bands = 3;
+    // runtime: the basis covers Tsv in [tsv_range_min, tsv_range_max] and
+    // objects up to optical depth tvp_range_max (docs/design.md section 11).
+    double tsv_range_min = 0.05, tsv_range_max = 10.0;
+    double tvp_range_max = INFINITY;
     WriteOptions write;
     ColorOptions color;
     NonFinitePolicy nonfinite = NonFinitePolicy::Error;

@@ -119,7 +119,7 @@ void sphere_mean(const Image& image, double mean[3]) {
 AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress) {
     AirlightResult r;
     r.lmax = lmax;
-    if (psf.features().core == 0.0) {  // Tsv = 0 (beta = 0): exactly no airlight
+    if (psf.multipliers(0)[0] == 0.0) {  // Tsv = 0 (beta = 0), or no path: exactly no airlight
         r.image = Image{input.width, input.height, std::vector<float>(input.rgb.size(), 0.0f)};
         return r;
     }

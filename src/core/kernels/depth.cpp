@@ -1,0 +1,51 @@
+// The airlight in front of a surface: the PSF of a viewing ray that ends at
+// optical depth Tvp (eq. 5 at finite Dvp), for environment light at optical
+// distance Tsv (docs/design.md section 11). An object at depth Tvp is seen as
+//     L = e^-Tvp L_surface + (L_env conv K_depth)(view direction).
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numbers>
+
+#include "core/error.h"
+#include "core/kernels/list_decl.h"
+#include "core/psf.h"
+#include "core/zonal.h"
+
+namespace fogmap {
+
+ZonalKernel depth_kernel(double tsv, double tvp) {
+    if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid("depth: tsv must be finite and >= 0");
+    if (!(tvp >= 0.0)) throw_invalid("depth: tvp must be >= 0 (inf: the PSF)");
+    if (std::isinf(tvp)) {  // the whole ray: the PSF itself, under this kernel's name
+        const ZonalKernel psf = psf_kernel(tsv);
+        return ZonalKernel("depth", {{"tsv", tsv}, {"tvp", tvp}}, [psf](double g) { return psf.value(g); },
+                           [psf](int lmax) { return psf.multipliers(lmax); }, psf.features());
+    }
+    if (tsv == 0.0 || tvp == 0.0)  // no medium, or no path through it
+        return ZonalKernel("depth", {{"tsv", tsv}, {"tvp", tvp}}, [](double) { return 0.0; },
+                           [](int lmax) { return std::vector<double>(lmax + 1, 0.0); }, {});
+    KernelFeatures f;
+    f.support = std::numbers::pi;
+    // Past the source (Tvp > Tsv) the ray has the PSF's 1/gamma core; a ray
+    // that ends at the source has half of it; one that stops short is
+    // bounded, with a peak of width ~ (Tsv - Tvp) / Tsv around the source.
+    const double core = tsv * std::exp(-tsv) / 4.0;
+    f.core = tvp > tsv ? core : tvp == tsv ? 0.5 * core : 0.0;
+    f.width = std::min(1.0, std::abs(tsv - tvp) / tsv);
+    auto table = std::make_shared<LogGammaTable>([tsv, tvp](double g) { return psf_depth(g, tsv, tvp); });
+    const bool bounded = tvp < tsv;
+    return ZonalKernel("depth", {{"tsv", tsv}, {"tvp", tvp}},
+                       // The table holds gamma K; below its first node a bounded K is flat.
+                       [table, bounded](double g) { return (*table)(bounded ? std::max(g, 1e-9) : g); },
+                       [tsv, tvp](int lmax) { return zonal_multipliers([tsv, tvp](double g) { return psf_depth_times_sin(g, tsv, tvp); }, lmax); }, f);
+}
+
+KernelInfo kernel_info_depth() {
+    return {"depth",
+            {{"tsv", "optical thickness viewer-environment, >= 0"}, {"tvp", "optical depth viewer-surface, >= 0 (inf: the psf)"}},
+            "airlight in front of a surface at optical depth tvp (eq. 5 at finite Dvp); tends to tvp e^-tsv/(4 pi) as tvp -> 0",
+            [](const std::vector<double>& v) { return depth_kernel(v[0], v[1]); }};
+}
+
+}  // namespace fogmap

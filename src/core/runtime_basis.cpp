@@ -1,0 +1,357 @@
+#include "core/runtime_basis.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <cstdio>
+#include <cstdlib>
+
+#include "core/airlight.h"
+#include "core/angles.h"
+#include "core/error.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "core/zonal.h"
+
+namespace fogmap {
+namespace {
+constexpr double kPi = std::numbers::pi;
+constexpr double kFloor = 1e-3;  // the bound's floor, a fraction of the kernel's mean
+
+}  // namespace
+
+// M = K / (min(Tvp, Tsv) e^-Tsv) = J / (2 pi sin gamma min(d, 1)) (psf.h): no
+// underflow at large Tsv, and at d -> 0 the limit 1 / (4 pi).
+double runtime_kernel_value(double gamma, double tsv, double tvp) {
+    const double d = tvp / tsv;
+    if (d == 0.0) return 1.0 / (4.0 * kPi);
+    const double g = std::max(gamma, kMinGamma);
+    const double j = std::isinf(tvp) ? airlight_integral_infinite(tsv, g) : airlight_integral(tsv, g, airlight_half_angle(tsv, tvp, g));
+    return j / (2.0 * kPi * stable_sin(g) * std::min(d, 1.0));
+}
+
+ZonalKernel runtime_basis_kernel(double tsv, double tvp) {
+    if (!(tsv > 0.0) || !std::isfinite(tsv) || !(tvp >= 0.0)) throw_invalid("runtime basis kernel: needs tsv > 0 and tvp >= 0");
+    const std::vector<std::pair<std::string, double>> params{{"tsv", tsv}, {"tvp", tvp}};
+    if (tvp == 0.0) {  // the limit: a uniform kernel of integral 1
+        KernelFeatures f;
+        f.support = kPi;
+        return ZonalKernel("runtime", params, [](double) { return 1.0 / (4.0 * kPi); },
+                           [](int lmax) {
+                               std::vector<double> lambda(lmax + 1, 0.0);
+                               lambda[0] = 1.0;
+                               return lambda;
+                           },
+                           f);
+    }
+    KernelFeatures f;
+    f.support = kPi;
+    const double d = tvp / tsv;
+    f.core = d > 1.0 ? 0.25 : d == 1.0 ? 0.125 : 0.0;  // the depth kernel's (kernels/depth.cpp) over Tsv e^-Tsv
+    f.width = std::min(1.0, std::abs(1.0 - d));
+    auto table = std::make_shared<LogGammaTable>([tsv, tvp](double g) { return runtime_kernel_value(g, tsv, tvp); });
+    const bool bounded = d < 1.0;
+    return ZonalKernel("runtime", params, [table, bounded](double g) { return (*table)(bounded ? std::max(g, 1e-9) : g); },
+                       [tsv, tvp](int lmax) {
+                           return zonal_multipliers([tsv, tvp](double g) { return runtime_kernel_value(g, tsv, tvp) * stable_sin(g); }, lmax);
+                       },
+                       f);
+}
+
+namespace {
+double normalized_kernel(double gamma, double tsv, double tvp) { return runtime_kernel_value(gamma, tsv, tvp); }
+
+// The angles the fit and its error are taken at: 6 per e-folding from
+// min_angle to 0.5 (the kernels are smooth in log gamma there), then steps
+// of at most 0.06 to pi (runtime_basis_error checks between them).
+std::vector<double> fit_angles(double min_angle) {
+    std::vector<double> g;
+    const int logs = std::max(1, static_cast<int>(std::ceil(6.0 * std::log(0.5 / min_angle))));
+    for (int i = 0; i < logs; ++i) g.push_back(min_angle * std::exp(std::log(0.5 / min_angle) * i / logs));
+    const int uniform = static_cast<int>(std::ceil((kPi - 0.5) / 0.06));
+    for (int i = 0; i <= uniform; ++i) g.push_back(0.5 + (kPi - 0.5) * i / uniform);
+    return g;
+}
+
+// Mean of N over the sphere, 1/2 integral N sin gamma d gamma, by the
+// trapezoid rule on the fit angles (to ~1e-3: it only sets the floor),
+// with N sin gamma taken as constant below the first angle.
+double sphere_mean(const std::vector<double>& angles, const std::vector<double>& n) {
+    double integral = n[0] * std::sin(angles[0]) * angles[0];
+    for (size_t i = 0; i + 1 < angles.size(); ++i)
+        integral += 0.5 * (angles[i + 1] - angles[i]) * (n[i] * std::sin(angles[i]) + n[i + 1] * std::sin(angles[i + 1]));
+    return 0.5 * integral;
+}
+
+// One (Tsv, Tvp): its kernel at the fit angles, its floor, and its fit.
+struct Sample {
+    double tsv, tvp;
+    bool node, verified;
+    std::vector<double> n;
+    double floor = 0.0;
+};
+
+std::vector<double> combine(const std::vector<std::vector<double>>& basis_n, const std::vector<double>& c) {
+    std::vector<double> fit(basis_n[0].size(), 0.0);
+    for (size_t k = 0; k < c.size(); ++k)
+        for (size_t g = 0; g < fit.size(); ++g) fit[g] += c[k] * basis_n[k][g];
+    return fit;
+}
+
+// The coefficients of one kernel: least squares weighted by 1 / (N + floor),
+// so that the residual is the relative error at each angle (modified
+// Gram-Schmidt, twice; a basis column this kernel cannot tell from the
+// others gets 0).
+std::vector<double> fit_sample(const Sample& s, const std::vector<std::vector<double>>& basis_n) {
+    const size_t m = s.n.size(), rank = basis_n.size();
+    std::vector<double> c(rank, 0.0);
+    std::vector<double> w(m);
+    for (size_t g = 0; g < m; ++g) w[g] = s.n[g] + s.floor > 0.0 ? 1.0 / (s.n[g] + s.floor) : 0.0;
+    std::vector<std::vector<double>> q;
+    std::vector<double> r(rank * rank, 0.0), y(rank, 0.0);
+    std::vector<double> residual(m);
+    for (size_t g = 0; g < m; ++g) residual[g] = w[g] * s.n[g];
+    std::vector<size_t> kept;
+    for (size_t k = 0; k < rank; ++k) {
+        std::vector<double> a(m);
+        for (size_t g = 0; g < m; ++g) a[g] = w[g] * basis_n[k][g];
+        double norm0 = 0.0;
+        for (double v : a) norm0 += v * v;
+        for (int pass = 0; pass < 2; ++pass)
+            for (size_t j = 0; j < q.size(); ++j) {
+                double dot = 0.0;
+                for (size_t g = 0; g < m; ++g) dot += q[j][g] * a[g];
+                for (size_t g = 0; g < m; ++g) a[g] -= dot * q[j][g];
+                r[j * rank + k] += dot;
+            }
+        double norm = 0.0;
+        for (double v : a) norm += v * v;
+        if (!(norm > 1e-24 * norm0) || norm == 0.0) continue;
+        norm = std::sqrt(norm);
+        for (double& v : a) v /= norm;
+        r[q.size() * rank + k] = norm;
+        double dot = 0.0;
+        for (size_t g = 0; g < m; ++g) dot += a[g] * residual[g];
+        for (size_t g = 0; g < m; ++g) residual[g] -= dot * a[g];
+        y[q.size()] = dot;
+        q.push_back(std::move(a));
+        kept.push_back(k);
+    }
+    // Back-substitution over the kept columns: row j of r holds q_j's
+    // components of every column; column kept[i] is the i-th pivot.
+    for (size_t i = kept.size(); i-- > 0;) {
+        double v = y[i];
+        for (size_t j = i + 1; j < kept.size(); ++j) v -= r[i * rank + kept[j]] * c[kept[j]];
+        c[kept[i]] = v / r[i * rank + kept[i]];
+    }
+    return c;
+}
+
+// sup |fit - N| / (N + floor) over the angles.
+double relative_error(const Sample& s, const std::vector<double>& fit) {
+    double worst = 0.0;
+    for (size_t i = 0; i < s.n.size(); ++i) {
+        const double bound = s.n[i] + s.floor, e = std::abs(fit[i] - s.n[i]);
+        worst = std::max(worst, bound > 0.0 ? e / bound : e > 0.0 ? 1.0 : 0.0);
+    }
+    return worst;
+}
+}  // namespace
+
+double RuntimeBasis::row_coordinate(double tsv) const {
+    if (rows == 1) return 0.0;
+    const double t = std::clamp(tsv, options.tsv_min, options.tsv_max);
+    const double lo = std::log(options.tsv_min) + options.tsv_min, hi = std::log(options.tsv_max) + options.tsv_max;
+    return std::clamp((std::log(t) + t - lo) / (hi - lo), 0.0, 1.0) * (rows - 1);
+}
+
+double RuntimeBasis::depth_coordinate(double tsv, double tvp) const {
+    if (std::isinf(tvp)) return depth_columns;
+    const double d = std::min(tvp / tsv, 1.0 - eps);
+    const double s = depth_scale * d - std::log1p(-d);
+    return std::clamp(s / depth_max, 0.0, 1.0) * (depth_columns - 1);
+}
+
+std::vector<double> RuntimeBasis::coefficients(double tsv, double tvp) const {
+    const double y = row_coordinate(tsv), x = depth_coordinate(tsv, tvp);
+    const bool background = std::isinf(tvp);
+    const int x0 = background ? depth_columns : std::min(static_cast<int>(x), depth_columns - 2);
+    const int x1 = background ? depth_columns : x0 + 1;
+    const double fx = background ? 0.0 : x - x0;
+    const int cols = depth_columns + 1;
+    // Linear in the column at row i (rows beyond the ends extrapolated linearly).
+    auto at_row = [&](int i, int k) {
+        auto node = [&](int r) {
+            const double* c = &table[static_cast<size_t>(r) * cols * rank + k];
+            return (1 - fx) * c[x0 * rank] + fx * c[x1 * rank];
+        };
+        if (i < 0) return 2.0 * node(0) - node(std::min(1, rows - 1));
+        if (i >= rows) return 2.0 * node(rows - 1) - node(std::max(rows - 2, 0));
+        return node(i);
+    };
+    std::vector<double> c(rank, 0.0);
+    if (rows == 1) {
+        for (int k = 0; k < rank; ++k) c[k] = at_row(0, k);
+        return c;
+    }
+    // Catmull-Rom in the row coordinate.
+    const int i = std::min(static_cast<int>(y), rows - 2);
+    const double t = y - i, t2 = t * t, t3 = t2 * t;
+    const double w[4] = {0.5 * (-t3 + 2 * t2 - t), 0.5 * (3 * t3 - 5 * t2 + 2), 0.5 * (-3 * t3 + 4 * t2 + t), 0.5 * (t3 - t2)};
+    for (int k = 0; k < rank; ++k)
+        for (int j = 0; j < 4; ++j) c[k] += w[j] * at_row(i - 1 + j, k);
+    return c;
+}
+
+RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
+    if (!(o.tsv_min > 0.0 && o.tsv_max >= o.tsv_min && o.tsv_max <= 700.0))
+        throw_invalid("--tsv-range: expected 0 < A <= B <= 700, got " + std::to_string(o.tsv_min) + ":" + std::to_string(o.tsv_max));
+    if (!(o.tvp_max > 0.0)) throw_invalid("--tvp-range: the largest Tvp must be > 0 (or inf)");
+    if (!(o.tolerance > 0.0 && o.tolerance < 1.0)) throw_invalid("--tolerance must lie in (0, 1)");
+    if (!(o.min_angle > 0.0 && o.min_angle < 0.5)) throw_invalid("runtime basis: min_angle must lie in (0, 0.5)");
+    if (o.max_rank < 1 || o.max_rank > 256) throw_invalid("runtime basis: max_rank must lie in [1, 256]");
+
+    RuntimeBasis b;
+    b.options = o;
+    // Within eps of d = 1 the kernel differs from d = 1 by less than X at
+    // every angle >= min_angle (its peak is (1 - d) wide), so d is clamped there.
+    b.eps = 0.5 * o.tolerance * o.min_angle;
+    // Depth axis s = A d - ln(1 - d): steps of A d are steps of Tvp (up to
+    // A = 2 tsv_max), through which the kernels change like e^-Tvp; steps of
+    // ln(1 - d) follow the peak of width 1 - d as the object nears the
+    // environment. Bilinear interpolation errs by ~h^2/8 of the curvature in
+    // either, so h ~ 0.09 sqrt(X / 1e-3) keeps it near X/10 (the fit checks
+    // every midpoint); the same for log Tsv.
+    const double h = 0.09 * std::sqrt(o.tolerance / 1e-3);
+    b.depth_scale = 2.0 * o.tsv_max;  // the shapes change like e^(-Tvp (1 - cos gamma)): up to e^(-2 Tvp)
+    b.depth_max = b.depth_scale * (1.0 - b.eps) - std::log(b.eps);
+    b.depth_columns = 1 + std::max(8, static_cast<int>(std::ceil(b.depth_max / h)));
+    // Tsv axis r = ln Tsv + Tsv: steps of ln Tsv where Tsv is small, of Tsv
+    // itself (through which the kernels' shapes change like e^-Tsv) where it
+    // is large; Catmull-Rom interpolation there errs by ~h^4.
+    const double r_lo = std::log(o.tsv_min) + o.tsv_min, r_hi = std::log(o.tsv_max) + o.tsv_max;
+    const double h_row = 0.3 * std::pow(o.tolerance / 1e-3, 0.25);
+    b.rows = o.tsv_max == o.tsv_min ? 1 : 1 + std::max(3, static_cast<int>(std::ceil((r_hi - r_lo) / h_row)));
+    const int cols = b.depth_columns + 1;
+    const std::vector<double> angles = fit_angles(o.min_angle);
+
+    auto tsv_at = [&](double row) {
+        if (b.rows == 1) return o.tsv_min;
+        const double r = r_lo + (r_hi - r_lo) * row / (b.rows - 1);
+        double lo = o.tsv_min, hi = o.tsv_max;  // ln t + t is increasing: bisection
+        for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (std::log(mid) + mid < r ? lo : hi) = mid;
+        }
+        return row == b.rows - 1 ? o.tsv_max : row == 0 ? o.tsv_min : 0.5 * (lo + hi);
+    };
+    // d from s by bisection (s is increasing and convex in d).
+    auto d_at = [&](double column) {
+        if (column == 0.0) return 0.0;
+        const double s = b.depth_max * column / (b.depth_columns - 1);
+        double lo = 0.0, hi = 1.0 - b.eps;
+        for (int it = 0; it < 200 && hi - lo > 1e-16; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (b.depth_scale * mid - std::log1p(-mid) < s ? lo : hi) = mid;
+        }
+        return 0.5 * (lo + hi);
+    };
+    std::vector<Sample> samples;
+    auto add = [&](double row, double column, bool node) {
+        Sample s;
+        s.node = node;
+        s.tsv = tsv_at(row);
+        s.tvp = column >= b.depth_columns ? INFINITY : s.tsv * d_at(column);
+        s.verified = std::isinf(s.tvp) || s.tvp <= o.tvp_max * (1 + 1e-12);
+        samples.push_back(std::move(s));
+    };
+    for (int i = 0; i < b.rows; ++i)
+        for (int j = 0; j < cols; ++j) add(i, j, true);
+    const size_t nodes = samples.size();
+    // Midpoints: cell centres and the background column's.
+    for (int i = 0; i + 1 < b.rows || (b.rows == 1 && i == 0); ++i)
+        for (int j = 0; j < cols; ++j) {
+            const double row = b.rows == 1 ? 0.0 : i + 0.5;
+            if (j + 1 < b.depth_columns) add(row, j + 0.5, false);
+            else if (j == b.depth_columns && b.rows > 1) add(row, j, false);
+        }
+    parallel_for(static_cast<int>(samples.size()), [&](int i) {
+        Sample& s = samples[i];
+        s.n.resize(angles.size());
+        for (size_t a = 0; a < angles.size(); ++a) s.n[a] = normalized_kernel(angles[a], s.tsv, s.tvp);
+        s.floor = kFloor * sphere_mean(angles, s.n);
+    });
+
+    // The paper's rank 1: NPSF (N at Tsv = 1, d = inf) with c = 1.
+    std::vector<double> npsf(angles.size());
+    for (size_t a = 0; a < angles.size(); ++a) npsf[a] = normalized_kernel(angles[a], 1.0, INFINITY);
+    for (const Sample& s : samples)
+        if (std::isinf(s.tvp)) b.rank1_npsf_error = std::max(b.rank1_npsf_error, relative_error(s, npsf));
+
+    // Greedy: start from the NPSF, then add the kernel of the sample the
+    // basis fits worst, until every verified sample is within X. Each node's
+    // coefficients are its own kernel's fit; each midpoint's come from the
+    // interpolated table, as at run time.
+    std::vector<std::vector<double>> basis_n{npsf};
+    b.tsv_k = {1.0};
+    b.tvp_k = {INFINITY};
+    std::vector<double> errors(samples.size(), 0.0);
+    for (;;) {
+        b.rank = static_cast<int>(basis_n.size());
+        b.table.assign(nodes * b.rank, 0.0);
+        parallel_for(static_cast<int>(nodes), [&](int i) {
+            const std::vector<double> c = fit_sample(samples[i], basis_n);
+            std::copy(c.begin(), c.end(), b.table.begin() + static_cast<long>(i) * b.rank);
+        });
+        parallel_for(static_cast<int>(samples.size()), [&](int i) {
+            const Sample& s = samples[i];
+            const std::vector<double> c = s.node ? std::vector<double>(b.table.begin() + static_cast<long>(i) * b.rank,
+                                                                       b.table.begin() + static_cast<long>(i + 1) * b.rank)
+                                                 : b.coefficients(s.tsv, s.tvp);
+            errors[i] = relative_error(s, combine(basis_n, c));
+        });
+        size_t worst = SIZE_MAX;
+        b.max_error = b.node_error = 0.0;
+        for (size_t i = 0; i < samples.size(); ++i) {
+            if (!samples[i].verified) continue;
+            if (worst == SIZE_MAX || errors[i] > errors[worst]) worst = i;
+            b.max_error = std::max(b.max_error, errors[i]);
+            if (samples[i].node) b.node_error = std::max(b.node_error, errors[i]);
+        }
+        b.error_by_rank.push_back(b.max_error);
+        if (work_progress_wanted())
+            report_work_progress("runtime basis", std::clamp(std::log(b.error_by_rank.front() / b.max_error) / std::log(b.error_by_rank.front() / o.tolerance), 0.0, 1.0));
+        b.met = b.max_error <= o.tolerance;
+        // Stop when met, at the rank cap, or when eight more kernels have not
+        // helped (the table's interpolation, not the basis, is what is left).
+        const size_t n = b.error_by_rank.size();
+        const bool stalled = n > 8 && b.error_by_rank[n - 1] >= 0.99 * b.error_by_rank[n - 9];
+        if (b.met || b.rank == o.max_rank || stalled) break;
+        basis_n.push_back(samples[worst].n);
+        b.tsv_k.push_back(samples[worst].tsv);
+        b.tvp_k.push_back(samples[worst].tvp);
+    }
+    return b;
+}
+
+double runtime_basis_error(const RuntimeBasis& basis, double tsv, double tvp, int angles) {
+    std::vector<double> g;
+    const double lo = basis.options.min_angle;
+    for (int i = 0; i < angles; ++i) {
+        const double t = static_cast<double>(i) / (angles - 1);
+        g.push_back(t < 0.5 ? lo * std::pow(1.0 / lo, 2.0 * t) : 1.0 + (kPi - 1.0) * (2.0 * t - 1.0));
+    }
+    std::sort(g.begin(), g.end());
+    g.erase(std::unique(g.begin(), g.end()), g.end());
+    Sample s;
+    s.n.resize(g.size());
+    for (size_t a = 0; a < g.size(); ++a) s.n[a] = normalized_kernel(g[a], tsv, tvp);
+    s.floor = kFloor * sphere_mean(g, s.n);
+    std::vector<std::vector<double>> basis_n(basis.rank, std::vector<double>(g.size()));
+    for (int k = 0; k < basis.rank; ++k)
+        for (size_t a = 0; a < g.size(); ++a) basis_n[k][a] = normalized_kernel(g[a], basis.tsv_k[k], basis.tvp_k[k]);
+    return relative_error(s, combine(basis_n, basis.coefficients(tsv, tvp)));
+}
+
+}  // namespace fogmap

@@ -1,0 +1,77 @@
+// Fog at any thickness and any object depth at run time: a low-rank basis
+// over (Tsv, Tvp) of the airlight kernels (docs/design.md section 11).
+//
+// Every airlight kernel here is Tsv e^-Tsv N(gamma; Tsv, d), with d = Tvp / Tsv
+// = Dvp / Dsv the object's distance over the environment's (d = inf: the
+// background, the PSF). The basis is R of those kernels, N_k = N(Tsv_k, d_k),
+// chosen greedily, and coefficients c_k(Tsv, d) by a least-squares fit,
+// weighted so that the fit's error is relative at every angle:
+//     N(gamma; Tsv, d) ~ sum_k c_k(Tsv, d) N_k(gamma),
+//     |error| <= X (N(gamma) + 1e-3 mean(N))   for gamma >= min_angle.
+// For a non-negative map L that bounds every pixel of L conv (Tsv e^-Tsv N)
+// by the same X, relative to the pixel plus 1e-3 of the map's mean, so
+//     fogged(Tsv)     = e^-Tsv X[L] + Tsv e^-Tsv sum_k c_k(Tsv, inf) X[L conv N_k],
+//     La_env(Tsv, Tvp) =               Tsv e^-Tsv sum_k c_k(Tsv, d)   X[L conv N_k]
+// for any filter X (the background itself, irradiance, a specular lobe).
+// Rank 1 with N_1 = NPSF and c = 1 is the paper's factorisation (eq. 22).
+#pragma once
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "core/kernel.h"
+
+namespace fogmap {
+
+struct RuntimeBasisOptions {
+    double tsv_min = 0.05, tsv_max = 10.0;  // Tsv range; equal for one Tsv
+    // Objects up to this optical depth are fitted (and verified); the table
+    // spans d in [0, 1] (an object at most as far as the environment) and
+    // d = inf either way. inf: every depth.
+    double tvp_max = INFINITY;
+    double tolerance = 1e-3;       // X of the bound above
+    double min_angle = 3e-3;       // smallest gamma the bound is checked at (half a pixel)
+    int max_rank = 48;
+};
+
+struct RuntimeBasis {
+    RuntimeBasisOptions options;
+    // Table axes. Row i: r = ln Tsv + Tsv uniform, r_i = r(tsv_min) + (r(tsv_max) - r(tsv_min)) i / (rows - 1).
+    // Column j < depth_columns: s = depth_max j / (depth_columns - 1) with
+    // s = depth_scale d - ln(1 - d), d = Tvp / Tsv clamped to [0, 1 - eps];
+    // the last column (index depth_columns) is d = inf, the background.
+    int rows = 0, depth_columns = 0;
+    double eps = 0.0, depth_scale = 0.0, depth_max = 0.0;
+    int rank = 0;
+    std::vector<double> tsv_k, tvp_k;  // the basis kernels' parameters (tvp_k may be inf)
+    // c_k at the nodes (the least-squares fit of each node's own kernel): [(row * (depth_columns + 1) + column) * rank + k].
+    std::vector<double> table;
+    double max_error = 0.0;        // over nodes and midpoints (interpolated), relative to the bound
+    double node_error = 0.0;       // at the nodes alone
+    std::vector<double> error_by_rank;  // max error with the first r kernels, r = 1..rank
+    double rank1_npsf_error = 0.0;  // the paper's NPSF (c = 1) at d = inf over the Tsv range
+    bool met = false;
+
+    // c_k at (tsv, tvp), as an engine interpolates them: Catmull-Rom in the
+    // row coordinate (rows past the ends extrapolated linearly; Tsv is one
+    // number a frame, so this is done once a frame), linear in the column.
+    std::vector<double> coefficients(double tsv, double tvp) const;
+    // Table coordinates (u, column as a real number) of (tsv, tvp).
+    double row_coordinate(double tsv) const;
+    double depth_coordinate(double tsv, double tvp) const;
+};
+
+// M(gamma; Tsv, Tvp) = K_depth / (min(Tvp, Tsv) e^-Tsv), the form the basis
+// and its table use (1 / (4 pi) at Tvp = 0, the limit), as a kernel: basis
+// map k is L conv runtime_basis_kernel(tsv_k[k], tvp_k[k]).
+double runtime_kernel_value(double gamma, double tsv, double tvp);
+ZonalKernel runtime_basis_kernel(double tsv, double tvp);
+
+// Builds the basis. Progress goes to the work-progress reporter (core/progress.h).
+RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& options);
+
+// sup over gamma >= min_angle of |sum_k c_k N_k - N| / (N + 1e-3 mean N) at
+// one (tsv, tvp), on a denser angle grid than the fit: an independent check.
+double runtime_basis_error(const RuntimeBasis& basis, double tsv, double tvp, int angles = 2000);
+
+}  // namespace fogmap
