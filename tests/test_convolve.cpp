@@ -15,6 +15,9 @@
 #include "image_files.h"
 #include "scratch.h"
 #include "pipeline/convolve.h"
+#include "pipeline/split.h"
+#include "sh/latlong_sh.h"
+#include "core/kernel.h"
 
 namespace fs = std::filesystem;
 using namespace fogmap;
@@ -230,4 +233,116 @@ TEST(Convolve, SpecularNamesAreStable) {
     EXPECT_EQ(specular_name(16), "specular_s0016");
     EXPECT_EQ(specular_name(1e6), "specular_s1000000");
     EXPECT_EQ(specular_name(2.5), "specular_s2.5");
+}
+
+namespace {
+
+// The run-time formulas exactly as runtime.json documents them: rows
+// Catmull-Rom in r = ln T + T, columns linear in s = A d - ln(1 - d).
+std::vector<double> documented_coefficients(const nlohmann::json& rt, double tsv, double tvp) {
+    const int rows = rt["rows"], columns = rt["depth_columns"], rank = rt["rank"];
+    const double lo = rt["tsv_range"][0], hi = rt["tsv_range"][1];
+    auto r = [](double t) { return std::log(t) + t; };
+    const double t = std::clamp(tsv, lo, hi);
+    const double y = rows == 1 ? 0.0 : (r(t) - r(lo)) / (r(hi) - r(lo)) * (rows - 1);
+    double x = columns;
+    if (std::isfinite(tvp)) {
+        const double d = std::min(tvp / tsv, 1.0 - static_cast<double>(rt["eps"]));
+        x = (static_cast<double>(rt["depth_scale"]) * d - std::log1p(-d)) / static_cast<double>(rt["depth_max"]) * (columns - 1);
+    }
+    const int x0 = std::isfinite(tvp) ? std::min(static_cast<int>(x), columns - 2) : columns;
+    const double fx = std::isfinite(tvp) ? x - x0 : 0.0;
+    auto node = [&](int i, int k) {
+        auto at = [&](int row) {
+            const auto& cell = rt["coefficients"][row];
+            return (1 - fx) * static_cast<double>(cell[x0][k]) + fx * static_cast<double>(cell[std::min(x0 + 1, columns)][k]);
+        };
+        if (i < 0) return 2 * at(0) - at(1);
+        if (i >= rows) return 2 * at(rows - 1) - at(rows - 2);
+        return at(i);
+    };
+    const int i = std::min(static_cast<int>(y), rows - 2);
+    const double f = y - i, f2 = f * f, f3 = f2 * f;
+    const double w[4] = {0.5 * (-f3 + 2 * f2 - f), 0.5 * (3 * f3 - 5 * f2 + 2), 0.5 * (-3 * f3 + 4 * f2 + f), 0.5 * (f3 - f2)};
+    std::vector<double> c(rank, 0.0);
+    for (int k = 0; k < rank; ++k)
+        for (int j = 0; j < 4; ++j) c[k] += w[j] * node(i - 1 + j, k);
+    return c;
+}
+
+// sum_k c_k map_k + a L, per pixel.
+std::vector<double> combine_maps(const fs::path& dir, const nlohmann::json& files, const std::vector<double>& c, double scale, double l_weight,
+                                 int& w, int& h) {
+    std::vector<float> l = read_pixels((dir / files["L"].get<std::string>()).string(), w, h);
+    std::vector<double> out(l.size());
+    for (size_t i = 0; i < l.size(); ++i) out[i] = l_weight * l[i];
+    for (size_t k = 0; k < c.size(); ++k) {
+        int wk, hk;
+        const std::vector<float> b = read_pixels((dir / files["basis"][k].get<std::string>()).string(), wk, hk);
+        EXPECT_EQ(wk, w) << files["basis"][k];
+        if (wk != w) return out;
+        for (size_t i = 0; i < b.size(); ++i) out[i] += scale * c[k] * b[i];
+    }
+    return out;
+}
+
+// Worst |got - truth| / (|truth| + 1e-3 mean truth) over the pixels.
+double worst_relative(const std::vector<double>& got, const std::vector<float>& truth) {
+    double mean = 0.0, worst = 0.0;
+    for (float v : truth) mean += std::abs(v) / truth.size();
+    for (size_t i = 0; i < got.size(); ++i) worst = std::max(worst, std::abs(got[i] - truth[i]) / (std::abs(truth[i]) + 1e-3 * mean));
+    return worst;
+}
+
+}  // namespace
+
+// The run-time basis on a map with a sun (1e4, one pixel) over a sky
+// gradient: at Tsv = 0.5, the documented formula fogged(T) = e^-T L +
+// T e^-T sum_k c_k(T, inf) X[B_k] gives fogged.exr and irradiance.exr,
+// made for that Tsv alone, to 2X at every pixel (X = 1e-3 the basis, plus
+// each map's own split error); Tvp = 0 gives no airlight.
+TEST(Convolve, RuntimeBasisGivesTheExactMapsAtAnyTsv) {
+    const fs::path dir = scratch("runtime");
+    ConvolveOptions o;
+    o.input = write_latlong(dir, "sun.exr", 128, 64, [](const double* d) {
+        const double sun = d[0] * 0.8 + d[1] * 0.6 > std::cos(0.03) ? 1e4 : 0.0;
+        return sun + 0.2 + 0.8 * std::max(d[1], 0.0);
+    });
+    o.output_dir = (dir / "out").string();
+    o.tsv = 0.5;
+    o.phong = {16};
+    o.outputs = {"fogged", "irradiance", "specular", "runtime", "report"};
+    o.tsv_range_min = 0.2;
+    o.tsv_range_max = 2.0;
+    run_convolve(o);
+    const nlohmann::json rt = nlohmann::json::parse(slurp(dir / "out" / "runtime.json"));
+    ASSERT_TRUE(rt["met"].get<bool>());
+    EXPECT_LE(rt["max_error"].get<double>(), 1e-3);
+    const fs::path out = dir / "out";
+    const std::vector<double> c = documented_coefficients(rt, 0.5, INFINITY);
+    const double t = 0.5, e = std::exp(-t);
+    for (const auto& [stem, file] : {std::pair{"background", "fogged.exr"}, std::pair{"irradiance", "irradiance.exr"}, std::pair{"specular_s0016", "specular_s0016.exr"}}) {
+        int w, h, tw, th;
+        const std::vector<double> got = combine_maps(out, rt["maps"][stem], c, t * e, e, w, h);
+        const std::vector<float> truth = read_pixels((out / file).string(), tw, th);
+        ASSERT_EQ(w, tw) << stem;
+        const double worst = worst_relative(got, truth);
+        EXPECT_LE(worst, 2e-3) << stem;
+        std::printf("runtime %s at Tsv 0.5: worst %.3g of the bound\n", stem, worst);
+    }
+    // An object at Tvp = 0.3: La_env = min(Tvp, Tsv) e^-Tsv sum_k c_k B_k
+    // against the depth kernel's own airlight (the split method), per pixel.
+    {
+        const Image input = test::read_rgb(o.input);
+        const Image exact = airlight_split(input, depth_kernel(0.5, 0.3), max_exact_band(input.height)).image;
+        for (double tvp : {0.3}) {
+            int w, h;
+            const std::vector<double> got = combine_maps(out, rt["maps"]["background"], documented_coefficients(rt, 0.5, tvp), tvp * e, 0.0, w, h);
+            const double worst = worst_relative(got, exact.rgb);
+            EXPECT_LE(worst, 2e-3);
+            std::printf("runtime La_env at Tsv 0.5, Tvp %g: worst %.3g of the bound\n", tvp, worst);
+        }
+    }
+    // Tvp = 0: min(Tvp, Tsv) = 0, no airlight; the coefficients stay finite.
+    for (double v : documented_coefficients(rt, 0.5, 0.0)) EXPECT_TRUE(std::isfinite(v));
 }
