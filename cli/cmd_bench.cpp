@@ -21,7 +21,7 @@ const std::vector<OptionSpec>& bench_options() {
         {"quick", "", "small maps and settings, under a minute; exits 7 if a claim fails"},
         {"repeats", "N", "timing runs per measurement, median reported (default 5, 3 with --quick)"},
         {"no-bundled", "", "leave out the bundled sample map"},
-        {"sections", "LIST", "comma list of sh,io,point,psf,convolve,scale (default all; scale is left out of --quick)"},
+        {"sections", "LIST", "comma list of sh,io,point,psf,runtime,convolve,scale (default all; scale is left out of --quick)"},
         {"scale-widths", "LIST", "widths of the scale section's whole runs, of the first map resampled (default 2048,8192)"},
         {"quiet", "", "no progress on stderr", "q"},
         {"help", "", "show this help", "h"},

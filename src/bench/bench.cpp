@@ -29,6 +29,7 @@
 #include "core/psf.h"
 #include "core/special_f.h"
 #include "core/zonal.h"
+#include "core/runtime_basis.h"
 #include "bench/bench_convolve.h"
 #include "io/image_io.h"
 #include "sh/latlong_sh.h"
@@ -200,7 +201,7 @@ std::string svg_plot(const std::map<std::string, std::vector<std::pair<double, d
 }  // namespace
 
 const std::set<std::string>& bench_sections() {
-    static const std::set<std::string> names = {"sh", "io", "point", "psf", "convolve", "scale"};
+    static const std::set<std::string> names = {"sh", "io", "point", "psf", "runtime", "convolve", "scale"};
     return names;
 }
 
@@ -434,6 +435,22 @@ BenchResult run_bench(const BenchOptions& o) {
         double num = 0, den = 0;
         for (int l = 0; l <= 64; ++l) num += (2 * l + 1) * (f[l] - e[l]) * (f[l] - e[l]), den += (2 * l + 1) * e[l] * e[l];
         rows.push_back({"-", "npsf vs exact", "Tsv " + fmt(t), 0.0, std::sqrt(num / den), f[0] / e[0], 0.0, 0.0, "rel L2 of the kernel (bands <= 64); max_rel column: Lambda_0 ratio"});
+    }
+
+    // --- 6b. The run-time basis over Tsv 0.05-10 and every object depth
+    // (docs/design.md section 11): what each rank buys, beside the paper's
+    // rank 1 (NPSF, c = 1, at Tvp = inf only), relative to the per-pixel
+    // bound at angles from half a pixel of a 1024x512 map.
+    if (wants("runtime") && !o.quick) {
+        RuntimeBasisOptions ro;
+        ro.min_angle = 0.5 * kPi / 512;
+        RuntimeBasis basis;
+        const double secs = median_seconds(1, [&] { basis = build_runtime_basis(ro); });
+        const std::string range = "Tsv 0.05-10, Tvp 0-inf, X 1e-3";
+        rows.push_back({"-", "runtime basis", "rank 1: paper's NPSF, c = 1", 0.0, 0.0, basis.rank1_npsf_error, 0.0, 0.0, range + "; max_rel: error / bound at Tvp = inf"});
+        for (size_t r = 0; r < basis.error_by_rank.size(); ++r)
+            rows.push_back({"-", "runtime basis", "rank " + std::to_string(r + 1), r + 1 == basis.error_by_rank.size() ? secs : 0.0, 0.0, basis.error_by_rank[r], 0.0, 0.0,
+                            range + "; max_rel: error / bound over the whole range (fitted kernels)"});
     }
 
     // --- 7. The whole convolve job per pixel, split against sh, on the real
