@@ -219,7 +219,7 @@ int run_kernel(const std::vector<std::string>& args) {
     for (double g : gammas) values.push_back(kernel.value(g));
     std::string header = "\"kernel\": \"" + (model.empty() ? kernel.name() : std::string("psf")) + "\"";
     if (!model.empty()) header += ", \"psf\": \"" + model + "\"";
-    for (const auto& [key, v] : kernel.params()) header += ", \"" + key + "\": " + json_number(v);
+    for (const auto& [key, v] : kernel.params()) header += ", \"" + key + "\": " + (std::isinf(v) ? std::string(v > 0 ? "\"inf\"" : "\"-inf\"") : json_number(v));
     header += ", \"spec\": " + json_string(kernel.spec());
 
     if (format == "json") {

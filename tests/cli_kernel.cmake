@@ -15,9 +15,13 @@ run_expect(2 "--gamma: 4 is outside \\[0, pi\\]" ${FOGMAP} kernel --tsv 1 --gamm
 run_expect(2 "--lmax must lie in \\[0, 65535\\]" ${FOGMAP} kernel --tsv 1 --lmax 70000)
 run_expect(2 "--lmax must lie in \\[0, 65535\\]" ${FOGMAP} kernel --tsv 1 --lmax -1)
 run_expect(2 "--psf: unknown PSF model 'foo'" ${FOGMAP} kernel --tsv 1 --psf foo)
-run_expect(2 "--kernel: unknown kernel 'box' \\(known: psf, psf-factored, npsf, cosine, phong, vmf\\)" ${FOGMAP} kernel --kernel box)
+run_expect(2 "--kernel: unknown kernel 'box' \\(known: psf, depth, psf-factored, npsf, cosine, phong, vmf\\)" ${FOGMAP} kernel --kernel box)
 run_expect(2 "--kernel: kernel 'phong' has no parameter 'q'" ${FOGMAP} kernel --kernel phong:q=1)
 run_expect(2 "--kernel: kernel 'vmf' needs kappa=VALUE" ${FOGMAP} kernel --kernel vmf)
+run_expect(2 "--kernel: depth: tvp must be >= 0" ${FOGMAP} kernel --kernel depth:tsv=1,tvp=-1)
+# The depth kernel at Tvp = 0 has no airlight at all; at Tvp = inf it is the PSF (Lambda_0 at Tsv 2: 0.2365).
+run_expect(0 "\"lambda\": \\[0, 0\\]" ${FOGMAP} kernel --kernel depth:tsv=1,tvp=0 --lmax 1)
+run_expect(0 "\"lambda\": \\[0.2365" ${FOGMAP} kernel --kernel depth:tsv=2,tvp=inf --lmax 1)
 run_expect(2 "--psf applies to --kernel psf only" ${FOGMAP} kernel --kernel cosine --psf npsf)
 # The registry, and any entry by its spec: Lambda_1 of vMF(100) = coth(100) - 1/100 = 0.99.
 run_expect(0 "vmf:kappa=VALUE +von Mises-Fisher" ${FOGMAP} kernel --list)
