@@ -20,6 +20,18 @@ ZonalKernel::ZonalKernel(std::string name, std::vector<std::pair<std::string, do
                          KernelFeatures features)
     : name_(std::move(name)), params_(std::move(params)), value_(std::move(value)), multipliers_(std::move(multipliers)), features_(features) {}
 
+ZonalKernel scaled_kernel(const ZonalKernel& kernel, double factor, std::string name, std::vector<std::pair<std::string, double>> params) {
+    KernelFeatures f = kernel.features();
+    f.core *= factor;
+    return ZonalKernel(std::move(name), std::move(params), [kernel, factor](double g) { return factor * kernel.value(g); },
+                       [kernel, factor](int lmax) {
+                           std::vector<double> lambda = kernel.multipliers(lmax);
+                           for (double& v : lambda) v *= factor;
+                           return lambda;
+                       },
+                       f);
+}
+
 std::string ZonalKernel::spec() const {
     std::string s = name_;
     for (size_t i = 0; i < params_.size(); ++i) {

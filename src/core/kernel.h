@@ -49,6 +49,10 @@ private:
     KernelFeatures features_;
 };
 
+// `factor` times `kernel`, under a new name and parameters: value,
+// multipliers and the 1/gamma core scaled, the shape features kept.
+ZonalKernel scaled_kernel(const ZonalKernel& kernel, double factor, std::string name, std::vector<std::pair<std::string, double>> params);
+
 // One entry of the registry. A kernel lives in one file of src/core/kernels/
 // that defines its KernelInfo, and one line of src/core/kernels/list.h.
 struct KernelInfo {

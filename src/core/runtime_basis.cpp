@@ -4,8 +4,6 @@
 #include <cmath>
 #include <memory>
 #include <numbers>
-#include <cstdio>
-#include <cstdlib>
 
 #include "core/airlight.h"
 #include "core/angles.h"
@@ -33,11 +31,11 @@ double runtime_kernel_value(double gamma, double tsv, double tvp) {
 
 ZonalKernel runtime_basis_kernel(double tsv, double tvp) {
     if (!(tsv > 0.0) || !std::isfinite(tsv) || !(tvp >= 0.0)) throw_invalid("runtime basis kernel: needs tsv > 0 and tvp >= 0");
-    const std::vector<std::pair<std::string, double>> params{{"tsv", tsv}, {"tvp", tvp}};
+    std::vector<std::pair<std::string, double>> params{{"tsv", tsv}, {"tvp", tvp}};
     if (tvp == 0.0) {  // the limit: a uniform kernel of integral 1
         KernelFeatures f;
         f.support = kPi;
-        return ZonalKernel("runtime", params, [](double) { return 1.0 / (4.0 * kPi); },
+        return ZonalKernel("runtime", std::move(params), [](double) { return 1.0 / (4.0 * kPi); },
                            [](int lmax) {
                                std::vector<double> lambda(lmax + 1, 0.0);
                                lambda[0] = 1.0;
@@ -45,22 +43,20 @@ ZonalKernel runtime_basis_kernel(double tsv, double tvp) {
                            },
                            f);
     }
-    KernelFeatures f;
-    f.support = kPi;
-    const double d = tvp / tsv;
-    f.core = d > 1.0 ? 0.25 : d == 1.0 ? 0.125 : 0.0;  // the depth kernel's (kernels/depth.cpp) over Tsv e^-Tsv
-    f.width = std::min(1.0, std::abs(1.0 - d));
-    auto table = std::make_shared<LogGammaTable>([tsv, tvp](double g) { return runtime_kernel_value(g, tsv, tvp); });
-    const bool bounded = d < 1.0;
-    return ZonalKernel("runtime", params, [table, bounded](double g) { return (*table)(bounded ? std::max(g, 1e-9) : g); },
-                       [tsv, tvp](int lmax) {
-                           return zonal_multipliers([tsv, tvp](double g) { return runtime_kernel_value(g, tsv, tvp) * stable_sin(g); }, lmax);
-                       },
-                       f);
+    // The depth kernel over the factor the table takes out of it.
+    return scaled_kernel(depth_kernel(tsv, tvp), 1.0 / (std::min(tvp, tsv) * std::exp(-tsv)), "runtime", std::move(params));
 }
 
 namespace {
-double normalized_kernel(double gamma, double tsv, double tvp) { return runtime_kernel_value(gamma, tsv, tvp); }
+// The x in [lo, hi] where the increasing f(x) reaches `target`, by bisection.
+template <class F>
+double solve_increasing(const F& f, double target, double lo, double hi) {
+    for (int it = 0; it < 200 && hi - lo > 1e-16 * std::max(1.0, hi); ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (f(mid) < target ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+}
 
 // The angles the fit and its error are taken at: 6 per e-folding from
 // min_angle to 0.5 (the kernels are smooth in log gamma there), then steps
@@ -74,17 +70,17 @@ std::vector<double> fit_angles(double min_angle) {
     return g;
 }
 
-// Mean of N over the sphere, 1/2 integral N sin gamma d gamma, by the
+// Mean of a kernel M over the sphere, 1/2 integral M sin gamma d gamma, by the
 // trapezoid rule on the fit angles (to ~1e-3: it only sets the floor),
-// with N sin gamma taken as constant below the first angle.
-double sphere_mean(const std::vector<double>& angles, const std::vector<double>& n) {
+// with M sin gamma taken as constant below the first angle.
+double kernel_mean(const std::vector<double>& angles, const std::vector<double>& n) {
     double integral = n[0] * std::sin(angles[0]) * angles[0];
     for (size_t i = 0; i + 1 < angles.size(); ++i)
         integral += 0.5 * (angles[i + 1] - angles[i]) * (n[i] * std::sin(angles[i]) + n[i + 1] * std::sin(angles[i + 1]));
     return 0.5 * integral;
 }
 
-// One (Tsv, Tvp): its kernel at the fit angles, its floor, and its fit.
+// One (Tsv, Tvp): its kernel M at the fit angles and its floor.
 struct Sample {
     double tsv, tvp;
     bool node, verified;
@@ -99,7 +95,7 @@ std::vector<double> combine(const std::vector<std::vector<double>>& basis_n, con
     return fit;
 }
 
-// The coefficients of one kernel: least squares weighted by 1 / (N + floor),
+// The coefficients of one kernel: least squares weighted by 1 / (M + floor),
 // so that the residual is the relative error at each angle (modified
 // Gram-Schmidt, twice; a basis column this kernel cannot tell from the
 // others gets 0).
@@ -148,7 +144,7 @@ std::vector<double> fit_sample(const Sample& s, const std::vector<std::vector<do
     return c;
 }
 
-// sup |fit - N| / (N + floor) over the angles.
+// sup |fit - M| / (M + floor) over the angles.
 double relative_error(const Sample& s, const std::vector<double>& fit) {
     double worst = 0.0;
     for (size_t i = 0; i < s.n.size(); ++i) {
@@ -220,9 +216,9 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
     // Depth axis s = A d - ln(1 - d): steps of A d are steps of Tvp (up to
     // A = 2 tsv_max), through which the kernels change like e^-Tvp; steps of
     // ln(1 - d) follow the peak of width 1 - d as the object nears the
-    // environment. Bilinear interpolation errs by ~h^2/8 of the curvature in
+    // environment. Linear interpolation errs by ~h^2/8 of the curvature in
     // either, so h ~ 0.09 sqrt(X / 1e-3) keeps it near X/10 (the fit checks
-    // every midpoint); the same for log Tsv.
+    // every midpoint).
     const double h = 0.09 * std::sqrt(o.tolerance / 1e-3);
     b.depth_scale = 2.0 * o.tsv_max;  // the shapes change like e^(-Tvp (1 - cos gamma)): up to e^(-2 Tvp)
     b.depth_max = b.depth_scale * (1.0 - b.eps) - std::log(b.eps);
@@ -238,24 +234,14 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
 
     auto tsv_at = [&](double row) {
         if (b.rows == 1) return o.tsv_min;
+        if (row == 0 || row == b.rows - 1) return row == 0 ? o.tsv_min : o.tsv_max;
         const double r = r_lo + (r_hi - r_lo) * row / (b.rows - 1);
-        double lo = o.tsv_min, hi = o.tsv_max;  // ln t + t is increasing: bisection
-        for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
-            const double mid = 0.5 * (lo + hi);
-            (std::log(mid) + mid < r ? lo : hi) = mid;
-        }
-        return row == b.rows - 1 ? o.tsv_max : row == 0 ? o.tsv_min : 0.5 * (lo + hi);
+        return solve_increasing([](double t) { return std::log(t) + t; }, r, o.tsv_min, o.tsv_max);
     };
-    // d from s by bisection (s is increasing and convex in d).
     auto d_at = [&](double column) {
         if (column == 0.0) return 0.0;
         const double s = b.depth_max * column / (b.depth_columns - 1);
-        double lo = 0.0, hi = 1.0 - b.eps;
-        for (int it = 0; it < 200 && hi - lo > 1e-16; ++it) {
-            const double mid = 0.5 * (lo + hi);
-            (b.depth_scale * mid - std::log1p(-mid) < s ? lo : hi) = mid;
-        }
-        return 0.5 * (lo + hi);
+        return solve_increasing([&](double d) { return b.depth_scale * d - std::log1p(-d); }, s, 0.0, 1.0 - b.eps);
     };
     std::vector<Sample> samples;
     auto add = [&](double row, double column, bool node) {
@@ -279,13 +265,13 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
     parallel_for(static_cast<int>(samples.size()), [&](int i) {
         Sample& s = samples[i];
         s.n.resize(angles.size());
-        for (size_t a = 0; a < angles.size(); ++a) s.n[a] = normalized_kernel(angles[a], s.tsv, s.tvp);
-        s.floor = kFloor * sphere_mean(angles, s.n);
+        for (size_t a = 0; a < angles.size(); ++a) s.n[a] = runtime_kernel_value(angles[a], s.tsv, s.tvp);
+        s.floor = kFloor * kernel_mean(angles, s.n);
     });
 
     // The paper's rank 1: NPSF (N at Tsv = 1, d = inf) with c = 1.
     std::vector<double> npsf(angles.size());
-    for (size_t a = 0; a < angles.size(); ++a) npsf[a] = normalized_kernel(angles[a], 1.0, INFINITY);
+    for (size_t a = 0; a < angles.size(); ++a) npsf[a] = runtime_kernel_value(angles[a], 1.0, INFINITY);
     for (const Sample& s : samples)
         if (std::isinf(s.tvp)) b.rank1_npsf_error = std::max(b.rank1_npsf_error, relative_error(s, npsf));
 
@@ -346,11 +332,11 @@ double runtime_basis_error(const RuntimeBasis& basis, double tsv, double tvp, in
     g.erase(std::unique(g.begin(), g.end()), g.end());
     Sample s;
     s.n.resize(g.size());
-    for (size_t a = 0; a < g.size(); ++a) s.n[a] = normalized_kernel(g[a], tsv, tvp);
-    s.floor = kFloor * sphere_mean(g, s.n);
+    for (size_t a = 0; a < g.size(); ++a) s.n[a] = runtime_kernel_value(g[a], tsv, tvp);
+    s.floor = kFloor * kernel_mean(g, s.n);
     std::vector<std::vector<double>> basis_n(basis.rank, std::vector<double>(g.size()));
     for (int k = 0; k < basis.rank; ++k)
-        for (size_t a = 0; a < g.size(); ++a) basis_n[k][a] = normalized_kernel(g[a], basis.tsv_k[k], basis.tvp_k[k]);
+        for (size_t a = 0; a < g.size(); ++a) basis_n[k][a] = runtime_kernel_value(g[a], basis.tsv_k[k], basis.tvp_k[k]);
     return relative_error(s, combine(basis_n, basis.coefficients(tsv, tvp)));
 }
 

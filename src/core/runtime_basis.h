@@ -1,19 +1,20 @@
 // Fog at any thickness and any object depth at run time: a low-rank basis
 // over (Tsv, Tvp) of the airlight kernels (docs/design.md section 11).
 //
-// Every airlight kernel here is Tsv e^-Tsv N(gamma; Tsv, d), with d = Tvp / Tsv
-// = Dvp / Dsv the object's distance over the environment's (d = inf: the
-// background, the PSF). The basis is R of those kernels, N_k = N(Tsv_k, d_k),
-// chosen greedily, and coefficients c_k(Tsv, d) by a least-squares fit,
-// weighted so that the fit's error is relative at every angle:
-//     N(gamma; Tsv, d) ~ sum_k c_k(Tsv, d) N_k(gamma),
-//     |error| <= X (N(gamma) + 1e-3 mean(N))   for gamma >= min_angle.
-// For a non-negative map L that bounds every pixel of L conv (Tsv e^-Tsv N)
-// by the same X, relative to the pixel plus 1e-3 of the map's mean, so
-//     fogged(Tsv)     = e^-Tsv X[L] + Tsv e^-Tsv sum_k c_k(Tsv, inf) X[L conv N_k],
-//     La_env(Tsv, Tvp) =               Tsv e^-Tsv sum_k c_k(Tsv, d)   X[L conv N_k]
+// Every airlight kernel here is min(Tvp, Tsv) e^-Tsv M(gamma; Tsv, d), with
+// d = Tvp / Tsv = Dvp / Dsv the object's distance over the environment's
+// (d = inf: the background, where the factor is Tsv e^-Tsv and M is the
+// PSF over it). The basis is R of those kernels, M_k = M(Tsv_k, d_k), chosen
+// greedily, and coefficients c_k(Tsv, d) by a least-squares fit, weighted so
+// that the fit's error is relative at every angle:
+//     M(gamma; Tsv, d) ~ sum_k c_k(Tsv, d) M_k(gamma),
+//     |error| <= X (M(gamma) + 1e-3 mean(M))   for gamma >= min_angle.
+// For a non-negative map L that bounds every pixel of the airlight by the
+// same X, relative to the pixel plus 1e-3 of the map's mean, so
+//     fogged(Tsv)      = e^-Tsv X[L] + Tsv e^-Tsv sum_k c_k(Tsv, inf) X[L conv M_k],
+//     La_env(Tsv, Tvp) =     min(Tvp, Tsv) e^-Tsv sum_k c_k(Tsv, Tvp) X[L conv M_k]
 // for any filter X (the background itself, irradiance, a specular lobe).
-// Rank 1 with N_1 = NPSF and c = 1 is the paper's factorisation (eq. 22).
+// Rank 1 with M_1 = NPSF and c = 1 is the paper's factorisation (eq. 22).
 #pragma once
 #include <cmath>
 #include <string>
@@ -70,7 +71,7 @@ ZonalKernel runtime_basis_kernel(double tsv, double tvp);
 // Builds the basis. Progress goes to the work-progress reporter (core/progress.h).
 RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& options);
 
-// sup over gamma >= min_angle of |sum_k c_k N_k - N| / (N + 1e-3 mean N) at
+// sup over gamma >= min_angle of |sum_k c_k M_k - M| / (M + 1e-3 mean M) at
 // one (tsv, tvp), on a denser angle grid than the fit: an independent check.
 double runtime_basis_error(const RuntimeBasis& basis, double tsv, double tvp, int angles = 2000);
 

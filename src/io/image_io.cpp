@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <functional>
 #include <cstdlib>
 #include <cstring>
 #include <cerrno>
@@ -235,19 +236,40 @@ Imf::Compression exr_compression(const std::string& name) {
 
 // EXRs are written with OpenEXR itself: OpenImageIO stores an "envmap"
 // attribute as a plain int, and engines look for the typed Envmap one.
-size_t write_exr(const std::string& path, const Image& image, const Metadata& metadata, const WriteOptions& options) {
+namespace {
+// Every EXR fogmap writes: `header` with `metadata`, the pixels that
+// `add_slices` puts in the frame buffer, to a temporary file beside `path`
+// renamed into place when complete.
+void write_exr_atomically(const std::string& path, Imf::Header& header, const Metadata& metadata, int height,
+                          const std::function<void(Imf::FrameBuffer&)>& add_slices) {
     const fs::path target(path);
     const fs::path temp = target.parent_path() / ("." + target.stem().string() + ".tmp-" + std::to_string(getpid()) + ".exr");
-    Imf::Header header(image.width, image.height);
-    header.compression() = exr_compression(options.compression);
-    Imf::addEnvmap(header, Imf::ENVMAP_LATLONG);
     for (const auto& [k, v] : metadata.strings) header.insert(k, Imf::StringAttribute(v));
     for (const auto& [k, v] : metadata.floats) header.insert(k, Imf::FloatAttribute(v));
     for (const auto& [k, v] : metadata.ints) header.insert(k, Imf::IntAttribute(v));
-    const Imf::PixelType type = options.half ? Imf::HALF : Imf::FLOAT;
     // OpenEXR compresses line blocks on its own thread pool; the bytes do
     // not depend on the thread count.
     if (Imf::globalThreadCount() != thread_count()) Imf::setGlobalThreadCount(thread_count());
+    std::error_code ec;
+    try {
+        Imf::OutputFile file(temp.c_str(), header);
+        Imf::FrameBuffer frame;
+        add_slices(frame);
+        file.setFrameBuffer(frame);
+        file.writePixels(height);
+    } catch (const std::exception& e) {
+        fs::remove(temp, ec);
+        fail(Error::Kind::OutputFailure, path + ": cannot write: " + e.what());
+    }
+    move_into_place(temp, target);
+}
+}  // namespace
+
+size_t write_exr(const std::string& path, const Image& image, const Metadata& metadata, const WriteOptions& options) {
+    Imf::Header header(image.width, image.height);
+    header.compression() = exr_compression(options.compression);
+    Imf::addEnvmap(header, Imf::ENVMAP_LATLONG);
+    const Imf::PixelType type = options.half ? Imf::HALF : Imf::FLOAT;
     for (const char* c : {"R", "G", "B"}) header.channels().insert(c, Imf::Channel(type));
 
     // Half: clamp to its largest finite value rather than write Inf.
@@ -262,34 +284,20 @@ size_t write_exr(const std::string& path, const Image& image, const Metadata& me
             halves[i] = half(v);
         }
     }
-    std::error_code ec;
-    try {
-        Imf::OutputFile file(temp.c_str(), header);
-        Imf::FrameBuffer frame;
+    write_exr_atomically(path, header, metadata, image.height, [&](Imf::FrameBuffer& frame) {
         const size_t step = options.half ? sizeof(half) : sizeof(float);
         char* base = options.half ? reinterpret_cast<char*>(halves.data()) : reinterpret_cast<char*>(const_cast<float*>(image.rgb.data()));
         for (int c = 0; c < 3; ++c)
             frame.insert(c == 0 ? "R" : c == 1 ? "G" : "B", Imf::Slice(type, base + c * step, 3 * step, 3 * step * image.width));
-        file.setFrameBuffer(frame);
-        file.writePixels(image.height);
-    } catch (const std::exception& e) {
-        fs::remove(temp, ec);
-        fail(Error::Kind::OutputFailure, path + ": cannot write: " + e.what());
-    }
-    move_into_place(temp, target);
+    });
     return clamped;
 }
 
 void write_exr_channels(const std::string& path, int width, int height, int channels, const std::vector<float>& values, const std::string& prefix,
                         const Metadata& metadata) {
     if (values.size() != static_cast<size_t>(width) * height * channels) throw std::logic_error(path + ": channel data of the wrong size");
-    const fs::path target(path);
-    const fs::path temp = target.parent_path() / ("." + target.stem().string() + ".tmp-" + std::to_string(getpid()) + ".exr");
     Imf::Header header(width, height);
     header.compression() = Imf::ZIP_COMPRESSION;  // lossless: these are numbers, not pictures
-    for (const auto& [k, v] : metadata.strings) header.insert(k, Imf::StringAttribute(v));
-    for (const auto& [k, v] : metadata.floats) header.insert(k, Imf::FloatAttribute(v));
-    for (const auto& [k, v] : metadata.ints) header.insert(k, Imf::IntAttribute(v));
     std::vector<std::string> names;
     for (int c = 0; c < channels; ++c) {
         char buf[32];
@@ -297,20 +305,11 @@ void write_exr_channels(const std::string& path, int width, int height, int chan
         names.push_back(buf);
         header.channels().insert(buf, Imf::Channel(Imf::FLOAT));
     }
-    std::error_code ec;
-    try {
-        Imf::OutputFile file(temp.c_str(), header);
-        Imf::FrameBuffer frame;
+    write_exr_atomically(path, header, metadata, height, [&](Imf::FrameBuffer& frame) {
         char* base = reinterpret_cast<char*>(const_cast<float*>(values.data()));
         const size_t step = sizeof(float);
         for (int c = 0; c < channels; ++c) frame.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * step, channels * step, channels * step * width));
-        file.setFrameBuffer(frame);
-        file.writePixels(height);
-    } catch (const std::exception& e) {
-        fs::remove(temp, ec);
-        fail(Error::Kind::OutputFailure, path + ": cannot write: " + e.what());
-    }
-    move_into_place(temp, target);
+    });
 }
 
 void write_file(const std::string& path, const void* data, size_t size) {

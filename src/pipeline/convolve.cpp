@@ -443,7 +443,6 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     // 5b. The run-time basis (docs/design.md section 11): R kernels and their
     // coefficient table, then each filter of L and of each basis map
     // B_k = L conv M_k, every map made and written one at a time.
-    Json runtime_json;
     if (wants("runtime")) {
         t = Clock::now();
         const double write_before_runtime = write_seconds;
@@ -472,9 +471,11 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         emit_runtime("runtime/background_L.exr", input, full_lmax, 0.0);
         // The prefiltered maps of L set each lobe's size; the basis maps' follow it.
         const std::vector<std::pair<std::string, std::string>> runtime_lobes = all_lobes(o);
+        std::vector<ZonalKernel> lobe_kernels;
         std::vector<int> lobe_height;
         for (const auto& [stem, spec] : runtime_lobes) {
-            const PrefilterResult r = prefilter_split(input, make_kernel(spec), o.tolerance, full_lmax, o.min_prefilter_height);
+            lobe_kernels.push_back(make_kernel(spec));
+            const PrefilterResult r = prefilter_split(input, lobe_kernels.back(), o.tolerance, full_lmax, o.min_prefilter_height);
             lobe_height.push_back(r.image.height);
             emit_runtime("runtime/" + stem + "_L.exr", r.image, r.lmax, r.estimated_error);
             files[stem] = {{"L", "runtime/" + stem + "_L.exr"}, {"basis", Json::array()}};
@@ -490,7 +491,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
             files["background"]["basis"].push_back(name("background", k));
             for (size_t i = 0; i < runtime_lobes.size(); ++i) {
                 const std::string& stem = runtime_lobes[i].first;
-                const PrefilterResult r = prefilter_split(air.image, make_kernel(runtime_lobes[i].second), o.tolerance, full_lmax, lobe_height[i]);
+                const PrefilterResult r = prefilter_split(air.image, lobe_kernels[i], o.tolerance, full_lmax, lobe_height[i]);
                 if (!r.met) worst_map_error = std::max(worst_map_error, r.estimated_error);
                 emit_runtime(name(stem, k), r.image, r.lmax, r.estimated_error);
                 files[stem]["basis"].push_back(name(stem, k));
@@ -513,6 +514,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
                                                   basis.table.begin() + (static_cast<long>(i) * cols + j + 1) * basis.rank));
             table.push_back(row);
         }
+        Json runtime_json;
         runtime_json["formula"] = {
             {"fogged", "X_fogged(Tsv) = e^-Tsv X[L] + Tsv e^-Tsv sum_k c_k(Tsv, inf) X[B_k]"},
             {"airlight", "La_env(Tsv, Tvp) = min(Tvp, Tsv) e^-Tsv sum_k c_k(Tsv, Tvp) X[B_k]; an object at depth Tvp is e^-Tvp L_surface + La_env"},

@@ -41,17 +41,7 @@ ZonalKernel npsf_kernel() {
 
 ZonalKernel psf_factored_kernel(double tsv) {
     check_tsv(tsv, "psf-factored");
-    const double scale = tsv * std::exp(-tsv);  // eq. 22
-    const ZonalKernel n = npsf_kernel();
-    KernelFeatures f = n.features();
-    f.core *= scale;
-    return ZonalKernel("psf-factored", {{"tsv", tsv}}, [n, scale](double g) { return scale * n.value(g); },
-                       [n, scale](int lmax) {
-                           auto lambda = n.multipliers(lmax);
-                           for (double& v : lambda) v *= scale;
-                           return lambda;
-                       },
-                       f);
+    return scaled_kernel(npsf_kernel(), tsv * std::exp(-tsv), "psf-factored", {{"tsv", tsv}});  // eq. 22
 }
 
 KernelInfo kernel_info_psf() {
