@@ -75,7 +75,7 @@ target_compile_definitions(fogmap_io PRIVATE FOGMAP_INSTALL_DATA_DIR="${CMAKE_IN
 target_link_libraries(fogmap_io PUBLIC fogmap_core PRIVATE PkgConfig::OIIO OpenEXR::OpenEXR PkgConfig::OCIO $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::pipeline: the convolve job (split and SH methods, reports).
-add_library(fogmap_pipeline STATIC src/pipeline/split.cpp src/pipeline/convolve.cpp)
+add_library(fogmap_pipeline STATIC src/pipeline/split.cpp src/pipeline/convolve.cpp src/pipeline/runtime_output.cpp)
 target_link_libraries(fogmap_pipeline PUBLIC fogmap_core fogmap_sh fogmap_io PRIVATE nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
 
 foreach(layer core sh io pipeline)

@@ -17,6 +17,7 @@
 #include "core/latlong.h"
 #include "core/parallel.h"
 #include "core/progress.h"
+#include "core/runtime_basis.h"
 #include "core/psf.h"
 #include "core/special_f.h"
 #include "core/surface.h"
@@ -25,4 +26,5 @@
 #include "sh/sh_transform.h"
 #include "io/image_io.h"
 #include "pipeline/convolve.h"
+#include "pipeline/runtime_output.h"
 #include "pipeline/split.h"

@@ -2,6 +2,9 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
+#include <array>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -36,6 +39,19 @@ Image read_exr(const fs::path& path, float* tsv = nullptr, std::string* psf = nu
     return image;
 }
 
+// One filter's maps, which a texture array holds: the same size each.
+std::vector<Image> read_stack(const std::vector<fs::path>& files) {
+    std::vector<Image> stack;
+    for (const fs::path& f : files) {
+        stack.push_back(read_exr(f));
+        if (stack.back().width != stack.front().width || stack.back().height != stack.front().height)
+            throw Error(Error::Kind::BadInput, f.string() + ": " + std::to_string(stack.back().width) + "x" + std::to_string(stack.back().height) + ", but " +
+                                                   files.front().string() + " is " + std::to_string(stack.front().width) + "x" +
+                                                   std::to_string(stack.front().height) + " (maps of one filter share a size)");
+    }
+    return stack;
+}
+
 }  // namespace
 
 EnvironmentMaps load_output_folder(const std::string& dir_name) {
@@ -43,10 +59,10 @@ EnvironmentMaps load_output_folder(const std::string& dir_name) {
     if (!fs::is_directory(dir)) throw Error(Error::Kind::UnreadableInput, dir_name + ": not a folder");
     EnvironmentMaps m;
     float tsv = -1.0f;
-    m.fogged = read_exr(dir / "fogged.exr", &tsv, &m.psf);
+    m.exact.push_back(read_exr(dir / "fogged.exr", &tsv, &m.psf));
     if (tsv < 0.0f) throw Error(Error::Kind::BadInput, (dir / "fogged.exr").string() + ": has no fogmap:tsv (not written by fogmap convolve?)");
     m.exact_tsv = tsv;
-    m.irradiance = read_exr(dir / "irradiance.exr");
+    m.exact.push_back(read_exr(dir / "irradiance.exr"));
 
     // Specular maps: the exponents closest to 16, 64, 256 and 1024.
     std::vector<double> found;
@@ -58,7 +74,6 @@ EnvironmentMaps load_output_folder(const std::string& dir_name) {
         char* end = nullptr;
         const double s = std::strtod(match[1].str().c_str(), &end);
         if (*end == '\0' && s >= 0.0 && fogmap::specular_name(s) + ".exr" == name) found.push_back(s);  // else not one of fogmap's: skipped
-
     }
     std::sort(found.begin(), found.end());
     for (double target : {16.0, 64.0, 256.0, 1024.0}) {
@@ -70,28 +85,48 @@ EnvironmentMaps load_output_folder(const std::string& dir_name) {
         if (best >= 0) m.exponents.push_back(best);
     }
     std::sort(m.exponents.begin(), m.exponents.end());
-    for (double s : m.exponents) m.specular.push_back(read_exr(dir / (fogmap::specular_name(s) + ".exr")));
-
-    const fs::path basis = dir / "basis";
-    m.has_basis = fs::exists(basis / "L.exr") && fs::exists(basis / "npsf.exr") && fs::exists(basis / "irradiance_L.exr") &&
-                  fs::exists(basis / "irradiance_npsf.exr");
-    for (double s : m.exponents)
-        m.has_basis = m.has_basis && fs::exists(basis / (fogmap::specular_name(s) + "_L.exr")) && fs::exists(basis / (fogmap::specular_name(s) + "_npsf.exr"));
-    if (!m.has_basis && fs::is_directory(basis))
-        std::fprintf(stderr, "fogview: warning: %s is incomplete; showing the exact maps only (no live Tsv, no clear-day view)\n", basis.c_str());
+    for (double s : m.exponents) m.exact.push_back(read_exr(dir / (fogmap::specular_name(s) + ".exr")));
     if (m.exponents.empty())
         std::fprintf(stderr, "fogview: warning: %s has no specular_s*.exr maps; only the diffuse sphere is drawn\n", dir.c_str());
+    std::vector<std::string> stems = {"background", "irradiance"};
+    for (double s : m.exponents) stems.push_back(fogmap::specular_name(s));
 
-    if (m.has_basis) {
-        m.L = read_exr(basis / "L.exr");
-        m.npsf = read_exr(basis / "npsf.exr");
-        m.irradiance_L = read_exr(basis / "irradiance_L.exr");
-        m.irradiance_npsf = read_exr(basis / "irradiance_npsf.exr");
-        for (double s : m.exponents) {
-            m.specular_L.push_back(read_exr(basis / (fogmap::specular_name(s) + "_L.exr")));
-            m.specular_npsf.push_back(read_exr(basis / (fogmap::specular_name(s) + "_npsf.exr")));
+    // basis/: the paper's rank-1 factorisation, {X[L], X[L conv NPSF]} per filter.
+    const fs::path basis = dir / "basis";
+    std::vector<std::array<fs::path, 2>> rank1_files;
+    for (const std::string& stem : stems) {
+        const std::string prefix = stem == "background" ? "" : stem + "_";
+        rank1_files.push_back({basis / (prefix + "L.exr"), basis / (prefix + "npsf.exr")});
+    }
+    const bool rank1_complete = std::all_of(rank1_files.begin(), rank1_files.end(), [](const auto& f) { return fs::exists(f[0]) && fs::exists(f[1]); });
+    if (!rank1_complete && fs::is_directory(basis))
+        std::fprintf(stderr, "fogview: warning: %s is incomplete; no rank-1 (NPSF) basis\n", basis.c_str());
+    if (rank1_complete)
+        for (const auto& f : rank1_files) m.rank1.push_back(read_stack({f[0], f[1]}));
+
+    // runtime/ and runtime.json: the run-time basis over (Tsv, Tvp).
+    if (fs::exists(dir / "runtime.json")) {
+        fogmap::RuntimeOutput table = fogmap::read_runtime_output(dir.string());
+        std::string missing;
+        for (const std::string& stem : stems)
+            if (!table.maps.count(stem)) missing += (missing.empty() ? "" : ", ") + stem;
+        if (table.basis.rank > kMaxRuntimeRank) {
+            std::fprintf(stderr, "fogview: warning: %s has rank %d, more than fogview's %d; no run-time basis\n", (dir / "runtime.json").c_str(),
+                         table.basis.rank, kMaxRuntimeRank);
+        } else if (!missing.empty()) {
+            std::fprintf(stderr, "fogview: warning: %s has no run-time maps for %s; no live depth airlight or run-time basis\n", (dir / "runtime.json").c_str(),
+                         missing.c_str());
+        } else {
+            for (const std::string& stem : stems) {
+                std::vector<fs::path> files = {dir / table.maps[stem].L};
+                for (const std::string& b : table.maps[stem].basis) files.push_back(dir / b);
+                m.runtime.push_back(read_stack(files));
+            }
+            m.runtime_table = std::move(table);
         }
     }
+    if (!m.has_clear_day())
+        std::fprintf(stderr, "fogview: warning: %s has neither runtime/ nor basis/; showing the exact maps only (no live Tsv, no clear-day view)\n", dir.c_str());
     return m;
 }
 
@@ -100,7 +135,7 @@ EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const st
     o.input = input;
     o.output_dir = work_dir;
     o.tsv = tsv;
-    o.outputs = {"fogged", "irradiance", "specular", "basis"};
+    o.outputs = {"fogged", "irradiance", "specular", "basis", "runtime"};
     o.phong = {16, 64, 256, 1024};
     if (progress)
         o.progress = [](const std::string& stage, double f) {

@@ -103,6 +103,70 @@ public:
     ImGuiSession& operator=(const ImGuiSession&) = delete;
 };
 
+// Environment mode's controls: the basis, Tsv, the environment's distance
+// (the objects' depth in fog), the model or split view.
+void environment_panel(ViewState& s, const EnvironmentMaps& maps) {
+    using Basis = ViewState::Basis;
+    int basis = static_cast<int>(s.basis);
+    if (maps.has_runtime()) {
+        const fogmap::RuntimeBasis& rb = maps.runtime_table->basis;
+        ImGui::RadioButton("run-time basis (B)", &basis, 0);
+        ImGui::SameLine();
+        ImGui::TextDisabled("rank %d, max error %.1e of the bound", rb.rank, rb.max_error);
+    }
+    if (maps.has_rank1()) {
+        ImGui::RadioButton("rank-1 NPSF basis", &basis, 1);
+        if (maps.has_runtime()) {
+            ImGui::SameLine();
+            ImGui::TextDisabled("the paper's eq. 22: max error %.2f of the bound", maps.runtime_table->basis.rank1_npsf_error);
+        }
+    }
+    ImGui::RadioButton("exact maps", &basis, 2);
+    ImGui::SameLine();
+    ImGui::TextDisabled("fogged.exr: Tsv %.3f only (%s PSF)", maps.exact_tsv, maps.psf.c_str());
+    if (static_cast<Basis>(basis) != s.basis) {
+        s.basis = static_cast<Basis>(basis);
+        if (s.basis == Basis::Exact) s.tsv = static_cast<float>(maps.exact_tsv);
+    }
+    if (s.basis == Basis::Exact) {
+        ImGui::Text("Tsv %.3f", maps.exact_tsv);
+    } else {
+        ImGui::SliderFloat("Tsv ([ ])", &s.tsv, 0.0f, 20.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
+        if (maps.has_runtime()) {
+            const fogmap::RuntimeBasisOptions& r = maps.runtime_table->basis.options;
+            if (s.tsv < r.tsv_min || s.tsv > r.tsv_max)
+                ImGui::TextColored(ImVec4(1, 0.6f, 0.2f, 1), "outside the basis's Tsv range %.3g-%.3g: not within the tolerance", r.tsv_min, r.tsv_max);
+        }
+    }
+    if (maps.has_runtime()) {
+        bool at_viewer = std::isinf(s.env_distance);
+        if (ImGui::Checkbox("objects at the viewer (Tvp = 0)", &at_viewer)) s.env_distance = at_viewer ? INFINITY : 25.0f;
+        if (!at_viewer) {
+            ImGui::SliderFloat("environment distance (, .)", &s.env_distance, 1.0f, 1000.0f, "%.1f", ImGuiSliderFlags_Logarithmic);
+            ImGui::Text("beta %.4f per unit; Tvp at the camera's target %.3f", s.tsv / s.env_distance, s.tsv * s.distance / s.env_distance);
+        }
+    } else {
+        ImGui::TextDisabled("airlight in front of objects: run fogmap convolve --outputs ...,runtime");
+    }
+    if (maps.has_clear_day()) {
+        int split = static_cast<int>(s.split);
+        ImGui::RadioButton("one model", &split, 0);
+        ImGui::SameLine();
+        ImGui::RadioButton("clear | OpenGL fog | this (S)", &split, 1);
+        if (maps.has_runtime()) {
+            ImGui::SameLine();
+            ImGui::RadioButton("figure 16 (D)", &split, 2);
+        }
+        s.split = static_cast<ViewState::Split>(split);
+        if (s.split == ViewState::Split::None)
+            ImGui::Combo("model", &s.model, "clear day\0OpenGL exponential fog\0this model: fog lighting and airlight in front\0fog lighting only\0");
+        else if (s.split == ViewState::Split::Depth)
+            ImGui::TextDisabled("clear | fog lighting only | fog lighting and airlight in front");
+    } else {
+        ImGui::TextDisabled("for a live Tsv and the clear-day view: fogmap convolve --outputs ...,runtime");
+    }
+}
+
 void panel(ViewState& s, const EnvironmentMaps* maps, const std::string& display_name, double frame_ms) {
     ImGui::Begin("fogview");
     ImGui::Text("frame %.2f ms (%.0f fps)", frame_ms, 1000.0 / std::max(frame_ms, 1e-3));
@@ -115,19 +179,8 @@ void panel(ViewState& s, const EnvironmentMaps* maps, const std::string& display
     s.mode = mode == 0 && maps ? ViewState::Mode::Environment : ViewState::Mode::Points;
     ImGui::SliderFloat("exposure (+/-)", &s.exposure, 0.01f, 16.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
     ImGui::TextUnformatted(display_name.c_str());
-    if (s.mode == ViewState::Mode::Environment && maps) {
-        if (maps->has_basis) {
-            ImGui::SliderFloat("Tsv ([ ])", &s.tsv, 0.0f, 10.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
-            if (std::abs(s.tsv - maps->exact_tsv) < 1e-4)
-                ImGui::Checkbox("exact PSF (fogged.exr); off: factored basis", &s.show_exact);
-            else if (ImGui::Button("snap to the exact PSF's Tsv")) s.tsv = static_cast<float>(maps->exact_tsv);
-            ImGui::Checkbox("split: clear | OpenGL fog | this model (S)", &s.split);
-            if (!s.split) ImGui::Combo("model", &s.model, "clear day\0OpenGL exponential fog\0this model (Sun et al.)\0");
-        } else {
-            ImGui::Text("Tsv %.3f (%s PSF). For a live Tsv slider and the", maps->exact_tsv, maps->psf.c_str());
-            ImGui::Text("clear-day comparison run fogmap convolve --outputs ...,basis");
-        }
-    } else {
+    if (s.mode == ViewState::Mode::Environment && maps) environment_panel(s, *maps);
+    else {
         ImGui::SliderFloat("beta", &s.beta, 0.0f, 1.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
         ImGui::SliderFloat("kd", &s.kd, 0.0f, 1.0f);
         ImGui::SliderFloat("ks", &s.ks, 0.0f, 1.0f);
@@ -143,6 +196,16 @@ void panel(ViewState& s, const EnvironmentMaps* maps, const std::string& display
     ImGui::Separator();
     ImGui::TextUnformatted("drag: orbit, wheel: zoom, R: reset camera, Esc: quit");
     ImGui::End();
+}
+
+// B: the next basis the folder has (run time, rank 1, exact); exact pins Tsv.
+ViewState::Basis next_basis(ViewState::Basis b, const EnvironmentMaps& maps) {
+    using Basis = ViewState::Basis;
+    for (int step = 1; step <= 3; ++step) {
+        const Basis next = static_cast<Basis>((static_cast<int>(b) + step) % 3);
+        if ((next == Basis::Runtime && maps.has_runtime()) || (next == Basis::Rank1 && maps.has_rank1()) || next == Basis::Exact) return next;
+    }
+    return b;
 }
 
 // One frame offscreen (after --time-frames timed ones) into --screenshot.
@@ -197,11 +260,17 @@ void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* map
             if (key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(window, 1);
             if (key == GLFW_KEY_1 && maps) s.mode = ViewState::Mode::Environment;
             if (key == GLFW_KEY_2) s.mode = ViewState::Mode::Points;
-            if (key == GLFW_KEY_S && maps && maps->has_basis) s.split = !s.split;
+            if (key == GLFW_KEY_S && maps && maps->has_clear_day())
+                s.split = s.split == ViewState::Split::Models ? ViewState::Split::None : ViewState::Split::Models;
+            if (key == GLFW_KEY_D && maps && maps->has_runtime())
+                s.split = s.split == ViewState::Split::Depth ? ViewState::Split::None : ViewState::Split::Depth;
+            if (key == GLFW_KEY_B && maps) s.basis = next_basis(s.basis, *maps);
+            if (key == GLFW_KEY_PERIOD && std::isfinite(s.env_distance)) s.env_distance = std::min(1000.0f, s.env_distance * 1.25f);
+            if (key == GLFW_KEY_COMMA && std::isfinite(s.env_distance)) s.env_distance = std::max(1.0f, s.env_distance / 1.25f);
             if (key == GLFW_KEY_EQUAL || key == GLFW_KEY_KP_ADD) s.exposure *= 1.25f;
             if (key == GLFW_KEY_MINUS || key == GLFW_KEY_KP_SUBTRACT) s.exposure /= 1.25f;
-            if (key == GLFW_KEY_RIGHT_BRACKET && maps && maps->has_basis) s.tsv = std::min(10.0f, s.tsv * 1.1f + 0.01f);
-            if (key == GLFW_KEY_LEFT_BRACKET && maps && maps->has_basis) s.tsv = std::max(0.0f, s.tsv / 1.1f - 0.01f);
+            if (key == GLFW_KEY_RIGHT_BRACKET && maps && s.basis != ViewState::Basis::Exact) s.tsv = std::min(20.0f, s.tsv * 1.1f + 0.01f);
+            if (key == GLFW_KEY_LEFT_BRACKET && maps && s.basis != ViewState::Basis::Exact) s.tsv = std::max(0.0f, s.tsv / 1.1f - 0.01f);
             if (key == GLFW_KEY_R) s.yaw = initial.yaw, s.pitch = initial.pitch, s.distance = initial.distance, s.target = initial.target;
         }
         pressed_keys.clear();
@@ -250,13 +319,26 @@ int run(const std::vector<std::string>& argv) {
             maps = std::make_unique<EnvironmentMaps>(convolve_and_load(source, o.tsv.value_or(0.5), work->path.string(), isatty(STDERR_FILENO)));
         }
         s.tsv = static_cast<float>(maps->exact_tsv);
+        // The best basis the folder has, unless --basis asks for another.
+        s.basis = maps->has_runtime() ? ViewState::Basis::Runtime : maps->has_rank1() ? ViewState::Basis::Rank1 : ViewState::Basis::Exact;
+    }
+    if (o.basis && maps) {
+        if (*o.basis == ViewState::Basis::Runtime && !maps->has_runtime()) fogmap::throw_invalid("--basis runtime: this folder has no runtime/ maps (fogmap convolve --outputs ...,runtime)");
+        if (*o.basis == ViewState::Basis::Rank1 && !maps->has_rank1()) fogmap::throw_invalid("--basis rank1: this folder has no basis/ maps (fogmap convolve --outputs ...,basis)");
+        s.basis = *o.basis;
     }
     if (auto v = o.tsv) {
-        if (maps && !maps->has_basis && std::abs(*v - maps->exact_tsv) > 1e-6)
-            fogmap::throw_invalid("--tsv: this folder has no basis/ maps, so it shows only Tsv = " + std::to_string(maps->exact_tsv));
+        if (maps && s.basis == ViewState::Basis::Exact && std::abs(*v - maps->exact_tsv) > 1e-6)
+            fogmap::throw_invalid("--tsv: the exact maps show only fogged.exr's Tsv = " + std::to_string(maps->exact_tsv) +
+                                  " (a folder with runtime/ or basis/ shows any Tsv)");
         s.tsv = static_cast<float>(*v);
     }
-    if ((s.split || s.model != 2) && maps && !maps->has_basis) fogmap::throw_invalid("--split and --model need the basis/ maps (fogmap convolve --outputs ...,basis)");
+    if (maps) {
+        if ((s.split == ViewState::Split::Models || s.model == ViewState::Clear || s.model == ViewState::GlFog) && !maps->has_clear_day())
+            fogmap::throw_invalid("--split and --model clear|glfog need the runtime/ or basis/ maps (fogmap convolve --outputs ...,runtime)");
+        if (s.split == ViewState::Split::Depth && !maps->has_runtime())
+            fogmap::throw_invalid("--split-depth needs the runtime/ maps (fogmap convolve --outputs ...,runtime)");
+    }
 
     try {
         const GlfwWindow window(o.width, o.height, o.screenshot.empty());

@@ -19,8 +19,11 @@ const std::vector<OptionSpec>& options() {
     static const std::vector<OptionSpec> spec = {
         {"mode", "env|points", "environment maps (default) or the point-light model"},
         {"tsv", "T", "environment mode: optical thickness (default: fogged.exr's; 0.5 for an input map)"},
-        {"model", "NAME", "environment mode: clear, glfog or paper (default)"},
+        {"model", "NAME", "environment mode: clear, glfog, lighting (fog lighting only) or paper (default: fog lighting and airlight in front)"},
+        {"basis", "NAME", "environment mode: the lighting at Tsv from runtime (default), rank1 (the paper's NPSF) or exact (fogged.exr's Tsv only)"},
+        {"env-distance", "D", "environment mode: the environment's distance in scene units, so Tvp = Tsv * distance / D (default 25; inf: none)"},
         {"split", "", "environment mode: clear day | OpenGL fog | this model side by side"},
+        {"split-depth", "", "environment mode, the paper's figure 16: clear | fog lighting only | fog lighting and airlight in front"},
         {"exposure", "E", "exposure multiplier before the display transform (default 1)"},
         {"ocio-config", "FILE", "OpenColorIO config of the display transform (default: $OCIO, else fogmap's bundled one)"},
         {"display", "NAME", "OCIO display (default: the config's default)"},
@@ -47,7 +50,8 @@ std::string help_text() {
            "fogged environment, or renders the paper's point-light model (glows and surface radiance).\n"
            "Given an input map instead of a fogmap output folder, it runs the convolve pipeline first.\n\n"
            "options:\n" + format_options(options()) +
-           "\nkeys: 1 environment, 2 points, S split view, +/- exposure, [ ] Tsv, R reset camera, Esc quit;\n"
+           "\nkeys: 1 environment, 2 points, S split view, D figure 16 split, B next basis, +/- exposure, [ ] Tsv,\n"
+           "     , . environment distance, R reset camera, Esc quit;\n"
            "mouse: drag to orbit, wheel to zoom.\n";
 }
 
@@ -87,9 +91,26 @@ ViewerOptions parse_viewer_options(const std::vector<std::string>& argv) {
         if (*v == "clear") s.model = 0;
         else if (*v == "glfog") s.model = 1;
         else if (*v == "paper") s.model = 2;
-        else fogmap::throw_invalid("--model: expected clear, glfog or paper, got '" + *v + "'");
+        else if (*v == "lighting") s.model = 3;
+        else fogmap::throw_invalid("--model: expected clear, glfog, lighting or paper, got '" + *v + "'");
     }
-    s.split = a.has("split");
+    if (auto v = a.value("basis")) {
+        if (*v == "runtime") o.basis = ViewState::Basis::Runtime;
+        else if (*v == "rank1") o.basis = ViewState::Basis::Rank1;
+        else if (*v == "exact") o.basis = ViewState::Basis::Exact;
+        else fogmap::throw_invalid("--basis: expected runtime, rank1 or exact, got '" + *v + "'");
+    }
+    if (auto v = a.value("env-distance")) {
+        if (*v == "inf") s.env_distance = INFINITY;
+        else {
+            const double d = parse_number("--env-distance", *v);
+            if (!(d > 0) || !std::isfinite(d)) fogmap::throw_invalid("--env-distance must be > 0 (or inf)");
+            s.env_distance = static_cast<float>(d);
+        }
+    }
+    if (a.has("split") && a.has("split-depth")) fogmap::throw_invalid("give --split or --split-depth, not both");
+    if (a.has("split")) s.split = ViewState::Split::Models;
+    if (a.has("split-depth")) s.split = ViewState::Split::Depth;
     if (auto v = a.number("exposure")) {
         if (!(*v > 0) || !std::isfinite(*v)) fogmap::throw_invalid("--exposure must be > 0");
         s.exposure = static_cast<float>(*v);

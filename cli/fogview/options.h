@@ -14,10 +14,23 @@ struct Light {
 // What a frame shows; the panel and the keys change it.
 struct ViewState {
     enum class Mode { Environment, Points } mode = Mode::Environment;
+    // Environment mode. Models: what the spheres and the background show.
+    enum Model { Clear = 0, GlFog = 1, Paper = 2, LightingOnly = 3 };
+    // Lighting at Tsv from: the run-time basis (any Tsv), the paper's rank-1
+    // NPSF basis (eq. 22, any Tsv, with its error), or the exact maps (only
+    // at fogged.exr's Tsv). The airlight in front of objects always comes
+    // from the run-time basis, where the folder has one.
+    enum class Basis { Runtime, Rank1, Exact } basis = Basis::Runtime;
+    // None: one model; Models: clear | OpenGL fog | this model; Depth (the
+    // paper's figure 16): clear | fog lighting only | fog lighting plus the
+    // airlight between the viewer and the objects.
+    enum class Split { None, Models, Depth } split = Split::None;
     float tsv = 0.5f;
-    bool split = false;           // clear day | OpenGL fog | this model
-    int model = 2;                // when not split
-    bool show_exact = true;       // at fogged.exr's Tsv: its exact-PSF maps
+    int model = Paper;            // when not split
+    // The environment's distance in scene units: beta = Tsv / env_distance,
+    // and an object at distance D is at Tvp = beta D. inf: no airlight in
+    // front of objects (the viewer next to them).
+    float env_distance = 25.0f;
     float exposure = 1.0f;
     float yaw = 0, pitch = 8, distance = 15;
     glm::vec3 target{0, 0, 0};
@@ -31,6 +44,7 @@ struct ViewerOptions {
     ViewState state;
     std::string source;               // OUTDIR or INPUT map, "" for none
     std::optional<double> tsv;        // --tsv, checked against the maps once loaded
+    std::optional<ViewState::Basis> basis;  // --basis, checked against the maps once loaded
     int width = 1280, height = 720;
     std::string screenshot;           // "" = interactive
     std::optional<int> time_frames;

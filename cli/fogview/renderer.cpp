@@ -4,6 +4,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <glm/gtc/matrix_transform.hpp>
@@ -47,19 +48,6 @@ GLuint compile(const std::string& display_glsl, const char* fragment_body) {
     return program;
 }
 
-GLuint upload_rgb(const fogmap::Image& image) {
-    GLuint tex;
-    glGenTextures(1, &tex);
-    glBindTexture(GL_TEXTURE_2D, tex);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB32F, image.width, image.height, 0, GL_RGB, GL_FLOAT, image.rgb.data());
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    return tex;
-}
-
 GLuint upload_table(const std::vector<float>& values, int width, int height) {
     GLuint tex;
     glGenTextures(1, &tex);
@@ -73,11 +61,46 @@ GLuint upload_table(const std::vector<float>& values, int width, int height) {
     return tex;
 }
 
-// GPU side of the environment mode.
+// One filter's maps as a texture array: layer i is stack[i].
+GLuint upload_stack(const std::vector<fogmap::Image>& stack) {
+    GLuint tex;
+    glGenTextures(1, &tex);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, tex);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    const int w = stack.front().width, h = stack.front().height, layers = static_cast<int>(stack.size());
+    glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGB32F, w, h, layers, 0, GL_RGB, GL_FLOAT, nullptr);
+    for (int i = 0; i < layers; ++i) glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, i, w, h, 1, GL_RGB, GL_FLOAT, stack[i].rgb.data());
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_S, GL_REPEAT);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    return tex;
+}
+
+// The maps of one basis (exact, rank 1, run time) on the GPU: a texture array
+// per filter, and the mean radiance of each background layer (OpenGL fog's colour).
+struct StackGpu {
+    std::vector<GLuint> filters;
+    std::vector<std::array<float, 3>> background_means;
+    void upload(const std::vector<std::vector<fogmap::Image>>& stacks) {
+        for (const auto& stack : stacks) filters.push_back(upload_stack(stack));
+        for (const fogmap::Image& layer : stacks.front()) {
+            std::array<float, 3> mean;
+            mean_radiance(layer, mean.data());
+            background_means.push_back(mean);
+        }
+    }
+    bool empty() const { return filters.empty(); }
+};
+
+// GPU side of the environment mode. The run-time basis's coefficients for
+// the current Tsv (RuntimeBasis::row_at) are a rank x (depth_columns + 1)
+// texture, rewritten when Tsv changes.
 struct EnvironmentGpu {
-    GLuint fogged, irradiance, specular[4];
-    GLuint L = 0, npsf = 0, irradiance_L = 0, irradiance_npsf = 0, specular_L[4] = {}, specular_npsf[4] = {};
-    float mean_L[3] = {}, mean_npsf[3] = {}, mean_fogged[3] = {};
+    StackGpu exact, rank1, runtime;
+    GLuint coefficients = 0;
+    float coefficients_tsv = -1;
+    std::vector<double> row;  // the current Tsv's coefficients, [column * rank + k]
 };
 
 // GPU side of the point-light mode: fogmap's tables as textures.
@@ -107,6 +130,12 @@ void bind(GLuint program, const char* name, int unit, GLuint tex) {
     glUniform1i(glGetUniformLocation(program, name), unit);
 }
 
+void bind_array(GLuint program, const char* name, int unit, GLuint tex) {
+    glActiveTexture(GL_TEXTURE0 + unit);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, tex);
+    glUniform1i(glGetUniformLocation(program, name), unit);
+}
+
 glm::vec3 eye_of(const ViewState& s) {
     const float y = glm::radians(s.yaw), p = glm::radians(s.pitch);
     return s.target + s.distance * glm::vec3(std::cos(p) * std::sin(y), std::sin(p), std::cos(p) * std::cos(y));
@@ -123,34 +152,82 @@ void set_camera(GLuint program, const ViewState& s, float aspect, bool linear) {
     glUniform1i(glGetUniformLocation(program, "linear_output"), linear ? 1 : 0);
 }
 
-void draw_environment(GLuint program, const DisplayTransform& display, const EnvironmentMaps& maps, const EnvironmentGpu& gpu, const ViewState& s,
-                      int x0, int y0, int w, int h, int model, bool linear) {
+// The layer weights of a draw's lighting, X = sum_i w_i X[layer i]: the exact
+// map; the rank-1 basis e^-T X[L] + T e^-T X[L conv NPSF] (eq. 22); the
+// run-time basis e^-T X[L] + T e^-T sum_k c_k(T, inf) X[B_k]; clear day X[L].
+std::vector<float> lighting_weights(ViewState::Basis basis, bool clear, double T, const std::vector<double>& row, int rank, int depth_columns) {
+    if (basis == ViewState::Basis::Exact) return {1.0f};
+    const int layers = basis == ViewState::Basis::Rank1 ? 2 : 1 + rank;
+    std::vector<float> w(layers, 0.0f);
+    w[0] = clear ? 1.0f : static_cast<float>(std::exp(-T));
+    if (clear) return w;
+    const double scale = T * std::exp(-T);
+    if (basis == ViewState::Basis::Rank1) w[1] = static_cast<float>(scale);
+    else
+        for (int k = 0; k < rank; ++k) w[1 + k] = static_cast<float>(scale * row[static_cast<size_t>(depth_columns) * rank + k]);
+    return w;
+}
+
+void draw_environment(GLuint program, const DisplayTransform& display, const EnvironmentMaps& maps, EnvironmentGpu& gpu, const ViewState& s, int x0,
+                      int y0, int w, int h, int model, bool linear) {
     glViewport(x0, y0, w, h);
     glUseProgram(program);
     set_camera(program, s, static_cast<float>(w) / h, linear);
-    // Live Tsv from the basis unless the exact maps were asked for at their own Tsv.
-    const bool exact_here = std::abs(s.tsv - maps.exact_tsv) < 1e-4 && s.show_exact;
-    const bool basis = maps.has_basis && !(exact_here && model == 2);
-    glUniform1i(glGetUniformLocation(program, "use_basis"), basis ? 1 : 0);
-    glUniform1f(glGetUniformLocation(program, "T"), s.tsv);
-    glUniform1i(glGetUniformLocation(program, "model"), model);
-    bind(program, "bg_a", 0, basis ? gpu.L : gpu.fogged);
-    bind(program, "bg_b", 1, basis ? gpu.npsf : gpu.fogged);
-    bind(program, "irr_a", 2, basis ? gpu.irradiance_L : gpu.irradiance);
-    bind(program, "irr_b", 3, basis ? gpu.irradiance_npsf : gpu.irradiance);
-    const int count = static_cast<int>(maps.exponents.size());
-    for (int i = 0; i < 4; ++i) {
-        const int k = std::min(i, std::max(count - 1, 0));
-        const std::string a = "spec_a[" + std::to_string(i) + "]", b = "spec_b[" + std::to_string(i) + "]";
-        bind(program, a.c_str(), 4 + i, count == 0 ? gpu.irradiance : basis ? gpu.specular_L[k] : gpu.specular[k]);
-        bind(program, b.c_str(), 8 + i, count == 0 ? gpu.irradiance : basis ? gpu.specular_npsf[k] : gpu.specular[k]);
+    const float T = s.basis == ViewState::Basis::Exact ? static_cast<float>(maps.exact_tsv) : s.tsv;  // the exact maps have one Tsv
+    // The run-time coefficients of this Tsv, once per change.
+    const fogmap::RuntimeBasis* rb = maps.runtime_table ? &maps.runtime_table->basis : nullptr;
+    if (rb && gpu.coefficients_tsv != T) {
+        gpu.row = rb->row_at(T);
+        std::vector<float> texels(gpu.row.size());
+        const int cols = rb->depth_columns + 1;
+        for (int j = 0; j < cols; ++j)
+            for (int k = 0; k < rb->rank; ++k) texels[static_cast<size_t>(k) * cols + j] = static_cast<float>(gpu.row[static_cast<size_t>(j) * rb->rank + k]);
+        glBindTexture(GL_TEXTURE_2D, gpu.coefficients);
+        glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, cols, rb->rank, GL_RED, GL_FLOAT, texels.data());
+        gpu.coefficients_tsv = T;
     }
-    float fog[3];
-    const float T = s.tsv;
-    for (int c = 0; c < 3; ++c)
-        fog[c] = maps.has_basis ? std::exp(-T) * gpu.mean_L[c] + T * std::exp(-T) * gpu.mean_npsf[c] : gpu.mean_fogged[c];
+    // Clear day and OpenGL fog light with X[L]; the exact maps have none, so
+    // those models use another basis's layer 0.
+    const bool clear = model == ViewState::Clear || model == ViewState::GlFog;
+    ViewState::Basis basis = s.basis;
+    if (clear && basis == ViewState::Basis::Exact) basis = maps.has_runtime() ? ViewState::Basis::Runtime : ViewState::Basis::Rank1;
+    const StackGpu& stack = basis == ViewState::Basis::Exact ? gpu.exact : basis == ViewState::Basis::Rank1 ? gpu.rank1 : gpu.runtime;
+    const std::vector<float> weights = lighting_weights(basis, clear, T, gpu.row, rb ? rb->rank : 0, rb ? rb->depth_columns : 0);
+    glUniform1i(glGetUniformLocation(program, "layers"), static_cast<int>(weights.size()));
+    glUniform1fv(glGetUniformLocation(program, "weights"), static_cast<GLsizei>(weights.size()), weights.data());
+    glUniform1i(glGetUniformLocation(program, "model"), model);
+    const int count = static_cast<int>(maps.exponents.size());
+    bind_array(program, "bg_maps", 0, stack.filters[0]);
+    bind_array(program, "irr_maps", 1, stack.filters[1]);
+    for (int i = 0; i < 4; ++i)  // absent lobes: any texture (never sampled; sphere_count excludes them)
+        bind_array(program, ("spec_maps" + std::to_string(i)).c_str(), 2 + i, stack.filters[count == 0 ? 1 : 2 + std::min(i, count - 1)]);
+
+    // The airlight in front of objects (this model only): Tvp = beta t with
+    // beta = T / env_distance, from the run-time background maps.
+    const float beta = std::isinf(s.env_distance) ? 0.0f : T / s.env_distance;
+    const bool depth = rb && model == ViewState::Paper && beta > 0.0f;
+    glUniform1i(glGetUniformLocation(program, "air_rank"), depth ? rb->rank : 0);
+    glUniform1f(glGetUniformLocation(program, "beta"), depth ? beta : 0.0f);
+    glUniform1f(glGetUniformLocation(program, "T"), T);
+    if (rb) {
+        bind_array(program, "air_maps", 6, gpu.runtime.filters[0]);
+        bind(program, "air_coefficients", 7, gpu.coefficients);
+        glUniform1i(glGetUniformLocation(program, "depth_columns"), rb->depth_columns);
+        glUniform1f(glGetUniformLocation(program, "depth_eps"), static_cast<float>(rb->eps));
+        glUniform1f(glGetUniformLocation(program, "depth_scale"), static_cast<float>(rb->depth_scale));
+        glUniform1f(glGetUniformLocation(program, "depth_max"), static_cast<float>(rb->depth_max));
+    } else {
+        bind_array(program, "air_maps", 6, stack.filters[0]);
+        bind(program, "air_coefficients", 7, 0);
+    }
+
+    // OpenGL fog: the fogged environment's mean radiance, attenuation by beta.
+    float fog[3] = {0, 0, 0};
+    const std::vector<float> fogged = lighting_weights(basis, false, T, gpu.row, rb ? rb->rank : 0, rb ? rb->depth_columns : 0);
+    for (size_t i = 0; i < fogged.size(); ++i)
+        for (int c = 0; c < 3; ++c) fog[c] += fogged[i] * stack.background_means[i][c];
     glUniform3fv(glGetUniformLocation(program, "fog_color"), 1, fog);
-    glUniform1f(glGetUniformLocation(program, "fog_scene_scale"), T / 100.0f);  // environment 100 units away
+    glUniform1f(glGetUniformLocation(program, "glfog_beta"), std::isinf(s.env_distance) ? 0.0f : T / s.env_distance);
     const float spheres[5][4] = {{-4.4f, 0, 0, 1}, {-2.2f, 0, 0, 1}, {0, 0, 0, 1}, {2.2f, 0, 0, 1}, {4.4f, 0, 0, 1}};
     glUniform4fv(glGetUniformLocation(program, "spheres"), 5, &spheres[0][0]);
     glUniform1i(glGetUniformLocation(program, "sphere_count"), 1 + count);
@@ -205,29 +282,23 @@ Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps)
     gpu_->point_program = compile(display.glsl(), kPointFragment);
     EnvironmentGpu& env = gpu_->env;
     if (maps) {
-        env.fogged = upload_rgb(maps->fogged);
-        env.irradiance = upload_rgb(maps->irradiance);
-        for (size_t i = 0; i < maps->specular.size(); ++i) env.specular[i] = upload_rgb(maps->specular[i]);
-        mean_radiance(maps->fogged, env.mean_fogged);
-        if (maps->has_basis) {
-            env.L = upload_rgb(maps->L);
-            env.npsf = upload_rgb(maps->npsf);
-            env.irradiance_L = upload_rgb(maps->irradiance_L);
-            env.irradiance_npsf = upload_rgb(maps->irradiance_npsf);
-            for (size_t i = 0; i < maps->specular_L.size(); ++i) {
-                env.specular_L[i] = upload_rgb(maps->specular_L[i]);
-                env.specular_npsf[i] = upload_rgb(maps->specular_npsf[i]);
-            }
-            mean_radiance(maps->L, env.mean_L);
-            mean_radiance(maps->npsf, env.mean_npsf);
+        std::vector<std::vector<fogmap::Image>> exact;  // one layer per filter
+        for (const fogmap::Image& map : maps->exact) exact.push_back({map});
+        env.exact.upload(exact);
+        if (maps->has_rank1()) env.rank1.upload(maps->rank1);
+        if (maps->has_runtime()) {
+            env.runtime.upload(maps->runtime);
+            const fogmap::RuntimeBasis& rb = maps->runtime_table->basis;
+            env.coefficients = upload_table(std::vector<float>(static_cast<size_t>(rb.depth_columns + 1) * rb.rank, 0.0f), rb.depth_columns + 1, rb.rank);
         }
     }
 }
 
 Renderer::~Renderer() {
     EnvironmentGpu& e = gpu_->env;
-    for (GLuint* t : {&e.fogged, &e.irradiance, &e.L, &e.npsf, &e.irradiance_L, &e.irradiance_npsf}) delete_texture(*t);
-    for (int i = 0; i < 4; ++i) delete_texture(e.specular[i]), delete_texture(e.specular_L[i]), delete_texture(e.specular_npsf[i]);
+    for (StackGpu* stack : {&e.exact, &e.rank1, &e.runtime})
+        for (GLuint& t : stack->filters) delete_texture(t);
+    delete_texture(e.coefficients);
     for (GLuint* t : {&gpu_->points.air, &gpu_->points.g0, &gpu_->points.gn}) delete_texture(*t);
     glDeleteProgram(gpu_->env_program);
     glDeleteProgram(gpu_->point_program);
@@ -239,9 +310,11 @@ void Renderer::render(const ViewState& s, int w, int h, bool linear) {
     glClear(GL_COLOR_BUFFER_BIT);
     if (s.mode == ViewState::Mode::Points || !maps_) {
         draw_points(gpu_->point_program, display_, gpu_->points, s, w, h, linear);
-    } else if (s.split) {
+    } else if (s.split != ViewState::Split::None) {
+        const int models[2][3] = {{ViewState::Clear, ViewState::GlFog, ViewState::Paper}, {ViewState::Clear, ViewState::LightingOnly, ViewState::Paper}};
         for (int m = 0; m < 3; ++m)
-            draw_environment(gpu_->env_program, display_, *maps_, gpu_->env, s, m * w / 3, 0, (m + 1) * w / 3 - m * w / 3, h, m, linear);
+            draw_environment(gpu_->env_program, display_, *maps_, gpu_->env, s, m * w / 3, 0, (m + 1) * w / 3 - m * w / 3, h,
+                             models[s.split == ViewState::Split::Depth][m], linear);
     } else {
         draw_environment(gpu_->env_program, display_, *maps_, gpu_->env, s, 0, 0, w, h, s.model, linear);
     }

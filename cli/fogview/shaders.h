@@ -58,40 +58,65 @@ vec3 display(vec3 c) {
 }
 )";
 
-// Environment mode (paper section 6.4): background and a row of spheres,
-// lit by the fogged lighting. With basis maps the fog follows T live:
-// X(T) = e^-T X[L] + T e^-T X[L conv NPSF] (eq. 22).
+// Environment mode (paper section 6.4, figure 16): background and a row of
+// spheres lit by the fogged lighting, each filter's maps a texture array
+// combined with per-draw weights (renderer.cpp lighting_weights):
+//   X(T) = sum_i weights[i] X[layer i]
+// the run-time basis e^-T X[L] + T e^-T sum_k c_k(T, inf) X[B_k], the
+// paper's rank-1 basis (eq. 22), the exact map, or clear day X[L]. An object
+// at optical depth Tvp = beta t is seen as e^-Tvp L_surface + La_env(T, Tvp),
+// La_env = min(Tvp, T) e^-T sum_k c_k(T, Tvp) X_background[B_k] (runtime.json).
 inline const char* kEnvironmentFragment = R"(
 in vec2 ndc;
 out vec4 color;
-uniform sampler2D bg_a, bg_b;        // basis: L and L conv NPSF; fixed: fogged and unused
-uniform sampler2D irr_a, irr_b;
-uniform sampler2D spec_a[4], spec_b[4];
-uniform int use_basis;
-uniform float T;
-uniform int model;                   // 0 clear day, 1 OpenGL exponential fog, 2 this model
+uniform sampler2DArray bg_maps, irr_maps, spec_maps0, spec_maps1, spec_maps2, spec_maps3;
+uniform int layers;
+uniform float weights[49];
+uniform int model;                   // 0 clear day, 1 OpenGL exponential fog, 2 this model, 3 fog lighting only
 uniform vec3 fog_color;              // OpenGL fog: mean radiance of the fogged environment
-uniform float fog_scene_scale;       // OpenGL fog: T per scene unit for the spheres
+uniform float glfog_beta;            // OpenGL fog: T per scene unit for the spheres
 uniform vec4 spheres[5];
 uniform int sphere_count;
+// The airlight between the viewer and an object (this model).
+uniform sampler2DArray air_maps;     // the run-time background maps: layer 1 + k is B_k
+uniform sampler2D air_coefficients;  // c_k(T, column j) at texel (j, k), this frame's Tsv
+uniform int air_rank;                // 0: no airlight in front of objects
+uniform float beta, T;               // Tvp = beta t
+uniform int depth_columns;
+uniform float depth_eps, depth_scale, depth_max;
 
-vec3 combine(sampler2D a, sampler2D b, vec2 uv, float t) {
-    if (use_basis == 0) return texture(a, uv).rgb;
-    return exp(-t) * texture(a, uv).rgb + t * exp(-t) * texture(b, uv).rgb;
+vec3 lighting(sampler2DArray maps, vec2 uv) {
+    vec3 sum = vec3(0.0);
+    for (int i = 0; i < layers; ++i) sum += weights[i] * texture(maps, vec3(uv, float(i))).rgb;
+    return sum;
 }
 
-vec3 specular(int i, vec2 uv, float t) {
-    // Sampler arrays need constant indices in GLSL 4.1.
-    if (i == 0) return combine(spec_a[0], spec_b[0], uv, t);
-    if (i == 1) return combine(spec_a[1], spec_b[1], uv, t);
-    if (i == 2) return combine(spec_a[2], spec_b[2], uv, t);
-    return combine(spec_a[3], spec_b[3], uv, t);
+vec3 specular(int i, vec2 uv) {
+    // Sampler arrays need constant indices in GLSL 4.1: one sampler per lobe.
+    if (i == 0) return lighting(spec_maps0, uv);
+    if (i == 1) return lighting(spec_maps1, uv);
+    if (i == 2) return lighting(spec_maps2, uv);
+    return lighting(spec_maps3, uv);
+}
+
+// La_env(T, Tvp) in view direction uv: the table's column of d = Tvp / T
+// (s = depth_scale d - ln(1 - d), linear across columns), as runtime.json says.
+vec3 airlight_in_front(vec2 uv, float tvp) {
+    float d = min(tvp / T, 1.0 - depth_eps);
+    float s = depth_scale * d - log(1.0 - d);
+    float x = clamp(s / depth_max, 0.0, 1.0) * float(depth_columns - 1);
+    int x0 = min(int(x), depth_columns - 2);
+    float f = x - float(x0);
+    vec3 sum = vec3(0.0);
+    for (int k = 0; k < air_rank; ++k) {
+        float c = mix(texelFetch(air_coefficients, ivec2(x0, k), 0).r, texelFetch(air_coefficients, ivec2(x0 + 1, k), 0).r, f);
+        sum += c * texture(air_maps, vec3(uv, float(1 + k))).rgb;
+    }
+    return max(min(tvp, T) * exp(-T) * sum, 0.0);  // a radiance: the fit's last 1e-3 may dip below 0 where it is ~0
 }
 
 void main() {
     vec3 d = camera_ray(ndc);
-    float t_fog = (model == 0) ? 0.0 : T;     // clear day: T = 0
-    float light_t = (model == 1) ? 0.0 : t_fog;  // OpenGL fog lights with clear-day maps
     float best = 1e30;
     int hit = -1;
     for (int i = 0; i < sphere_count; ++i) {
@@ -101,16 +126,20 @@ void main() {
     vec3 c;
     float fog_factor;
     if (hit < 0) {
-        c = combine(bg_a, bg_b, latlong_uv(d), light_t);
+        c = lighting(bg_maps, latlong_uv(d));
         fog_factor = exp(-T);
     } else {
         vec3 p = eye + best * d, n = normalize(p - spheres[hit].xyz);
         if (hit == 0) {
-            c = combine(irr_a, irr_b, latlong_uv(n), light_t) / PI;  // white Lambertian: E / pi
+            c = lighting(irr_maps, latlong_uv(n)) / PI;  // white Lambertian: E / pi
         } else {
-            c = specular(hit - 1, latlong_uv(reflect(d, n)), light_t);  // normalised Phong, ks = 1
+            c = specular(hit - 1, latlong_uv(reflect(d, n)));  // normalised Phong, ks = 1
         }
-        fog_factor = exp(-fog_scene_scale * best);
+        fog_factor = exp(-glfog_beta * best);
+        if (air_rank > 0) {
+            float tvp = beta * best;
+            c = exp(-tvp) * c + airlight_in_front(latlong_uv(d), tvp);
+        }
     }
     if (model == 1) c = mix(fog_color, c, fog_factor);  // glFog: f c + (1 - f) fog colour
     color = vec4(display(c), 1.0);

@@ -169,6 +169,24 @@ double RuntimeBasis::depth_coordinate(double tsv, double tvp) const {
     return std::clamp(s / depth_max, 0.0, 1.0) * (depth_columns - 1);
 }
 
+namespace {
+// Catmull-Rom weights and first row of the row coordinate y: the value at y is
+// sum_j w[j] row(first + j), rows past either end extrapolated linearly.
+struct RowWeights {
+    int first = 0;
+    double w[4] = {1, 0, 0, 0};
+};
+RowWeights row_weights(double y, int rows) {
+    RowWeights r;
+    if (rows == 1) return r;
+    const int i = std::min(static_cast<int>(y), rows - 2);
+    const double t = y - i, t2 = t * t, t3 = t2 * t;
+    r.first = i - 1;
+    r.w[0] = 0.5 * (-t3 + 2 * t2 - t), r.w[1] = 0.5 * (3 * t3 - 5 * t2 + 2), r.w[2] = 0.5 * (-3 * t3 + 4 * t2 + t), r.w[3] = 0.5 * (t3 - t2);
+    return r;
+}
+}  // namespace
+
 std::vector<double> RuntimeBasis::coefficients(double tsv, double tvp) const {
     const double y = row_coordinate(tsv), x = depth_coordinate(tsv, tvp);
     const bool background = std::isinf(tvp);
@@ -186,18 +204,26 @@ std::vector<double> RuntimeBasis::coefficients(double tsv, double tvp) const {
         if (i >= rows) return 2.0 * node(rows - 1) - node(std::max(rows - 2, 0));
         return node(i);
     };
+    const RowWeights rw = row_weights(y, rows);
     std::vector<double> c(rank, 0.0);
-    if (rows == 1) {
-        for (int k = 0; k < rank; ++k) c[k] = at_row(0, k);
-        return c;
-    }
-    // Catmull-Rom in the row coordinate.
-    const int i = std::min(static_cast<int>(y), rows - 2);
-    const double t = y - i, t2 = t * t, t3 = t2 * t;
-    const double w[4] = {0.5 * (-t3 + 2 * t2 - t), 0.5 * (3 * t3 - 5 * t2 + 2), 0.5 * (-3 * t3 + 4 * t2 + t), 0.5 * (t3 - t2)};
     for (int k = 0; k < rank; ++k)
-        for (int j = 0; j < 4; ++j) c[k] += w[j] * at_row(i - 1 + j, k);
+        for (int j = 0; j < (rows == 1 ? 1 : 4); ++j) c[k] += rw.w[j] * at_row(rw.first + j, k);
     return c;
+}
+
+std::vector<double> RuntimeBasis::row_at(double tsv) const {
+    const int cols = depth_columns + 1;
+    auto node = [&](int r, size_t n) {  // n = column * rank + k
+        auto at = [&](int i) { return table[static_cast<size_t>(i) * cols * rank + n]; };
+        if (r < 0) return 2.0 * at(0) - at(std::min(1, rows - 1));
+        if (r >= rows) return 2.0 * at(rows - 1) - at(std::max(rows - 2, 0));
+        return at(r);
+    };
+    const RowWeights rw = row_weights(row_coordinate(tsv), rows);
+    std::vector<double> row(static_cast<size_t>(cols) * rank, 0.0);
+    for (size_t n = 0; n < row.size(); ++n)
+        for (int j = 0; j < (rows == 1 ? 1 : 4); ++j) row[n] += rw.w[j] * node(rw.first + j, n);
+    return row;
 }
 
 RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {

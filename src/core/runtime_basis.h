@@ -57,6 +57,10 @@ struct RuntimeBasis {
     // row coordinate (rows past the ends extrapolated linearly; Tsv is one
     // number a frame, so this is done once a frame), linear in the column.
     std::vector<double> coefficients(double tsv, double tvp) const;
+    // The same Catmull-Rom step for every column at once: c_k(tsv, column j)
+    // at [j * rank + k], j = 0..depth_columns (the last: the background). An
+    // engine uploads this once a frame and interpolates columns per pixel.
+    std::vector<double> row_at(double tsv) const;
     // Table coordinates (u, column as a real number) of (tsv, tvp).
     double row_coordinate(double tsv) const;
     double depth_coordinate(double tsv, double tvp) const;

@@ -1,0 +1,30 @@
+// Reading back what `fogmap convolve --outputs runtime` wrote: runtime.json's
+// table and the file names of each filter's maps, for a viewer or an engine's
+// asset step (the GLSL in README.md evaluates the same formulas).
+#pragma once
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/runtime_basis.h"
+
+namespace fogmap {
+
+struct RuntimeFilterFiles {
+    std::string L;                   // X[L], relative to the output folder
+    std::vector<std::string> basis;  // X[B_k], k = 0..rank-1
+};
+
+struct RuntimeOutput {
+    RuntimeBasis basis;              // axes, rank, the coefficient table and the fit's errors
+    double map_error = 0.0;          // the basis maps' own split error (runtime.json)
+    // "background", "irradiance", "specular_sNNNN": the filter's maps.
+    std::map<std::string, RuntimeFilterFiles> maps;
+};
+
+// Reads DIR/runtime.json. Throws fogmap::Error naming the file: UnreadableInput
+// when it is missing or not JSON, BadInput when its table does not add up
+// (sizes against rank, rows and columns; non-finite numbers).
+RuntimeOutput read_runtime_output(const std::string& dir);
+
+}  // namespace fogmap
