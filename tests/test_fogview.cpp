@@ -11,6 +11,8 @@
 
 #include "../cli/fogview/environment.h"
 #include "core/airlight.h"
+#include "core/latlong.h"
+#include "core/psf.h"
 #include "core/surface.h"
 #include "image_files.h"
 #include "pipeline/convolve.h"
@@ -31,7 +33,7 @@ const fs::path& maps_dir() {
         o.input = FOGMAP_SAMPLE_MAP;
         o.output_dir = d.string();
         o.tsv = 0.8;
-        o.outputs = {"fogged", "irradiance", "specular", "basis"};
+        o.outputs = {"fogged", "irradiance", "specular", "basis", "runtime"};
         o.phong = {16, 64, 256, 1024};
         run_convolve(o);
         return d;
@@ -39,19 +41,38 @@ const fs::path& maps_dir() {
     return dir;
 }
 
-// Runs fogview to an EXR screenshot and returns the centre pixel (odd size).
-std::array<double, 3> centre_pixel(const std::string& args, int size = 33) {
-    const fs::path shot = maps_dir() / ("shot_" + std::to_string(std::hash<std::string>{}(args)) + ".exr");
-    const std::string cmd = std::string(FOGVIEW_EXE) + " " + args + " --size " + std::to_string(size) + "x" + std::to_string(size) + " --screenshot " + shot.string();
+// The exact maps at another Tsv (2), what the run-time basis must reproduce there.
+constexpr double kOtherTsv = 2.0;
+const fs::path& exact_at_other_tsv() {
+    static const fs::path dir = [] {
+        const fs::path d = test::scratch_dir("fogview-tsv2");
+        ConvolveOptions o;
+        o.input = FOGMAP_SAMPLE_MAP;
+        o.output_dir = d.string();
+        o.tsv = kOtherTsv;
+        o.outputs = {"fogged", "irradiance"};
+        run_convolve(o);
+        return d;
+    }();
+    return dir;
+}
+
+// Pixel (x, y) of an EXR screenshot of `args` (w x h).
+std::array<double, 3> screenshot_pixel(const std::string& args, int w, int h, int x, int y) {
+    const fs::path shot = maps_dir() / ("shot_" + std::to_string(std::hash<std::string>{}(args + std::to_string(w) + "x" + std::to_string(h))) + ".exr");
+    const std::string cmd = std::string(FOGVIEW_EXE) + " " + args + " --size " + std::to_string(w) + "x" + std::to_string(h) + " --screenshot " + shot.string();
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
     const fogmap::Image img = test::read_rgb(shot.string());
-    if (img.width != size || img.height != size) {
-        ADD_FAILURE() << shot << " is not " << size << "x" << size;
+    if (img.width != w || img.height != h) {
+        ADD_FAILURE() << shot << " is not " << w << "x" << h;
         return {0, 0, 0};
     }
-    const size_t c = 3 * (static_cast<size_t>(size / 2) * size + size / 2);
+    const size_t c = 3 * (static_cast<size_t>(y) * w + x);
     return {img.rgb[c], img.rgb[c + 1], img.rgb[c + 2]};
 }
+
+// Runs fogview to an EXR screenshot and returns the centre pixel (odd size).
+std::array<double, 3> centre_pixel(const std::string& args, int size = 33) { return screenshot_pixel(args, size, size, size / 2, size / 2); }
 
 // The orbit camera of fogview: eye = target + dist (cos p sin y, sin p, cos p cos y).
 void forward(double yaw_deg, double pitch_deg, double d[3]) {
@@ -84,8 +105,155 @@ TEST(Fogview, DiffuseSphereShowsIrradianceOverPi) {
     forward(25.0, 10.0, d);
     const double n[3] = {-d[0], -d[1], -d[2]};
     fogview::sample_latlong(irradiance, n, e);
-    const auto got = centre_pixel(maps_dir().string() + " --camera 25,10,6 --target -4.4,0,0");
+    const auto got = centre_pixel(maps_dir().string() + " --camera 25,10,6 --target -4.4,0,0 --env-distance inf");
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c] / (e[c] / kPi), 1.0, 0.02) << c;
+}
+
+namespace {
+
+// La_env in direction d by brute force over the input map's pixels: each
+// pixel's radiance times the depth kernel psf_depth (eq. 5 at finite Dvp,
+// itself tested against quadrature of eq. 5) at its centre, times its solid
+// angle. Independent of the run-time basis, its table and the split method.
+std::array<double, 3> depth_airlight_quadrature(const Image& input, const double d[3], double tsv, double tvp) {
+    std::array<double, 3> sum{0, 0, 0};
+    const Vec3 axis{d[0], d[1], d[2]};
+    for (int y = 0; y < input.height; ++y) {
+        const double solid_angle = 2 * kPi / input.width * (std::cos(kPi * y / input.height) - std::cos(kPi * (y + 1) / input.height));
+        for (int x = 0; x < input.width; ++x) {
+            const double k = psf_depth(angle_between(latlong_centre(x, y, input.width, input.height), axis), tsv, tvp) * solid_angle;
+            for (int c = 0; c < 3; ++c) sum[c] += k * input.rgb[3 * (static_cast<size_t>(y) * input.width + x) + c];
+        }
+    }
+    return sum;
+}
+
+// The per-pixel bound of --tolerance X (docs/design.md): X (|truth| + 1e-3 mean),
+// plus 1e-5 |truth| for the GPU's float arithmetic.
+double pixel_bound(double truth, double mean, double x = 1e-3) { return x * (std::abs(truth) + 1e-3 * mean) + 1e-5 * std::abs(truth); }
+
+}  // namespace
+
+namespace {
+
+// A folder with the exact maps at Tsv 2 beside the run-time basis of
+// maps_dir(): the two renderings of Tsv 2 go through the same GPU path (the
+// same texture sizes, so the same bilinear weights), and differ by the basis.
+const fs::path& exact_and_runtime_at_other_tsv() {
+    static const fs::path dir = [] {
+        const fs::path d = test::scratch_dir("fogview-tsv2-runtime");
+        for (const char* f : {"fogged.exr", "irradiance.exr"}) fs::copy_file(exact_at_other_tsv() / f, d / f);
+        fs::copy_file(maps_dir() / "runtime.json", d / "runtime.json");
+        fs::create_directory_symlink(maps_dir() / "runtime", d / "runtime");
+        return d;
+    }();
+    return dir;
+}
+
+std::vector<float> screenshot(const std::string& args, const std::string& name, int w, int h) {
+    const fs::path shot = exact_and_runtime_at_other_tsv() / (name + ".exr");
+    const std::string cmd = std::string(FOGVIEW_EXE) + " " + args + " --size " + std::to_string(w) + "x" + std::to_string(h) + " --screenshot " + shot.string();
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    return test::read_rgb(shot.string()).rgb;
+}
+
+}  // namespace
+
+// The run-time basis at a Tsv other than fogged.exr's: every pixel of the
+// background equals the exact per-Tsv map's within the tolerance's bound
+// |diff| <= X (|truth| + 1e-3 mean) (X = 1e-3, the basis's --tolerance).
+TEST(Fogview, RuntimeBasisBackgroundMatchesExactMapAtAnyTsv) {
+    const fs::path& dir = exact_and_runtime_at_other_tsv();
+    float mean[3];
+    fogview::mean_radiance(load(dir / "fogged.exr"), mean);
+    // Sky and buildings, and the ground; no sphere in either frame.
+    const char* views[2] = {" --camera 30,-20,6 --target 0,8,0", " --camera 0,30,6 --target 0,2,-40"};
+    std::vector<double> ratios;
+    for (int v = 0; v < 2; ++v) {
+        const auto runtime = screenshot(dir.string() + " --basis runtime --tsv 2" + views[v], "runtime" + std::to_string(v), 160, 90);
+        const auto exact = screenshot(dir.string() + " --basis exact" + views[v], "exact" + std::to_string(v), 160, 90);
+        ASSERT_EQ(runtime.size(), exact.size());
+        for (size_t i = 0; i < exact.size(); ++i) {
+            const double bound = pixel_bound(exact[i], mean[i % 3]);
+            ratios.push_back(std::abs(runtime[i] - exact[i]) / (std::abs(exact[i]) + 1e-3 * mean[i % 3]));
+            ASSERT_LE(std::abs(runtime[i] - exact[i]), bound) << "view " << v << " value " << i << ": " << runtime[i] << " against " << exact[i];
+        }
+    }
+    std::sort(ratios.begin(), ratios.end());
+    std::printf("run-time basis at Tsv 2 against the exact maps, %zu values: max %.2e, p99 %.2e, median %.2e of |truth| + 1e-3 mean\n", ratios.size(),
+                ratios.back(), ratios[ratios.size() * 99 / 100], ratios[ratios.size() / 2]);
+}
+
+// The rank-1 toggle shows the paper's factorisation, e^-T X[L] + T e^-T X[NPSF]
+// from basis/, and so its error against the exact map. 1e-3: the GPU's
+// bilinear weights are quantised (8 bits on llvmpipe) where the CPU's are
+// exact, and the map varies within a texel; the rank-1 error is ~40% here.
+TEST(Fogview, RankOneToggleShowsThePapersFactorisation) {
+    const auto L = load(maps_dir() / "basis" / "L.exr"), npsf = load(maps_dir() / "basis" / "npsf.exr");
+    const auto exact = load(exact_at_other_tsv() / "fogged.exr");
+    double d[3], l[3], n[3], e[3];
+    forward(30, -20, d);
+    fogview::sample_latlong(L, d, l);
+    fogview::sample_latlong(npsf, d, n);
+    fogview::sample_latlong(exact, d, e);
+    const auto got = centre_pixel(maps_dir().string() + " --basis rank1 --tsv 2 --camera 30,-20,6 --target 0,8,0");
+    const double T = kOtherTsv;
+    for (int c = 0; c < 3; ++c) {
+        const double rank1 = std::exp(-T) * l[c] + T * std::exp(-T) * n[c];
+        EXPECT_NEAR(got[c] / rank1, 1.0, 1e-3) << c;
+        EXPECT_GT(std::abs(got[c] / e[c] - 1), 0.1) << c;  // the error the toggle is there to show
+        std::printf("rank-1 NPSF basis at Tsv 2, channel %d: %.4f%% from the exact map\n", c, 100 * (got[c] / e[c] - 1));
+    }
+}
+
+// A sphere at a known depth: its pixel equals e^-Tvp L_surface + La_env, with
+// L_surface the exact irradiance at that Tsv over pi and La_env by brute
+// force (2%: the bound; the basis itself is within 1e-3).
+TEST(Fogview, SpherePixelAtDepthMatchesCpu) {
+    const auto irradiance = load(exact_at_other_tsv() / "irradiance.exr");
+    const auto input = load(FOGMAP_SAMPLE_MAP);
+    double d[3], e[3];
+    forward(25.0, 10.0, d);
+    const double n[3] = {-d[0], -d[1], -d[2]};  // the ray meets the diffuse sphere head-on, 5 units out
+    fogview::sample_latlong(irradiance, n, e);
+    for (double env_distance : {10.0, 50.0}) {
+        const double tvp = kOtherTsv * 5.0 / env_distance;
+        const auto la = depth_airlight_quadrature(input, d, kOtherTsv, tvp);
+        const auto got = centre_pixel(maps_dir().string() + " --tsv 2 --camera 25,10,6 --target -4.4,0,0 --env-distance " + std::to_string(env_distance));
+        for (int c = 0; c < 3; ++c) {
+            const double expected = std::exp(-tvp) * e[c] / kPi + la[c];
+            EXPECT_NEAR(got[c] / expected, 1.0, 0.02) << "Tvp " << tvp << " channel " << c << ": La_env " << la[c];
+            std::printf("sphere at Tvp %.2f, channel %d: %.4f%% from the CPU (La_env %.1f%% of the pixel)\n", tvp, c, 100 * (got[c] / expected - 1),
+                        100 * la[c] / expected);
+        }
+    }
+}
+
+// Tvp = 0 (no environment distance) is the rendering without airlight in front,
+// a vanishing Tvp tends to it, and at fogged.exr's Tsv it equals the exact maps'.
+TEST(Fogview, ZeroDepthIsTheFogLightingOnlyRendering) {
+    const std::string sphere = maps_dir().string() + " --camera 25,10,6 --target -4.4,0,0";
+    const auto none = centre_pixel(sphere + " --env-distance inf");
+    const auto lighting_only = centre_pixel(sphere + " --model lighting");
+    const auto tiny = centre_pixel(sphere + " --env-distance 1e7");  // Tvp = 4e-7
+    const auto exact = centre_pixel(sphere + " --basis exact --env-distance inf");
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_EQ(none[c], lighting_only[c]) << c;
+        EXPECT_NEAR(tiny[c] / none[c], 1.0, 1e-5) << c;
+        EXPECT_NEAR(none[c] / exact[c], 1.0, 2e-3) << c;
+    }
+}
+
+// The figure 16 split view: its thirds are the clear-day, fog-lighting-only
+// and full renderings of the same camera.
+TEST(Fogview, FigureSixteenSplitShowsTheThreeRenderings) {
+    const std::string sphere = maps_dir().string() + " --tsv 2 --camera 25,10,6 --target -4.4,0,0";
+    const std::string models[3] = {"clear", "lighting", "paper"};
+    for (int m = 0; m < 3; ++m) {
+        const auto third = screenshot_pixel(sphere + " --split-depth", 99, 33, 33 * m + 16, 16);
+        const auto single = centre_pixel(sphere + " --model " + models[m]);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(third[c], single[c], 1e-6 * std::abs(single[c])) << models[m] << " channel " << c;
+    }
 }
 
 // Tsv = 0 in environment mode is the clear-day render; in point mode beta = 0 too.
@@ -136,6 +304,19 @@ TEST(Fogview, PointLightPixelMatchesCoreLibrary) {
 
 TEST(Fogview, BadInputFailsCleanly) {
     const std::string exe = FOGVIEW_EXE;
+    // A folder without runtime/: the options that need it say so (exit 2).
+    const fs::path bare = test::scratch_dir("fogview-bare");
+    for (const char* f : {"fogged.exr", "irradiance.exr"}) fs::copy_file(maps_dir() / f, bare / f, fs::copy_options::overwrite_existing);
+    const std::vector<std::vector<std::string>> refused = {{"--basis", "runtime"}, {"--basis", "rank1"}, {"--split-depth"}, {"--tsv", "3"},
+                                                            {"--env-distance", "-1"}, {"--basis", "nope"}, {"--split", "--split-depth"}};
+    for (const auto& flags : refused) {
+        std::vector<std::string> args = {bare.string(), "--size", "33x33", "--screenshot", (bare / "x.png").string()};
+        args.insert(args.end(), flags.begin(), flags.end());
+        const test::Outcome r = test::spawn(FOGVIEW_EXE, args);
+        EXPECT_EQ(r.exit_code, 2) << flags[0] << ": " << r.stderr_text;
+        EXPECT_NE(r.stderr_text.find(flags[0]), std::string::npos) << r.stderr_text;
+        EXPECT_FALSE(fs::exists(bare / "x.png")) << flags[0];
+    }
     EXPECT_EQ(WEXITSTATUS(std::system((exe + " /nonexistent/folder.exr --screenshot " + (test::scratch_dir("bad-folder") / "x.png").string() + " 2>/dev/null").c_str())), 3);
     EXPECT_EQ(WEXITSTATUS(std::system((exe + " --mode bogus 2>/dev/null").c_str())), 2);
     EXPECT_EQ(WEXITSTATUS(std::system((exe + " --mode points --screenshot /tmp/x.jpg 2>/dev/null").c_str())), 2);

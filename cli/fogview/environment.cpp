@@ -12,6 +12,7 @@
 #include <regex>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "pipeline/convolve.h"
 
 namespace fs = std::filesystem;
@@ -40,15 +41,15 @@ Image read_exr(const fs::path& path, float* tsv = nullptr, std::string* psf = nu
 }
 
 // One filter's maps, which a texture array holds: the same size each.
+// Files are decoded in parallel: a run-time basis is a few dozen maps.
 std::vector<Image> read_stack(const std::vector<fs::path>& files) {
-    std::vector<Image> stack;
-    for (const fs::path& f : files) {
-        stack.push_back(read_exr(f));
-        if (stack.back().width != stack.front().width || stack.back().height != stack.front().height)
-            throw Error(Error::Kind::BadInput, f.string() + ": " + std::to_string(stack.back().width) + "x" + std::to_string(stack.back().height) + ", but " +
-                                                   files.front().string() + " is " + std::to_string(stack.front().width) + "x" +
-                                                   std::to_string(stack.front().height) + " (maps of one filter share a size)");
-    }
+    std::vector<Image> stack(files.size());
+    fogmap::parallel_for(static_cast<int>(files.size()), [&](int i) { stack[i] = read_exr(files[i]); });
+    for (size_t i = 1; i < files.size(); ++i)
+        if (stack[i].width != stack[0].width || stack[i].height != stack[0].height)
+            throw Error(Error::Kind::BadInput, files[i].string() + ": " + std::to_string(stack[i].width) + "x" + std::to_string(stack[i].height) + ", but " +
+                                                   files[0].string() + " is " + std::to_string(stack[0].width) + "x" + std::to_string(stack[0].height) +
+                                                   " (maps of one filter share a size)");
     return stack;
 }
 
