@@ -47,7 +47,9 @@ const std::vector<OptionSpec>& options() {
 std::string help_text() {
     return "usage: fogview [OUTDIR | INPUT.exr] [--mode env|points] [--tsv T] [--screenshot FILE --size WxH] ...\n\n"
            "Shows fogmap's maps on a row of spheres (white diffuse, Phong, near-mirror) in front of the\n"
-           "fogged environment, or renders the paper's point-light model (glows and surface radiance).\n"
+           "fogged environment, at any Tsv through the run-time basis (runtime/) and with the airlight\n"
+           "between the viewer and the spheres, or renders the paper's point-light model (glows and\n"
+           "surface radiance).\n"
            "Given an input map instead of a fogmap output folder, it runs the convolve pipeline first.\n\n"
            "options:\n" + format_options(options()) +
            "\nkeys: 1 environment, 2 points, S split view, D figure 16 split, B next basis, +/- exposure, [ ] Tsv,\n"
