@@ -57,6 +57,7 @@ add_library(fogmap_core STATIC
   src/core/surface.cpp
   src/core/kernel.cpp
   src/core/runtime_basis.cpp
+  src/core/brdf.cpp
   ${kernel_sources}
   src/core/latlong.cpp
   src/core/direct.cpp
@@ -70,12 +71,12 @@ add_library(fogmap_sh STATIC src/sh/sh_transform.cpp src/sh/latlong_sh.cpp)
 target_link_libraries(fogmap_sh PUBLIC fogmap_core PRIVATE PkgConfig::SHARP OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::io: files and colour (OpenImageIO, OpenEXR, OpenColorIO).
-add_library(fogmap_io STATIC src/io/image_io.cpp src/io/output_safety.cpp)
+add_library(fogmap_io STATIC src/io/image_io.cpp src/io/output_safety.cpp src/io/brdf_io.cpp)
 target_compile_definitions(fogmap_io PRIVATE FOGMAP_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/fogmap")
 target_link_libraries(fogmap_io PUBLIC fogmap_core PRIVATE PkgConfig::OIIO OpenEXR::OpenEXR PkgConfig::OCIO $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::pipeline: the convolve job (split and SH methods, reports).
-add_library(fogmap_pipeline STATIC src/pipeline/split.cpp src/pipeline/convolve.cpp src/pipeline/runtime_output.cpp)
+add_library(fogmap_pipeline STATIC src/pipeline/split.cpp src/pipeline/convolve.cpp src/pipeline/runtime_output.cpp src/pipeline/effective_brdf.cpp)
 target_link_libraries(fogmap_pipeline PUBLIC fogmap_core fogmap_sh fogmap_io PRIVATE nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
 
 foreach(layer core sh io pipeline)

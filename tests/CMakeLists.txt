@@ -94,3 +94,8 @@ add_executable(fogmap_split_tests test_split.cpp)
 target_link_libraries(fogmap_split_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
 target_compile_definitions(fogmap_split_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
 gtest_discover_tests(fogmap_split_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200)
+
+# Tabulated BRDFs and the effective BRDF (paper section 6.3).
+add_executable(fogmap_brdf_tests test_brdf.cpp)
+target_link_libraries(fogmap_brdf_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main)
+gtest_discover_tests(fogmap_brdf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

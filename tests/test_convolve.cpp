@@ -15,6 +15,7 @@
 #include "image_files.h"
 #include "scratch.h"
 #include "pipeline/convolve.h"
+#include "pipeline/runtime_output.h"
 #include "pipeline/split.h"
 #include "sh/latlong_sh.h"
 #include "core/kernel.h"
@@ -345,4 +346,31 @@ TEST(Convolve, RuntimeBasisGivesTheExactMapsAtAnyTsv) {
     }
     // Tvp = 0: min(Tvp, Tsv) = 0, no airlight; the coefficients stay finite.
     for (double v : documented_coefficients(rt, 0.5, 0.0)) EXPECT_TRUE(std::isfinite(v));
+}
+
+// Each filter's run-time maps share one size (an engine binds them as one
+// texture array). On a one-pixel sun over black the basis maps (glows) need a larger
+// irradiance grid than L's own (the sun alone goes to the exact scatter), so
+// the filter is made again at the larger size.
+TEST(Convolve, RuntimeMapsOfOneFilterShareASize) {
+    const fs::path dir = scratch("runtime-sizes");
+    ConvolveOptions o;
+    // One pixel of 1e5 on black, as the bench's "sun".
+    const double sun[3] = {0.3, 0.5, std::sqrt(1 - 0.34)}, cos_half_pixel = std::cos(0.5 * std::numbers::pi / 128);
+    o.input = write_latlong(dir, "sun.exr", 256, 128, [&](const double* d) { return d[0] * sun[0] + d[1] * sun[1] + d[2] * sun[2] > cos_half_pixel ? 1e5 : 0.0; });
+    o.output_dir = (dir / "out").string();
+    o.tsv = 1.0;
+    o.outputs = {"runtime"};
+    o.phong = {64};
+    run_convolve(o);
+    const RuntimeOutput table = read_runtime_output(o.output_dir);
+    ASSERT_EQ(table.maps.size(), 3u);
+    for (const auto& [stem, files] : table.maps) {
+        const Image first = test::read_rgb((dir / "out" / files.L).string());
+        for (const std::string& f : files.basis) {
+            const Image b = test::read_rgb((dir / "out" / f).string());
+            EXPECT_EQ(b.width, first.width) << f;
+            EXPECT_EQ(b.height, first.height) << f;
+        }
+    }
 }

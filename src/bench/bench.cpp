@@ -451,6 +451,14 @@ BenchResult run_bench(const BenchOptions& o) {
         for (size_t r = 0; r < basis.error_by_rank.size(); ++r)
             rows.push_back({"-", "runtime basis", "rank " + std::to_string(r + 1), r + 1 == basis.error_by_rank.size() ? secs : 0.0, 0.0, basis.error_by_rank[r], 0.0, 0.0,
                             range + "; max_rel: error / bound over the whole range (fitted kernels)"});
+        // The same basis on the real maps, every pixel, against exact maps.
+        std::vector<std::pair<std::string, Image>> real_maps;
+        for (const auto& [name, img] : maps)
+            if (name != "furnace" && name != "tiny" && name != "large") real_maps.emplace_back(name, img);
+        const std::string scratch = (fs::path(o.output_dir) / "runtime-runs").string();
+        bench_runtime_maps(real_maps, scratch, 1e-3, rows, result.failed_checks, say);
+        std::error_code ec;
+        fs::remove_all(scratch, ec);
     }
 
     // --- 7. The whole convolve job per pixel, split against sh, on the real

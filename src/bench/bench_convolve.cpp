@@ -25,7 +25,10 @@
 #include "core/latlong.h"
 #include "core/parallel.h"
 #include "io/image_io.h"
+#include "core/kernel.h"
 #include "pipeline/convolve.h"
+#include "pipeline/runtime_output.h"
+#include "sh/sh_transform.h"
 #include "pipeline/split.h"
 #include "reference/direct_quadrature.h"
 #include "reference/psf_table.h"
@@ -214,6 +217,104 @@ void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& m
                 if (method == Method::Split && ((e.max > 2 * tolerance || e.median > tolerance / 10) && !warned))
                     failed.push_back(name + " " + out.file + ": per-pixel error max " + fmt(e.max) + ", median " + fmt(e.median) + " of the bound, without a warning");
                 if (e.lowest < 0 && method == Method::Split) failed.push_back(name + " " + out.file + ": negative pixel " + fmt(e.lowest));
+            }
+        }
+    }
+}
+
+namespace {
+
+Image read_float(const fs::path& path) {
+    ReadInfo info;
+    return read_image(path.string(), ColorOptions{}, info);
+}
+
+// sum_k w_k maps[k], pixel by pixel (maps of one size).
+Image combine(const Image& first, double w0, const std::vector<Image>& maps, const std::vector<double>& w) {
+    Image out = first;
+    for (const Image& m : maps)
+        if (m.width != first.width || m.height != first.height) return Image{};  // the caller reports the size
+    for (size_t i = 0; i < out.rgb.size(); ++i) {
+        double v = w0 * first.rgb[i];
+        for (size_t k = 0; k < maps.size(); ++k) v += w[k] * maps[k].rgb[i];
+        out.rgb[i] = static_cast<float>(v);
+    }
+    return out;
+}
+
+// Every pixel: |got - truth| / (|truth| + 1e-3 mean(truth)).
+PixelErrors every_pixel_errors(const Image& got, const Image& truth) {
+    double mean[3];
+    sphere_mean(truth, mean);
+    std::vector<double> e;
+    e.reserve(truth.rgb.size());
+    for (size_t i = 0; i < truth.rgb.size(); ++i)
+        e.push_back(std::abs(static_cast<double>(got.rgb[i]) - truth.rgb[i]) / (std::abs(truth.rgb[i]) + 1e-3 * mean[i % 3] + 1e-300));
+    PixelErrors out;
+    std::sort(e.begin(), e.end());
+    out.max = e.back(), out.p99 = e[e.size() * 99 / 100], out.median = e[e.size() / 2];
+    for (float v : got.rgb) out.lowest = std::min(out.lowest, static_cast<double>(v));
+    return out;
+}
+
+}  // namespace
+
+void bench_runtime_maps(const std::vector<std::pair<std::string, Image>>& maps, const std::string& scratch, double tolerance, std::vector<BenchRow>& rows,
+                        std::vector<std::string>& failed, const std::function<void(const std::string&)>& say) {
+    for (const auto& [name, map] : maps) {
+        say("runtime basis on " + name + " (" + std::to_string(map.width) + "x" + std::to_string(map.height) + "), per pixel at several Tsv");
+        const fs::path dir = fs::path(scratch) / name;
+        fs::create_directories(dir);
+        const std::string input = (dir / "input.exr").string();
+        write_exr(input, map, Metadata{}, WriteOptions{});
+        ConvolveOptions o;
+        o.input = input;
+        o.output_dir = (dir / "out").string();
+        o.tsv = 1.0;
+        o.tolerance = tolerance;
+        o.outputs = {"runtime"};
+        o.phong = {64};
+        const ConvolveResult r = run_convolve(o);
+        const RuntimeOutput table = read_runtime_output(o.output_dir);
+        const RuntimeBasis& basis = table.basis;
+        auto stack = [&](const std::string& stem) {
+            std::vector<Image> b;
+            for (const std::string& f : table.maps.at(stem).basis) b.push_back(read_float(fs::path(o.output_dir) / f));
+            return b;
+        };
+        const Image L = read_float(fs::path(o.output_dir) / table.maps.at("background").L);
+        const std::vector<Image> background = stack("background");
+        const int full_lmax = max_exact_band(map.height);
+        rows.push_back({name, "runtime basis maps", "rank " + std::to_string(basis.rank), r.seconds_total, 0, basis.max_error, 0, 0.0,
+                        "convolve --outputs runtime (irradiance, s64), whole run; max_rel: the fit's error over the bound"});
+        for (double tsv : {0.1, 1.0, 4.0}) {
+            const std::vector<double> inf = basis.coefficients(tsv, INFINITY), half = basis.coefficients(tsv, 0.5 * tsv);
+            const double a = std::exp(-tsv), b = tsv * std::exp(-tsv);
+            std::vector<double> w_inf(basis.rank), w_half(basis.rank);
+            for (int k = 0; k < basis.rank; ++k) w_inf[k] = b * inf[k], w_half[k] = std::min(0.5 * tsv, tsv) * std::exp(-tsv) * half[k];
+            Image fogged = airlight_split(map, psf_kernel(tsv), full_lmax).image;
+            for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(a * map.rgb[i]);
+            auto record = [&](const std::string& what, const Image& got, const Image& truth) {
+                if (got.width != truth.width || got.height != truth.height) {
+                    failed.push_back(name + " runtime " + what + ": the maps are " + std::to_string(got.width) + "x" + std::to_string(got.height) + ", the truth " +
+                                     std::to_string(truth.width) + "x" + std::to_string(truth.height));
+                    return;
+                }
+                const PixelErrors e = every_pixel_errors(got, truth);
+                BenchRow row{name, "runtime basis maps", what + ", Tsv " + fmt(tsv), 0.0, e.median, e.max, e.lowest, 0.0,
+                             "every pixel over the bound: max " + fmt(e.max) + ", p99 " + fmt(e.p99) + ", median " + fmt(e.median) + " (" +
+                                 std::to_string(truth.width) + "x" + std::to_string(truth.height) + ")"};
+                row.p99 = e.p99;
+                rows.push_back(row);
+                if (e.max > tolerance) failed.push_back(name + " runtime " + what + " at Tsv " + fmt(tsv) + ": max " + fmt(e.max) + " of the bound");
+            };
+            record("fogged", combine(L, a, background, w_inf), fogged);
+            const Image depth_truth = airlight_split(map, depth_kernel(tsv, 0.5 * tsv), full_lmax).image;
+            record("La_env at Tvp = Tsv/2", combine(L, 0.0, background, w_half), depth_truth);
+            for (const auto& [stem, lobe] : std::vector<std::pair<std::string, ZonalKernel>>{{"irradiance", cosine_kernel()}, {specular_name(64), phong_kernel(64)}}) {
+                const Image lobe_L = read_float(fs::path(o.output_dir) / table.maps.at(stem).L);
+                const Image truth = prefilter_split(fogged, lobe, tolerance, full_lmax, lobe_L.height).image;
+                record(stem, combine(lobe_L, a, stack(stem), w_inf), truth);
             }
         }
     }

@@ -18,6 +18,15 @@ namespace fogmap {
 void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& maps, const std::string& scratch, double tsv, double tolerance,
                              std::vector<BenchRow>& rows, std::vector<std::string>& failed, const std::function<void(const std::string&)>& say);
 
+// The run-time basis on real maps (docs/design.md section 11): one
+// `convolve --outputs runtime` per map (irradiance and s64), then at several
+// Tsv the formulas of runtime.json against the exact maps made in-process
+// (the PSF's airlight; the same lobes of that fogged map at the run-time
+// maps' size; the depth kernel's airlight at Tvp = Tsv / 2), per pixel over
+// the bound. An error above the tolerance is a failed check.
+void bench_runtime_maps(const std::vector<std::pair<std::string, Image>>& maps, const std::string& scratch, double tolerance, std::vector<BenchRow>& rows,
+                        std::vector<std::string>& failed, const std::function<void(const std::string&)>& say);
+
 // `exe convolve` on `base` resampled to each width (x width/2), both
 // methods, each in a child process: time (report.json's read, write,
 // total), compute over I/O (baseline_ratio) and peak RSS (wait4).

@@ -155,7 +155,7 @@ public:
         const fs::path p = stage_ / file;
         std::error_code ec;
         fs::create_directories(p.parent_path(), ec);
-        files_.push_back(file);
+        if (std::find(files_.begin(), files_.end(), file) == files_.end()) files_.push_back(file);  // a file made again is staged once
         return p.string();
     }
     // The files staged so far, with their sizes in bytes.
@@ -320,6 +320,9 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         if (kind == "runtime") write.half = false;  // combined with signed coefficients: half would cancel
         clamped_half += write_exr(staging.path(file), image, m, write);
         write_seconds += seconds_since(t_write);
+        // A file made again (a run-time filter at a larger size) replaces its record.
+        result.outputs.erase(std::remove_if(result.outputs.begin(), result.outputs.end(), [&](const OutputRecord& r) { return r.file == file; }),
+                             result.outputs.end());
         result.outputs.push_back(record);
         return result.outputs.back();
     };
@@ -473,10 +476,12 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         const std::vector<std::pair<std::string, std::string>> runtime_lobes = all_lobes(o);
         std::vector<ZonalKernel> lobe_kernels;
         std::vector<int> lobe_height;
+        std::vector<std::vector<int>> made_height(runtime_lobes.size());  // per lobe: L's, then each B_k's
         for (const auto& [stem, spec] : runtime_lobes) {
             lobe_kernels.push_back(make_kernel(spec));
             const PrefilterResult r = prefilter_split(input, lobe_kernels.back(), o.tolerance, full_lmax, o.min_prefilter_height);
             lobe_height.push_back(r.image.height);
+            made_height[lobe_height.size() - 1].push_back(r.image.height);
             emit_runtime("runtime/" + stem + "_L.exr", r.image, r.lmax, r.estimated_error);
             files[stem] = {{"L", "runtime/" + stem + "_L.exr"}, {"basis", Json::array()}};
         }
@@ -493,8 +498,31 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
                 const std::string& stem = runtime_lobes[i].first;
                 const PrefilterResult r = prefilter_split(air.image, lobe_kernels[i], o.tolerance, full_lmax, lobe_height[i]);
                 if (!r.met) worst_map_error = std::max(worst_map_error, r.estimated_error);
+                made_height[i].push_back(r.image.height);
                 emit_runtime(name(stem, k), r.image, r.lmax, r.estimated_error);
                 files[stem]["basis"].push_back(name(stem, k));
+            }
+        }
+        // The maps of one filter share a size (an engine's texture array, one
+        // uv): where a basis map's band needed a larger grid than L's, the
+        // filter is made again at the largest, from the staged B_k.
+        for (size_t i = 0; i < runtime_lobes.size(); ++i) {
+            int height = *std::max_element(made_height[i].begin(), made_height[i].end());
+            while (std::any_of(made_height[i].begin(), made_height[i].end(), [&](int h) { return h != height; })) {
+                const std::string& stem = runtime_lobes[i].first;
+                made_height[i].clear();
+                const PrefilterResult l = prefilter_split(input, lobe_kernels[i], o.tolerance, full_lmax, height);
+                made_height[i].push_back(l.image.height);
+                emit_runtime("runtime/" + stem + "_L.exr", l.image, l.lmax, l.estimated_error);
+                for (int k = 0; k < basis.rank; ++k) {
+                    ReadInfo staged_info;
+                    const Image air = read_image(staging.path(name("background", k)), ColorOptions{}, staged_info);
+                    const PrefilterResult r = prefilter_split(air, lobe_kernels[i], o.tolerance, full_lmax, height);
+                    if (!r.met) worst_map_error = std::max(worst_map_error, r.estimated_error);
+                    made_height[i].push_back(r.image.height);
+                    emit_runtime(name(stem, k), r.image, r.lmax, r.estimated_error);
+                }
+                height = *std::max_element(made_height[i].begin(), made_height[i].end());
             }
         }
         // The coefficient table: one channel per k, rows Tsv, columns depth.

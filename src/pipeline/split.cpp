@@ -38,7 +38,7 @@ std::vector<double> flat_top(int lmax) {
 // pass applies sum_p f_p integral_p K_L(angle) d omega (docs/design.md section 8).
 ShCoefficients analyse_cells(const Image& image, int channel, int lmax) { return sh_analysis_cells(to_ring_map(image, channel), lmax); }
 
-Image apply(const ShCoefficients (&sh)[3], const std::vector<double>& lambda, int lmax, int width, int height) {
+Image apply_multipliers(const ShCoefficients (&sh)[3], const std::vector<double>& lambda, int lmax, int width, int height) {
     ShCoefficients out[3];
     for (int c = 0; c < 3; ++c) out[c] = sh_multiply(sh[c], lambda, lmax);
     return synthesize(out, width, height);
@@ -116,57 +116,66 @@ void sphere_mean(const Image& image, double mean[3]) {
     for (int c = 0; c < 3; ++c) mean[c] = sum[c] / (4.0 * kPi);
 }
 
-AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress) {
-    AirlightResult r;
-    r.lmax = lmax;
-    if (psf.multipliers(0)[0] == 0.0) {  // Tsv = 0 (beta = 0), or no path: exactly no airlight
-        r.image = Image{input.width, input.height, std::vector<float>(input.rgb.size(), 0.0f)};
-        return r;
-    }
+AirlightSplitPlan::AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height) : psf_(psf), lmax_(lmax) {
+    zero_ = psf.multipliers(0)[0] == 0.0;  // Tsv = 0 (beta = 0), or no path: exactly no airlight
+    if (zero_) return;
     // Transition end gamma_b = 19 / (L + 1): 12 pixels when L = H/2. With it
     // the far kernel's band-limited form is within 6e-4 of K beyond 1.5 gamma_b
     // (measured for Tsv 0.1-10, H 64-4096; the bench and tests check it).
     const double gb = std::min(kPi, 19.0 / (lmax + 1.0));
-    r.near_radius = std::min(kPi, 1.5 * gb);
+    near_radius_ = std::min(kPi, 1.5 * gb);
     auto far_times_sin = [&](double g) { return psf.value(g) * std::sin(g) * smooth_step(g / gb); };
-    std::vector<double> lambda = zonal_multipliers(far_times_sin, lmax);
+    lambda_ = zonal_multipliers(far_times_sin, lmax);
     const std::vector<double> taper = flat_top(lmax);
-    for (int l = 0; l <= lmax; ++l) lambda[l] *= taper[l];
+    for (int l = 0; l <= lmax; ++l) lambda_[l] *= taper[l];
     const std::vector<double> ones(lmax + 1, 1.0);
-    progress(0.1);
 
     // K_far,L on a fine grid over the near disc (it is band-limited at L:
     // linear interpolation at 64 nodes per wavelength is exact to ~1e-4 of its
     // curvature term, far below what the stencil needs).
     const int nodes = 4096;
-    const double step = (r.near_radius + 4.0 * kPi / input.height) / (nodes - 1);
-    std::vector<double> far_table(nodes);
-    for (int i = 0; i < nodes; ++i) far_table[i] = zonal_reconstruct(lambda, ones, i * step);
-    auto far = [&far_table, step, nodes](double g) {
+    const double step = (near_radius_ + 4.0 * kPi / height) / (nodes - 1);
+    auto table = std::make_shared<std::vector<double>>(nodes);
+    for (int i = 0; i < nodes; ++i) (*table)[i] = zonal_reconstruct(lambda_, ones, i * step);
+    auto far = [table, step, nodes](double g) {
         const double t = g / step;
         const int i = std::min(static_cast<int>(t), nodes - 2);
-        return far_table[i] + (t - i) * (far_table[i + 1] - far_table[i]);
+        return (*table)[i] + (t - i) * ((*table)[i + 1] - (*table)[i]);
     };
     // What the far field still misses beyond the near disc, relative to K.
-    for (double g = r.near_radius; g < kPi; g += kPi / (8.0 * (lmax + 1))) {
+    for (double g = near_radius_; g < kPi; g += kPi / (8.0 * (lmax + 1))) {
         const double k = psf.value(g);
-        if (k > 0.0) r.far_error = std::max(r.far_error, std::abs(zonal_reconstruct(lambda, ones, g) - k) / k);
+        if (k > 0.0) far_error_ = std::max(far_error_, std::abs(zonal_reconstruct(lambda_, ones, g) - k) / k);
+    }
+    // Its scale is gamma_b: the cell rules resolve it as they would a lobe that wide.
+    near_.radius = near_radius_;
+    near_.far = ZonalKernel("far", {}, far, {}, KernelFeatures{0.0, -1.0, gb, kPi});
+}
+
+AirlightResult AirlightSplitPlan::apply(const Image& input, const SplitProgress& progress) const {
+    AirlightResult r;
+    r.lmax = lmax_;
+    r.near_radius = near_radius_;
+    r.far_error = far_error_;
+    if (zero_) {
+        r.image = Image{input.width, input.height, std::vector<float>(input.rgb.size(), 0.0f)};
+        return r;
     }
     progress(0.2);
-
     ShCoefficients sh[3];
-    for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(input, c, lmax);
-    Image far_image = apply(sh, lambda, lmax, input.width, input.height);
+    for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(input, c, lmax_);
+    Image far_image = apply_multipliers(sh, lambda_, lmax_, input.width, input.height);
     progress(0.5);
-
-    NearField near;
-    near.radius = r.near_radius;
-    // Its scale is gamma_b: the cell rules resolve it as they would a lobe that wide.
-    near.far = ZonalKernel("far", {}, far, {}, KernelFeatures{0.0, -1.0, gb, kPi});
-    stencil_accumulate(input, psf, near, far_image);
+    stencil_accumulate(input, psf_, near_, far_image);
     r.image = std::move(far_image);
     progress(1.0);
     return r;
+}
+
+AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress) {
+    const AirlightSplitPlan plan(psf, lmax, input.height);
+    progress(0.2);
+    return plan.apply(input, progress);
 }
 
 PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
@@ -224,12 +233,12 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
         Image out;
         for (size_t i = 0; i < bands.size(); ++i) {
             const int h = grid_rows(bands[i], min_height, map.height);
-            Image at_band = apply(sh, lambda, bands[i], 2 * h, h);
+            Image at_band = apply_multipliers(sh, lambda, bands[i], 2 * h, h);
             if (i + 1 == bands.size()) {
                 out = std::move(at_band);
                 break;
             }
-            const Image next = apply(sh, lambda, bands[i + 1], 2 * h, h);
+            const Image next = apply_multipliers(sh, lambda, bands[i + 1], 2 * h, h);
             double worst = 0.0;
             for (size_t q = 0; q < at_band.rgb.size(); ++q) {
                 const double bound = std::abs(next.rgb[q]) + floor_scale * mean[q % 3];

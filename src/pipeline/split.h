@@ -18,6 +18,9 @@
 #include <functional>
 #include <string>
 
+#include <vector>
+
+#include "core/direct.h"
 #include "core/image.h"
 #include "core/kernel.h"
 
@@ -39,6 +42,22 @@ struct AirlightResult {
 
 // The airlight of `input` (Tsv > 0 kernels; a zero kernel gives a black image).
 AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress = {});
+
+// The same for many maps of one height and one kernel: the kernel's far
+// multipliers and near table are made once (most of the cost on small maps).
+class AirlightSplitPlan {
+public:
+    AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height);
+    AirlightResult apply(const Image& input, const SplitProgress& progress = {}) const;
+
+private:
+    ZonalKernel psf_;
+    int lmax_;
+    bool zero_ = false;
+    double near_radius_ = 0.0, far_error_ = 0.0;
+    std::vector<double> lambda_;
+    NearField near_;
+};
 
 struct PrefilterResult {
     Image image;

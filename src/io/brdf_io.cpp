@@ -1,0 +1,117 @@
+#include "io/brdf_io.h"
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <vector>
+
+#include "core/error.h"
+#include "io/image_io.h"
+
+namespace fs = std::filesystem;
+
+namespace fogmap {
+namespace {
+
+constexpr int32_t kDims[3] = {TabulatedBrdf::kThetaH, TabulatedBrdf::kThetaD, TabulatedBrdf::kPhiD};
+constexpr int kExrWidth = TabulatedBrdf::kPhiD, kExrHeight = TabulatedBrdf::kThetaH * TabulatedBrdf::kThetaD;
+
+std::string extension(const std::string& path) {
+    std::string e = fs::path(path).extension().string();
+    for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return e;
+}
+
+}  // namespace
+
+TabulatedBrdf read_merl(const std::string& path) {
+    if (!fs::is_regular_file(path)) throw Error(Error::Kind::UnreadableInput, path + ": no such file");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(Error::Kind::UnreadableInput, path + ": cannot open");
+    const auto size = fs::file_size(path);
+    const auto expected = sizeof kDims + 3 * TabulatedBrdf::kBins * sizeof(double);
+    int32_t dims[3] = {0, 0, 0};
+    in.read(reinterpret_cast<char*>(dims), sizeof dims);
+    if (!in || dims[0] != kDims[0] || dims[1] != kDims[1] || dims[2] != kDims[2])
+        throw Error(Error::Kind::BadInput, path + ": not a MERL BRDF (its header gives " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
+                                               std::to_string(dims[2]) + ", expected 90x90x180)");
+    if (size != expected)
+        throw Error(Error::Kind::BadInput, path + ": " + std::to_string(size) + " bytes, a MERL BRDF has " + std::to_string(expected));
+    TabulatedBrdf b;
+    for (int c = 0; c < 3; ++c) {
+        in.read(reinterpret_cast<char*>(b.raw[c].data()), static_cast<std::streamsize>(TabulatedBrdf::kBins * sizeof(double)));
+        if (!in) throw Error(Error::Kind::UnreadableInput, path + ": cannot read its tables");
+    }
+    validate_brdf(b, path);
+    return b;
+}
+
+void write_merl(const std::string& path, const TabulatedBrdf& brdf) {
+    validate_brdf(brdf, path);
+    std::vector<char> bytes(sizeof kDims + 3 * TabulatedBrdf::kBins * sizeof(double));
+    std::memcpy(bytes.data(), kDims, sizeof kDims);
+    for (int c = 0; c < 3; ++c)
+        std::memcpy(bytes.data() + sizeof kDims + c * TabulatedBrdf::kBins * sizeof(double), brdf.raw[c].data(), TabulatedBrdf::kBins * sizeof(double));
+    write_file(path, bytes.data(), bytes.size());
+}
+
+namespace {
+
+TabulatedBrdf read_brdf_exr(const std::string& path) {
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw Error(Error::Kind::UnreadableInput, path + ": cannot read: " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.width != kExrWidth || spec.height != kExrHeight || spec.nchannels < 3)
+        throw Error(Error::Kind::BadInput, path + ": " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) +
+                                               "; a fogmap BRDF EXR is 180x8100 RGB (docs/design.md section 12)");
+    std::vector<float> px(static_cast<size_t>(kExrWidth) * kExrHeight * 3);
+    if (!in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, px.data())) throw Error(Error::Kind::UnreadableInput, path + ": cannot decode: " + in->geterror());
+    TabulatedBrdf b;
+    for (size_t i = 0; i < TabulatedBrdf::kBins; ++i)
+        for (int c = 0; c < 3; ++c) b.raw[c][i] = px[3 * i + c] / TabulatedBrdf::kScale[c];
+    validate_brdf(b, path);
+    return b;
+}
+
+void write_brdf_exr(const std::string& path, const TabulatedBrdf& brdf) {
+    std::vector<float> px(TabulatedBrdf::kBins * 3);
+    for (size_t i = 0; i < TabulatedBrdf::kBins; ++i)
+        for (int c = 0; c < 3; ++c) px[3 * i + c] = static_cast<float>(brdf.raw[c][i] * TabulatedBrdf::kScale[c]);
+    OIIO::Filesystem::IOVecOutput encoded;
+    auto out = OIIO::ImageOutput::create("exr");
+    OIIO::ImageSpec spec(kExrWidth, kExrHeight, 3, OIIO::TypeDesc::FLOAT);
+    spec.attribute("compression", "zip");
+    spec.attribute("fogmap:brdf", "merl-grid");
+    if (!out || !out->set_ioproxy(&encoded) || !out->open(path, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, px.data()) || !out->close())
+        throw Error(Error::Kind::OutputFailure, path + ": cannot encode: " + (out ? out->geterror() : OIIO::geterror()));
+    write_file(path, encoded.buffer().data(), encoded.buffer().size());
+}
+
+}  // namespace
+
+TabulatedBrdf read_brdf(const std::string& path) {
+    const std::string e = extension(path);
+    if (e == ".binary") return read_merl(path);
+    if (e == ".exr") {
+        if (!fs::is_regular_file(path)) throw Error(Error::Kind::UnreadableInput, path + ": no such file");
+        return read_brdf_exr(path);
+    }
+    throw Error(Error::Kind::InvalidArgument, path + ": a BRDF is a MERL .binary or a fogmap .exr");
+}
+
+void write_brdf(const std::string& path, const TabulatedBrdf& brdf) {
+    const std::string e = extension(path);
+    if (e == ".binary") return write_merl(path, brdf);
+    if (e == ".exr") {
+        validate_brdf(brdf, path);
+        return write_brdf_exr(path, brdf);
+    }
+    throw Error(Error::Kind::InvalidArgument, path + ": write a BRDF as .binary (MERL) or .exr");
+}
+
+}  // namespace fogmap
