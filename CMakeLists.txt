@@ -102,8 +102,8 @@ foreach(item ocio city.exr)
 endforeach()
 
 # --- the fogmap executable ---------------------------------------------------
-add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp cli/cmd_bench.cpp)
-target_link_libraries(fogmap PRIVATE fogmap_pipeline fogmap_bench $<BUILD_INTERFACE:fogmap_warnings>)
+add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp cli/cmd_bench.cpp cli/cmd_brdf.cpp)
+target_link_libraries(fogmap PRIVATE fogmap_pipeline fogmap_bench nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
 
 # --- fogview: the OpenGL viewer ----------------------------------------------
 option(FOGMAP_BUILD_VIEWER "Build fogview (GLFW, libepoxy, Dear ImGui, GLM)" ON)
@@ -112,9 +112,9 @@ if(FOGMAP_BUILD_VIEWER)
   pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
   pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
   find_package(glm REQUIRED)
-  add_executable(fogview cli/fogview/main.cpp cli/fogview/options.cpp cli/fogview/renderer.cpp cli/fogview/environment.cpp cli/fogview/display_transform.cpp cli/args.cpp)
+  add_executable(fogview cli/fogview/main.cpp cli/fogview/options.cpp cli/fogview/renderer.cpp cli/fogview/environment.cpp cli/fogview/brdf_material.cpp cli/fogview/display_transform.cpp cli/args.cpp)
   target_include_directories(fogview PRIVATE /usr/include/imgui/backends)
-  target_link_libraries(fogview PRIVATE fogmap_pipeline PkgConfig::OIIO PkgConfig::OCIO PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::IMGUI glm::glm ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:fogmap_warnings>)
+  target_link_libraries(fogview PRIVATE fogmap_pipeline PkgConfig::OIIO PkgConfig::OCIO PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::IMGUI glm::glm nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:fogmap_warnings>)
 endif()
 
 # --- install: executables, man pages, data, and the library as a CMake and

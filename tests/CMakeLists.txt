@@ -58,12 +58,13 @@ add_test(NAME docs.man_page_lists_every_option COMMAND ${CMAKE_COMMAND}
 # fogview's screenshots against the CPU, in a virtual X server.
 if(FOGMAP_BUILD_VIEWER)
   find_program(XVFB_RUN xvfb-run REQUIRED)
-  add_executable(fogview_tests test_fogview.cpp ${PROJECT_SOURCE_DIR}/cli/fogview/environment.cpp)
-  target_link_libraries(fogview_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO)
+  add_executable(fogview_tests test_fogview.cpp ${PROJECT_SOURCE_DIR}/cli/fogview/environment.cpp ${PROJECT_SOURCE_DIR}/cli/fogview/brdf_material.cpp)
+  target_link_libraries(fogview_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
   target_compile_definitions(fogview_tests PRIVATE
     FOGVIEW_EXE="$<TARGET_FILE:fogview>"
+    FOGMAP_EXE="$<TARGET_FILE:fogmap>"
     FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
-  add_dependencies(fogview_tests fogview)
+  add_dependencies(fogview_tests fogview fogmap)
   add_test(NAME fogview.screenshots COMMAND ${XVFB_RUN} -a -s "-screen 0 640x480x24" $<TARGET_FILE:fogview_tests>)
   set_tests_properties(fogview.screenshots PROPERTIES TIMEOUT 600)
 endif()

@@ -9,6 +9,7 @@
 #include <limits>
 #include <numbers>
 
+#include "../cli/fogview/brdf_material.h"
 #include "../cli/fogview/environment.h"
 #include "core/airlight.h"
 #include "core/latlong.h"
@@ -300,6 +301,86 @@ TEST(Fogview, PointLightPixelMatchesCoreLibrary) {
     const double expected = la + std::exp(-beta * dvp) * surface_radiance(p, tables).total();
     const auto got = centre_pixel(" --mode points --camera 0,45,5 --target 0,0,4 --lights 1,2,3,40 --beta 0.2 --kd 0.5 --ks 0.5 --phong 20");
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c] / expected, 1.0, 0.02) << c;
+}
+
+namespace {
+
+// The point-light scene's camera ray hitting the middle sphere (0, 1, 0)
+// off-centre, and what the shader computes there: the hit distance, the
+// normal, theta_o, the light's direction in the tangent frame (as
+// tabulated_radiance builds it), Dsp and the glow along the ray.
+struct SphereHit {
+    double t, theta_o, local[3], dsp, glow, theta_s, theta_r;
+};
+SphereHit hit_middle_sphere(double yaw, double pitch, double dist, const double target[3], const double light[3], double intensity, double beta) {
+    double d[3];
+    forward(yaw, pitch, d);
+    const double eye[3] = {target[0] - dist * d[0], target[1] - dist * d[1], target[2] - dist * d[2]};
+    auto dot = [](const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+    auto len = [&](const double* a) { return std::sqrt(dot(a, a)); };
+    const double oc[3] = {eye[0], eye[1] - 1.0, eye[2]};
+    const double b = dot(oc, d), c = dot(oc, oc) - 1.0;
+    SphereHit h{};
+    h.t = -b - std::sqrt(b * b - c);
+    const double p[3] = {eye[0] + h.t * d[0], eye[1] + h.t * d[1], eye[2] + h.t * d[2]};
+    const double n[3] = {p[0], p[1] - 1.0, p[2]}, v[3] = {-d[0], -d[1], -d[2]};
+    const double cos_o = dot(n, v);
+    h.theta_o = std::acos(cos_o);
+    double t[3] = {v[0] - cos_o * n[0], v[1] - cos_o * n[1], v[2] - cos_o * n[2]};
+    const double tl = len(t);
+    for (double& x : t) x /= tl;
+    const double bt[3] = {n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]};
+    double s[3] = {light[0] - p[0], light[1] - p[1], light[2] - p[2]};
+    h.dsp = len(s);
+    for (double& x : s) x /= h.dsp;
+    h.local[0] = dot(s, t), h.local[1] = dot(s, bt), h.local[2] = dot(s, n);
+    h.theta_s = std::acos(std::clamp(h.local[2], -1.0, 1.0));
+    const double r[3] = {d[0] - 2 * dot(d, n) * n[0], d[1] - 2 * dot(d, n) * n[1], d[2] - 2 * dot(d, n) * n[2]};
+    h.theta_r = std::acos(std::clamp(dot(r, s), -1.0, 1.0));
+    const double to_light[3] = {light[0] - eye[0], light[1] - eye[1], light[2] - eye[2]};
+    const double dsv = len(to_light);
+    h.glow = airlight_reference({std::acos(std::clamp(dot(d, to_light) / dsv, -1.0, 1.0)), dsv, h.t, beta, intensity});
+    return h;
+}
+
+fs::path brdf_folder(const std::string& spec, const std::string& name) {
+    const fs::path dir = test::scratch_dir("fogview-brdf") / name;
+    const std::string cmd = std::string(FOGMAP_EXE) + " brdf " + spec + " -o " + dir.string() + " --theta-o 16 --width 128 --tsp 0.2,0.5,1,2 -q";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    return dir;
+}
+
+}  // namespace
+
+// Points mode, tabulated material (paper section 6.3): a Lambertian table on
+// the spheres gives the core's Lambertian surface (eq. 17 through G0) plus
+// the glow (1%); a GGX table gives the CPU's I0/Dsp^2 (e^-Tsp S + S_eff)
+// from the same files and interpolation (1%), both attenuated by e^-Tvp.
+TEST(Fogview, TabulatedMaterialMatchesCpu) {
+    const double target[3] = {0.45, 1.35, 0.0}, light[3] = {1.5, 3.0, 2.5}, intensity = 40, beta = 0.25;
+    const std::string scene = " --mode points --camera 20,12,6 --target 0.45,1.35,0 --lights 1.5,3,2.5,40 --beta 0.25";
+    const SphereHit h = hit_middle_sphere(20, 12, 6, target, light, intensity, beta);
+    const double attenuation = std::exp(-beta * h.t);
+
+    const fs::path lambert = brdf_folder("lambert:kd=0.5", "lambert");
+    const SurfaceTables tables(20);
+    const SurfacePoint p{h.dsp, beta, intensity, h.theta_s, h.theta_r, 0.5, 0.0};
+    const double expected_lambert = h.glow + attenuation * surface_radiance(p, tables).total();
+    const auto got_lambert = centre_pixel(scene + " --brdf " + lambert.string());
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(got_lambert[c] / expected_lambert, 1.0, 0.01) << c;
+    std::printf("Lambertian table in fogview: %.3f%% from eq. 17 (glow %.0f%% of the pixel)\n", 100 * (got_lambert[1] / expected_lambert - 1),
+                100 * h.glow / expected_lambert);
+
+    const fs::path ggx = brdf_folder("ggx:kd=0.05,f0=0.9/0.7/0.5,alpha=0.25", "ggx");
+    const fogview::BrdfMaterial m = fogview::load_brdf_material(ggx.string());
+    double lp[3];
+    fogview::brdf_material_radiance(m, h.theta_o, h.local, beta * h.dsp, intensity / (h.dsp * h.dsp), lp);
+    const auto got = centre_pixel(scene + " --brdf " + ggx.string());
+    for (int c = 0; c < 3; ++c) {
+        const double expected = h.glow + attenuation * lp[c];
+        EXPECT_NEAR(got[c] / expected, 1.0, 0.01) << c;
+        std::printf("GGX table in fogview, channel %d: %.3f%% from the CPU\n", c, 100 * (got[c] / expected - 1));
+    }
 }
 
 TEST(Fogview, BadInputFailsCleanly) {

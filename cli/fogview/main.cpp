@@ -333,6 +333,8 @@ int run(const std::vector<std::string>& argv) {
                                   " (a folder with runtime/ or basis/ shows any Tsv)");
         s.tsv = static_cast<float>(*v);
     }
+    std::unique_ptr<BrdfMaterial> brdf;
+    if (!o.brdf.empty()) brdf = std::make_unique<BrdfMaterial>(load_brdf_material(o.brdf));
     if (maps) {
         if ((s.split == ViewState::Split::Models || s.model == ViewState::Clear || s.model == ViewState::GlFog) && !maps->has_clear_day())
             fogmap::throw_invalid("--split and --model clear|glfog need the runtime/ or basis/ maps (fogmap convolve --outputs ...,runtime)");
@@ -344,7 +346,7 @@ int run(const std::vector<std::string>& argv) {
         const GlfwWindow window(o.width, o.height, o.screenshot.empty());
         glfwSwapInterval(o.screenshot.empty() ? 1 : 0);
         const DisplayTransform display(o.ocio_config, o.display, o.view);
-        Renderer renderer(display, maps.get());
+        Renderer renderer(display, maps.get(), brdf.get());
         if (!o.screenshot.empty()) take_screenshot(renderer, o, s);
         else interact(window.get(), renderer, maps.get(), display, s);
     } catch (const GlfwWindow::NoOpenGL& e) {

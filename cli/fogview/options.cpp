@@ -22,7 +22,7 @@ const std::vector<OptionSpec>& options() {
         {"model", "NAME", "environment mode: clear, glfog, lighting (fog lighting only) or paper (default: fog lighting and airlight in front)"},
         {"basis", "NAME", "environment mode: the lighting at Tsv from runtime (default), rank1 (the paper's NPSF) or exact (fogged.exr's Tsv only)"},
         {"env-distance", "D", "environment mode: the environment's distance in scene units, so Tvp = Tsv * distance / D (default 25; inf: none)"},
-        {"split", "", "environment mode: clear day | OpenGL fog | this model side by side"},
+        {"split", "", "environment mode: clear day | OpenGL fog | this model; points mode: no fog | fog (figure 14)"},
         {"split-depth", "", "environment mode, the paper's figure 16: clear | fog lighting only | fog lighting and airlight in front"},
         {"exposure", "E", "exposure multiplier before the display transform (default 1)"},
         {"ocio-config", "FILE", "OpenColorIO config of the display transform (default: $OCIO, else fogmap's bundled one)"},
@@ -35,6 +35,7 @@ const std::vector<OptionSpec>& options() {
         {"ks", "K", "points mode: Phong coefficient (default 0.5)"},
         {"phong", "N", "points mode: Phong exponent (default 20)"},
         {"lights", "X,Y,Z,I;...", "points mode: light positions and intensities (default: four lamps)"},
+        {"brdf", "DIR", "points mode: shade the spheres with a tabulated BRDF, a fogmap brdf output folder (section 6.3)"},
         {"screenshot", "FILE", "render one frame offscreen to FILE (.png display-referred, .exr scene-linear) and exit"},
         {"size", "WxH", "window or screenshot size (default 1280x720)"},
         {"time-frames", "N", "with --screenshot: render N frames first and print the median frame time"},
@@ -170,6 +171,8 @@ ViewerOptions parse_viewer_options(const std::vector<std::string>& argv) {
         o.time_frames = *frames;
     }
     if (!a.positional().empty()) o.source = a.positional()[0];
+    o.brdf = a.value("brdf").value_or("");
+    if (!o.brdf.empty() && s.mode != ViewState::Mode::Points) fogmap::throw_invalid("--brdf: the tabulated material is for --mode points");
     o.ocio_config = a.value("ocio-config").value_or("");
     o.display = a.value("display").value_or("");
     o.view = a.value("view").value_or("");

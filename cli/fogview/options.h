@@ -43,6 +43,7 @@ struct ViewerOptions {
     bool help = false, version = false;
     ViewState state;
     std::string source;               // OUTDIR or INPUT map, "" for none
+    std::string brdf;                 // points mode: a fogmap brdf folder for the spheres, "" for eq. 17-18
     std::optional<double> tsv;        // --tsv, checked against the maps once loaded
     std::optional<ViewState::Basis> basis;  // --basis, checked against the maps once loaded
     int width = 1280, height = 720;

@@ -108,6 +108,7 @@ struct PointGpu {
     std::unique_ptr<fogmap::AirlightTable> airlight;
     std::unique_ptr<fogmap::SurfaceTables> surface;
     GLuint air = 0, g0 = 0, gn = 0;
+    GLuint brdf = 0;  // the tabulated material's layers, if any
     float tables_n = -1;
     void ensure(float n) {
         if (!airlight) {
@@ -235,9 +236,10 @@ void draw_environment(GLuint program, const DisplayTransform& display, const Env
     glDrawArrays(GL_TRIANGLES, 0, 3);
 }
 
-void draw_points(GLuint program, const DisplayTransform& display, PointGpu& gpu, const ViewState& s, int w, int h, bool linear) {
+void draw_points(GLuint program, const DisplayTransform& display, PointGpu& gpu, const BrdfMaterial* brdf, const ViewState& s, float beta, int x0, int w,
+                 int h, bool linear) {
     gpu.ensure(s.phong_n);
-    glViewport(0, 0, w, h);
+    glViewport(x0, 0, w, h);
     glUseProgram(program);
     set_camera(program, s, static_cast<float>(w) / h, linear);
     bind(program, "air_table", 0, gpu.air);
@@ -252,7 +254,17 @@ void draw_points(GLuint program, const DisplayTransform& display, PointGpu& gpu,
         glUniform3fv(glGetUniformLocation(program, ("light_pos[" + std::to_string(i) + "]").c_str()), 1, glm::value_ptr(s.lights[i].position));
         glUniform3fv(glGetUniformLocation(program, ("light_rgb[" + std::to_string(i) + "]").c_str()), 1, glm::value_ptr(s.lights[i].rgb));
     }
-    glUniform1f(glGetUniformLocation(program, "beta"), s.beta);
+    glUniform1f(glGetUniformLocation(program, "beta"), beta);
+    glUniform1i(glGetUniformLocation(program, "tabulated"), brdf ? 1 : 0);
+    if (brdf) {
+        glActiveTexture(GL_TEXTURE3);
+        glBindTexture(GL_TEXTURE_2D_ARRAY, gpu.brdf);
+        glUniform1i(glGetUniformLocation(program, "brdf_layers"), 3);
+        glUniform1i(glGetUniformLocation(program, "brdf_theta_o_count"), brdf->theta_o_count);
+        glUniform1i(glGetUniformLocation(program, "brdf_tsp_count"), static_cast<int>(brdf->tsp.size()));
+        const std::vector<float> tsp(brdf->tsp.begin(), brdf->tsp.end());
+        glUniform1fv(glGetUniformLocation(program, "brdf_tsp"), static_cast<GLsizei>(tsp.size()), tsp.data());
+    }
     glUniform1f(glGetUniformLocation(program, "kd"), s.kd);
     glUniform1f(glGetUniformLocation(program, "ks"), s.ks);
     glUniform1f(glGetUniformLocation(program, "phong_n"), s.phong_n);
@@ -275,7 +287,11 @@ struct Renderer::Gpu {
     PointGpu points;
 };
 
-Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps) : display_(display), maps_(maps), gpu_(std::make_unique<Gpu>()) {
+Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps, const BrdfMaterial* brdf)
+    : display_(display), maps_(maps), brdf_(brdf), gpu_(std::make_unique<Gpu>()) {
+    if (brdf) {
+        gpu_->points.brdf = upload_stack(brdf->layers);
+    }
     glGenVertexArrays(1, &gpu_->vao);
     glBindVertexArray(gpu_->vao);
     gpu_->env_program = compile(display.glsl(), kEnvironmentFragment);
@@ -299,7 +315,7 @@ Renderer::~Renderer() {
     for (StackGpu* stack : {&e.exact, &e.rank1, &e.runtime})
         for (GLuint& t : stack->filters) delete_texture(t);
     delete_texture(e.coefficients);
-    for (GLuint* t : {&gpu_->points.air, &gpu_->points.g0, &gpu_->points.gn}) delete_texture(*t);
+    for (GLuint* t : {&gpu_->points.air, &gpu_->points.g0, &gpu_->points.gn, &gpu_->points.brdf}) delete_texture(*t);
     glDeleteProgram(gpu_->env_program);
     glDeleteProgram(gpu_->point_program);
     glDeleteVertexArrays(1, &gpu_->vao);
@@ -309,7 +325,12 @@ void Renderer::render(const ViewState& s, int w, int h, bool linear) {
     glClearColor(0, 0, 0, 1);
     glClear(GL_COLOR_BUFFER_BIT);
     if (s.mode == ViewState::Mode::Points || !maps_) {
-        draw_points(gpu_->point_program, display_, gpu_->points, s, w, h, linear);
+        if (s.split != ViewState::Split::None) {  // figure 14: the same scene without fog | in fog
+            draw_points(gpu_->point_program, display_, gpu_->points, brdf_, s, 0.0f, 0, w / 2, h, linear);
+            draw_points(gpu_->point_program, display_, gpu_->points, brdf_, s, s.beta, w / 2, w - w / 2, h, linear);
+        } else {
+            draw_points(gpu_->point_program, display_, gpu_->points, brdf_, s, s.beta, 0, w, h, linear);
+        }
     } else if (s.split != ViewState::Split::None) {
         const int models[2][3] = {{ViewState::Clear, ViewState::GlFog, ViewState::Paper}, {ViewState::Clear, ViewState::LightingOnly, ViewState::Paper}};
         for (int m = 0; m < 3; ++m)

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "brdf_material.h"
 #include "display_transform.h"
 #include "environment.h"
 #include "options.h"
@@ -15,8 +16,9 @@ namespace fogview {
 
 class Renderer {
 public:
-    // `maps` may be null (point-light mode only); it must outlive the renderer.
-    Renderer(const DisplayTransform& display, const EnvironmentMaps* maps);
+    // `maps` may be null (point-light mode only), `brdf` too (the spheres of
+    // the point-light mode then use eq. 17-18); both must outlive the renderer.
+    Renderer(const DisplayTransform& display, const EnvironmentMaps* maps, const BrdfMaterial* brdf = nullptr);
     ~Renderer();
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
@@ -29,6 +31,7 @@ private:
     struct Gpu;
     const DisplayTransform& display_;
     const EnvironmentMaps* maps_;
+    const BrdfMaterial* brdf_;
     std::unique_ptr<Gpu> gpu_;
 };
 

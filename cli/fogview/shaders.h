@@ -161,6 +161,13 @@ uniform vec3 light_pos[8];
 uniform vec3 light_rgb[8];
 uniform float beta, kd, ks, phong_n;
 uniform vec4 spheres[3];
+// The tabulated material of the spheres (fogmap brdf, paper section 6.3):
+// layer i * N + j is slice j (theta_o = (j + .5) / N * 90 deg) of the
+// original S (i = 0) or of S_eff / (Tsp e^-Tsp) at brdf_tsp[i - 1].
+uniform int tabulated;               // 1: the spheres use it
+uniform sampler2DArray brdf_layers;
+uniform int brdf_theta_o_count, brdf_tsp_count;
+uniform float brdf_tsp[16];
 
 // Texel centres of a node-aligned table: coordinate s in [0, 1] -> (s (n-1) + .5) / n.
 vec2 node_uv(vec2 s, vec2 n) { return (clamp(s, 0.0, 1.0) * (n - 1.0) + 0.5) / n; }
@@ -212,14 +219,48 @@ float g_lookup(sampler2D table, float T, float theta) {
 
 float angle(vec3 a, vec3 b) { return atan(length(cross(a, b)), dot(a, b)); }
 
+vec3 brdf_slice(int group, int j0, float fj, vec2 uv) {
+    int base = group * brdf_theta_o_count;
+    return mix(texture(brdf_layers, vec3(uv, float(base + j0))).rgb, texture(brdf_layers, vec3(uv, float(base + j0 + 1))).rgb, fj);
+}
+
+// I0 / Dsp^2 (e^-Tsp S(w_s) + S_eff(w_s; Tsp)) per unit I0 / Dsp^2: the
+// directly transmitted light through the original BRDF, the airlight through
+// the effective one (eq. 24). theta_o linear between slices, ln Tsp linear
+// between the effective BRDFs' nodes (held beyond them).
+vec3 tabulated_radiance(vec3 n, vec3 v, vec3 s, float tsp) {
+    float cos_o = clamp(dot(n, v), 0.0, 1.0);
+    vec3 t = v - cos_o * n;
+    t = length(t) > 1e-5 ? normalize(t) : normalize(abs(n.x) < 0.9 ? cross(n, vec3(1, 0, 0)) : cross(n, vec3(0, 1, 0)));
+    vec3 b = cross(n, t);
+    vec3 local = vec3(dot(s, t), dot(s, b), dot(s, n));
+    vec2 uv = latlong_uv(vec3(local.y, local.z, local.x));  // the slice map: +Y the normal, +Z the outgoing azimuth
+    float jf = clamp(acos(cos_o) / (0.5 * PI) * float(brdf_theta_o_count) - 0.5, 0.0, float(brdf_theta_o_count - 1));
+    int j0 = min(int(jf), brdf_theta_o_count - 2);
+    float fj = jf - float(j0);
+    int i0 = 0;
+    float ft = 0.0;
+    float lt = log(max(tsp, 1e-30));
+    if (brdf_tsp_count > 1 && lt > log(brdf_tsp[0])) {
+        i0 = brdf_tsp_count - 2;
+        for (int i = 0; i + 1 < brdf_tsp_count; ++i)
+            if (lt <= log(brdf_tsp[i + 1])) { i0 = i; break; }
+        ft = clamp((lt - log(brdf_tsp[i0])) / (log(brdf_tsp[i0 + 1]) - log(brdf_tsp[i0])), 0.0, 1.0);
+    }
+    int i1 = min(i0 + 1, brdf_tsp_count - 1);
+    vec3 eff = tsp * exp(-tsp) * mix(brdf_slice(1 + i0, j0, fj, uv), brdf_slice(1 + i1, j0, fj, uv), ft);
+    return exp(-tsp) * brdf_slice(0, j0, fj, uv) + eff;
+}
+
 void main() {
     vec3 d = camera_ray(ndc);
     float best = 1e30;
     vec3 n = vec3(0.0);
+    bool on_sphere = false;
     if (d.y < 0.0) { best = -eye.y / d.y; n = vec3(0.0, 1.0, 0.0); }   // the plane y = 0
     for (int i = 0; i < 3; ++i) {
         float t = hit_sphere(eye, d, spheres[i]);
-        if (t > 0.0 && t < best) { best = t; n = normalize(eye + t * d - spheres[i].xyz); }
+        if (t > 0.0 && t < best) { best = t; n = normalize(eye + t * d - spheres[i].xyz); on_sphere = true; }
     }
     bool surface = best < 1e29;
     vec3 p = eye + best * d;
@@ -240,6 +281,10 @@ void main() {
             float dsp = length(to);
             to /= dsp;
             float tsp = beta * dsp, direct = exp(-tsp) / (dsp * dsp);
+            if (on_sphere && tabulated == 1) {
+                lp += tabulated_radiance(n, -d, to, tsp) / (dsp * dsp) * light_rgb[i];
+                continue;
+            }
             float theta_s = angle(n, to), theta_r = angle(reflect(d, n), to);
             float air = beta / (2.0 * PI * dsp);                          // b^2 / (2 pi Tsp)
             float diffuse = kd * (direct * max(cos(theta_s), 0.0) + air * g_lookup(g0_table, tsp, theta_s));  // eq. 17

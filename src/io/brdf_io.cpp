@@ -94,6 +94,38 @@ void write_brdf_exr(const std::string& path, const TabulatedBrdf& brdf) {
 
 }  // namespace
 
+void write_slices_exr(const std::string& path, const Image& stacked, int theta_o_count, double tsp) {
+    OIIO::Filesystem::IOVecOutput encoded;
+    auto out = OIIO::ImageOutput::create("exr");
+    OIIO::ImageSpec spec(stacked.width, stacked.height, 3, OIIO::TypeDesc::FLOAT);
+    spec.attribute("compression", "zip");
+    spec.attribute("fogmap:theta_o_count", theta_o_count);
+    spec.attribute("fogmap:tsp", static_cast<float>(tsp));
+    spec.attribute("fogmap:slices", tsp > 0 ? "S_eff = S conv PSF(Tsp): cosine-weighted BRDF slices convolved (docs/design.md section 12)"
+                                            : "S = f cos(theta_i): cosine-weighted BRDF slices (docs/design.md section 12)");
+    if (!out || !out->set_ioproxy(&encoded) || !out->open(path, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, stacked.rgb.data()) || !out->close())
+        throw Error(Error::Kind::OutputFailure, path + ": cannot encode: " + (out ? out->geterror() : OIIO::geterror()));
+    write_file(path, encoded.buffer().data(), encoded.buffer().size());
+}
+
+Image read_slices_exr(const std::string& path, int& theta_o_count, double& tsp) {
+    if (!fs::is_regular_file(path)) throw Error(Error::Kind::UnreadableInput, path + ": no such file");
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw Error(Error::Kind::UnreadableInput, path + ": cannot read: " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    theta_o_count = spec.get_int_attribute("fogmap:theta_o_count", 0);
+    tsp = spec.get_float_attribute("fogmap:tsp", -1.0f);
+    if (theta_o_count < 2 || tsp < 0 || spec.nchannels < 3)
+        throw Error(Error::Kind::BadInput, path + ": not BRDF slices written by fogmap brdf (no fogmap:theta_o_count / fogmap:tsp)");
+    Image img;
+    img.width = spec.width, img.height = spec.height;
+    img.rgb.resize(img.pixels() * 3);
+    if (!in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, img.rgb.data())) throw Error(Error::Kind::UnreadableInput, path + ": cannot decode: " + in->geterror());
+    for (float v : img.rgb)
+        if (!std::isfinite(v)) throw Error(Error::Kind::BadInput, path + ": non-finite values");
+    return img;
+}
+
 TabulatedBrdf read_brdf(const std::string& path) {
     const std::string e = extension(path);
     if (e == ".binary") return read_merl(path);

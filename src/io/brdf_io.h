@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/brdf.h"
+#include "core/image.h"
 
 namespace fogmap {
 
@@ -19,5 +20,10 @@ void write_brdf(const std::string& path, const TabulatedBrdf& brdf);  // through
 
 TabulatedBrdf read_merl(const std::string& path);
 void write_merl(const std::string& path, const TabulatedBrdf& brdf);
+
+// Stacked BRDF slices (pipeline/effective_brdf.h) as a float RGB EXR with
+// attributes fogmap:theta_o_count and fogmap:tsp (0: the original slices).
+void write_slices_exr(const std::string& path, const Image& stacked, int theta_o_count, double tsp);
+Image read_slices_exr(const std::string& path, int& theta_o_count, double& tsp);
 
 }  // namespace fogmap
