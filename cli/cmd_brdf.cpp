@@ -148,6 +148,8 @@ int run_brdf_command(const std::vector<std::string>& args) {
         set_work_progress([](const char* what, double f) { std::fprintf(stderr, "\rfogmap brdf: %-16s %3d%%", what, static_cast<int>(std::lround(100 * f))); });
 
     const BrdfSlices slices = brdf_slices(brdf, theta_o, width);
+    const std::string resolution = slice_resolution_warning(slices);
+    if (!resolution.empty()) std::fprintf(stderr, "fogmap brdf: warning: %s\n", resolution.c_str());
     std::vector<BrdfSlices> effective;
     for (size_t i = 0; i < tsps.size(); ++i) {
         if (!quiet && !isatty(STDERR_FILENO)) std::fprintf(stderr, "fogmap brdf: Tsp %g (%zu of %zu)\n", tsps[i], i + 1, tsps.size());
@@ -183,6 +185,7 @@ int run_brdf_command(const std::vector<std::string>& args) {
         j["slices"] = "slices.exr";
         j["effective"] = files;
         j["seconds"] = compute;
+        j["warnings"] = resolution.empty() ? nlohmann::ordered_json::array() : nlohmann::ordered_json::array({resolution});
         write_text_file((dir / "brdf.json").string(), j.dump(1) + "\n");
         written.push_back(dir / "brdf.json");
     } catch (...) {

@@ -11,6 +11,7 @@
 #include "fogmap_version.h"
 
 #include "core/airlight.h"
+#include "core/brdf.h"
 #include "core/error.h"
 #include "core/image.h"
 #include "core/kernel.h"
@@ -24,7 +25,9 @@
 #include "core/zonal.h"
 #include "sh/latlong_sh.h"
 #include "sh/sh_transform.h"
+#include "io/brdf_io.h"
 #include "io/image_io.h"
 #include "pipeline/convolve.h"
+#include "pipeline/effective_brdf.h"
 #include "pipeline/runtime_output.h"
 #include "pipeline/split.h"

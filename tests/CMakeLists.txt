@@ -23,6 +23,9 @@ gtest_discover_tests(fogmap_args_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli.kernel COMMAND ${CMAKE_COMMAND}
   -DFOGMAP=$<TARGET_FILE:fogmap> -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_kernel.cmake)
 
+add_test(NAME cli.brdf COMMAND ${CMAKE_COMMAND}
+  -DFOGMAP=$<TARGET_FILE:fogmap> -DWORK=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_brdf.cmake)
+
 add_executable(fogmap_pipeline_tests test_convolve.cpp)
 target_link_libraries(fogmap_pipeline_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
 target_compile_definitions(fogmap_pipeline_tests PRIVATE

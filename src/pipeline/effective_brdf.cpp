@@ -1,6 +1,7 @@
 #include "pipeline/effective_brdf.h"
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "core/error.h"
@@ -51,6 +52,32 @@ BrdfSlices effective_slices(const BrdfSlices& slices, double tsp) {
     }
     report_work_progress("effective BRDF", 1.0);
     return out;
+}
+
+std::string slice_resolution_warning(const BrdfSlices& slices) {
+    for (int j = 0; j < slices.theta_o_count; ++j) {
+        const Image& s = slices.slices[j];
+        size_t best = 0;
+        float peak = 0;
+        for (size_t p = 0; p < s.pixels(); ++p)
+            if (s.rgb[3 * p + 1] > peak) peak = s.rgb[3 * p + 1], best = p;
+        if (peak <= 0) continue;
+        const int bx = static_cast<int>(best % s.width), by = static_cast<int>(best / s.width);
+        double sum = 0;
+        int n = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                const int y = by + dy, x = ((bx + dx) % s.width + s.width) % s.width;
+                if ((dx || dy) && y >= 0 && y < s.height) sum += s.rgb[3 * (static_cast<size_t>(y) * s.width + x) + 1], ++n;
+            }
+        if (n && sum / n < 0.5 * peak) {
+            char buf[200];
+            std::snprintf(buf, sizeof buf, "the lobe at theta_o %.1f degrees is narrower than the %dx%d grid's pixels: raise --width", slices.theta_o_node(j) * 180 / std::numbers::pi,
+                          s.width, s.height);
+            return buf;
+        }
+    }
+    return "";
 }
 
 Image stack_slices(const BrdfSlices& s) {

@@ -38,6 +38,11 @@ BrdfSlices brdf_slices(const TabulatedBrdf& brdf, int theta_o_count, int width);
 // S conv PSF(tsp) of every slice (tsp > 0). Progress goes to core/progress.h.
 BrdfSlices effective_slices(const BrdfSlices& slices, double tsp);
 
+// "" if every slice's brightest pixel has neighbours of at least half its
+// value; else what to raise: a lobe narrower than the grid's pixels is
+// sampled, not resolved, and its S_eff is only as right as that sampling.
+std::string slice_resolution_warning(const BrdfSlices& slices);
+
 // The slices stacked into one image (slice j in rows j H .. (j + 1) H - 1)
 // and back: the layout of brdf/slices.exr and brdf/effective_*.exr.
 Image stack_slices(const BrdfSlices& s);

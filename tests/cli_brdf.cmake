@@ -1,0 +1,28 @@
+# fogmap brdf through the real executable: a small run writes its files, a
+# MERL file it saved is read back, and bad input exits with the documented
+# codes (2 usage, 3 unreadable, 4 bad content) and a message naming it.
+include(${CMAKE_CURRENT_LIST_DIR}/run_expect.cmake)
+
+set(out ${WORK}/cli-brdf)
+file(REMOVE_RECURSE ${out})
+run_expect(0 "slices.exr and 2 effective BRDFs, 4 outgoing angles on 64x32" ${FOGMAP} brdf ggx:alpha=0.3 -o ${out}/a --tsp 1,0.5 --theta-o 4 --width 64 --save-table ${out}/ggx.binary)
+foreach(f slices.exr effective_t0.5.exr effective_t1.exr brdf.json)
+  if(NOT EXISTS ${out}/a/${f})
+    message(FATAL_ERROR "fogmap brdf did not write ${f}")
+  endif()
+endforeach()
+run_expect(0 "ggx.binary -> " ${FOGMAP} brdf ${out}/ggx.binary -o ${out}/b --tsp 1 --theta-o 4 --width 64)
+run_expect(3 "nothere.binary: no such file" ${FOGMAP} brdf ${out}/nothere.binary -o ${out}/c)
+file(WRITE ${out}/short.binary "not a brdf")
+run_expect(4 "short.binary: not a MERL BRDF" ${FOGMAP} brdf ${out}/short.binary -o ${out}/c)
+run_expect(2 "--tsp: each value must lie in \\(0, 700\\]" ${FOGMAP} brdf ggx:alpha=0.3 -o ${out}/c --tsp 0)
+run_expect(2 "--width must be even" ${FOGMAP} brdf ggx:alpha=0.3 -o ${out}/c --width 63)
+run_expect(2 "alpha must lie in" ${FOGMAP} brdf ggx:alpha=2 -o ${out}/c)
+run_expect(2 "unknown parameter 'q'" ${FOGMAP} brdf phong:q=1 -o ${out}/c)
+run_expect(2 "--output DIR is required" ${FOGMAP} brdf ggx:alpha=0.3)
+if(EXISTS ${out}/c)
+  file(GLOB left ${out}/c/*)
+  if(left)
+    message(FATAL_ERROR "a refused run left files: ${left}")
+  endif()
+endif()
