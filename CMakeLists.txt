@@ -67,7 +67,7 @@ target_include_directories(fogmap_core PUBLIC ${FOGMAP_INCLUDE_DIRS})
 target_link_libraries(fogmap_core PUBLIC Threads::Threads PRIVATE OpenMP::OpenMP_CXX PkgConfig::FFTW $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::sh: spherical harmonics of lat-long maps, the one place that knows libsharp.
-add_library(fogmap_sh STATIC src/sh/sh_transform.cpp src/sh/latlong_sh.cpp)
+add_library(fogmap_sh STATIC src/sh/sh_transform.cpp src/sh/latlong_sh.cpp src/sh/real_sh_basis.cpp)
 target_link_libraries(fogmap_sh PUBLIC fogmap_core PRIVATE PkgConfig::SHARP OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::io: files and colour (OpenImageIO, OpenEXR, OpenColorIO).
@@ -78,6 +78,12 @@ target_link_libraries(fogmap_io PUBLIC fogmap_core PRIVATE PkgConfig::OIIO OpenE
 # fogmap::pipeline: the convolve job (split and SH methods, reports).
 add_library(fogmap_pipeline STATIC src/pipeline/split.cpp src/pipeline/convolve.cpp src/pipeline/runtime_output.cpp src/pipeline/effective_brdf.cpp)
 target_link_libraries(fogmap_pipeline PUBLIC fogmap_core fogmap_sh fogmap_io PRIVATE nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
+
+# fogmap::prt: precomputed radiance transfer (Embree ray casting, assimp meshes).
+find_package(embree 3 REQUIRED)
+find_package(assimp REQUIRED)
+add_library(fogmap_prt STATIC src/prt/mesh.cpp src/prt/transfer.cpp)
+target_link_libraries(fogmap_prt PUBLIC fogmap_core fogmap_sh fogmap_io PRIVATE embree assimp::assimp $<BUILD_INTERFACE:fogmap_warnings>)
 
 foreach(layer core sh io pipeline)
   set_target_properties(fogmap_${layer} PROPERTIES EXPORT_NAME ${layer})
@@ -102,8 +108,8 @@ foreach(item ocio city.exr)
 endforeach()
 
 # --- the fogmap executable ---------------------------------------------------
-add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp cli/cmd_bench.cpp cli/cmd_brdf.cpp)
-target_link_libraries(fogmap PRIVATE fogmap_pipeline fogmap_bench nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
+add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp cli/cmd_bench.cpp cli/cmd_brdf.cpp cli/cmd_transfer.cpp)
+target_link_libraries(fogmap PRIVATE fogmap_pipeline fogmap_prt fogmap_bench nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
 
 # --- fogview: the OpenGL viewer ----------------------------------------------
 option(FOGMAP_BUILD_VIEWER "Build fogview (GLFW, libepoxy, Dear ImGui, GLM)" ON)

@@ -9,4 +9,5 @@ int run_kernel(const std::vector<std::string>& args);
 int run_convolve_command(const std::vector<std::string>& args);
 int run_bench_command(const std::vector<std::string>& args);
 int run_brdf_command(const std::vector<std::string>& args);
+int run_transfer_command(const std::vector<std::string>& args);
 }  // namespace fogmap::cli

@@ -18,7 +18,8 @@ const char* kUsage =
     "  bench      speed against error on your maps and hard cases (bench.csv, bench.md, bench.svg)\n"
     "  kernel     print zonal multipliers and values of the PSF, NPSF, cosine and Phong kernels,\n"
     "             or the airlight of one point-light ray\n"
-    "  brdf       the effective BRDF of a tabulated (MERL) or generated BRDF in fog\n\n"
+    "  brdf       the effective BRDF of a tabulated (MERL) or generated BRDF in fog\n"
+    "  transfer   per-vertex PRT transfer vectors of a mesh (shadows, interreflections) for fogged SH\n\n"
     "  fogmap <command> --help   options of one command\n"
     "  fogmap --version          print the version\n";
 
@@ -43,6 +44,7 @@ int main(int argc, char** argv) {
         if (command == "convolve") return fogmap::cli::run_convolve_command(args);
         if (command == "bench") return fogmap::cli::run_bench_command(args);
         if (command == "brdf") return fogmap::cli::run_brdf_command(args);
+        if (command == "transfer") return fogmap::cli::run_transfer_command(args);
         std::cerr << "fogmap: unknown command '" << command << "' (see fogmap --help)\n";
         return fogmap::cli::kExitUsage;
     } catch (const fogmap::Error& e) {

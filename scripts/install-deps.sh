@@ -10,6 +10,7 @@ packages=(
   libsharp-dev libfftw3-dev
   libglm-dev libglfw3-dev libepoxy-dev libimgui-dev
   nlohmann-json3-dev
+  libembree-dev libassimp-dev assimp-testmodels
   libgtest-dev
   xvfb xauth libgl1-mesa-dri libglx-mesa0
 )

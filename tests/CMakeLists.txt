@@ -99,6 +99,12 @@ target_link_libraries(fogmap_split_tests PRIVATE fogmap_pipeline fogmap_warnings
 target_compile_definitions(fogmap_split_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
 gtest_discover_tests(fogmap_split_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200)
 
+# Precomputed radiance transfer (paper section 6.5).
+add_executable(fogmap_prt_tests test_prt.cpp)
+target_link_libraries(fogmap_prt_tests PRIVATE fogmap_prt fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
+target_compile_definitions(fogmap_prt_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
+gtest_discover_tests(fogmap_prt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
 # Tabulated BRDFs and the effective BRDF (paper section 6.3).
 add_executable(fogmap_brdf_tests test_brdf.cpp)
 target_link_libraries(fogmap_brdf_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main)

@@ -256,10 +256,11 @@ void draw_points(GLuint program, const DisplayTransform& display, PointGpu& gpu,
     }
     glUniform1f(glGetUniformLocation(program, "beta"), beta);
     glUniform1i(glGetUniformLocation(program, "tabulated"), brdf ? 1 : 0);
+    // Its own unit even when unused: two sampler types on one unit fail the draw.
+    glUniform1i(glGetUniformLocation(program, "brdf_layers"), 3);
     if (brdf) {
         glActiveTexture(GL_TEXTURE3);
         glBindTexture(GL_TEXTURE_2D_ARRAY, gpu.brdf);
-        glUniform1i(glGetUniformLocation(program, "brdf_layers"), 3);
         glUniform1i(glGetUniformLocation(program, "brdf_theta_o_count"), brdf->theta_o_count);
         glUniform1i(glGetUniformLocation(program, "brdf_tsp_count"), static_cast<int>(brdf->tsp.size()));
         const std::vector<float> tsp(brdf->tsp.begin(), brdf->tsp.end());

@@ -1,0 +1,90 @@
+// fogmap transfer: per-vertex PRT transfer vectors of a mesh (paper section
+// 6.5 with Sloan et al. 2002; src/prt/transfer.h).
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "args.h"
+#include "commands.h"
+#include "core/error.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "exit_codes.h"
+#include "prt/mesh.h"
+#include "prt/transfer.h"
+
+namespace fs = std::filesystem;
+
+namespace fogmap::cli {
+namespace {
+
+const std::vector<OptionSpec>& transfer_options() {
+    static const std::vector<OptionSpec> spec = {
+        {"output", "FILE", "the transfer file to write (transfer.bin; format in man fogmap); required", "o"},
+        {"bands", "N", "SH bands of the transfer vectors, 1..16 (default 6: 36 coefficients)"},
+        {"bounces", "N", "interreflection bounces, 0..8 (default 0: shadows only)"},
+        {"albedo", "A", "diffuse albedo of every surface, 0..1 (default 1)"},
+        {"error", "X", "error target of each vertex's transfer, relative to the unshadowed norm (default 1e-3); sets the ray count"},
+        {"rays", "N", "rays per vertex (instead of --error)"},
+        {"ground", "", "add a ground plane under the mesh (4x its extent, 64x64 cells) that it shadows"},
+        {"threads", "N", "worker threads (default: all cores); results are identical at any count"},
+        {"quiet", "", "no progress and no summary", "q"},
+        {"help", "", "show this help", "h"},
+    };
+    return spec;
+}
+
+}  // namespace
+
+int run_transfer_command(const std::vector<std::string>& args) {
+    const ParsedArgs a = parse_args(args, transfer_options());
+    if (a.has("help")) {
+        std::cout << "usage: fogmap transfer MESH -o transfer.bin [--bands N] [--bounces N] [--error X] [--ground]\n\n"
+                     "Diffuse shadowed (and interreflected) transfer vectors per vertex, by ray casting with Embree,\n"
+                     "for lighting by fogmap's fogged SH (sh.json): exit radiance = sum_lm L_lm T_lm. MESH is any\n"
+                     "format assimp reads; all its meshes are merged.\n\noptions:\n"
+                  << format_options(transfer_options());
+        return kExitOk;
+    }
+    if (a.positional().size() != 1) throw_invalid("give one MESH");
+    const auto out = a.value("output");
+    if (!out) throw_invalid("--output FILE is required");
+    TransferOptions o;
+    o.bands = a.integer("bands").value_or(6);
+    o.bounces = a.integer("bounces").value_or(0);
+    o.albedo = a.number("albedo").value_or(1.0);
+    o.error = a.number("error").value_or(1e-3);
+    if (a.has("rays") && a.has("error")) throw_invalid("give --rays or --error, not both");
+    o.rays = a.integer("rays").value_or(0);
+    if (a.has("rays") && o.rays < 1) throw_invalid("--rays must lie in [1, 1048576]");
+    if (auto t = a.integer("threads")) {
+        if (*t < 0) throw_invalid("--threads must be >= 0");
+        set_thread_count(*t);
+    }
+    const std::string input = a.positional()[0];
+    if (fs::exists(*out) && fs::exists(input) && fs::equivalent(*out, input)) throw_invalid(*out + ": the input would be overwritten");
+    TriangleMesh mesh = load_mesh(input);
+    if (a.has("ground")) {
+        Vec3 lo, hi;
+        mesh_bounds(mesh, lo, hi);
+        const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+        mesh.append(ground_plane(0.5 * (lo.x + hi.x), 0.5 * (lo.z + hi.z), lo.y, 4 * extent, 64));
+    }
+    const bool quiet = a.has("quiet");
+    if (!quiet && isatty(STDERR_FILENO))
+        set_work_progress([](const char* what, double f) { std::fprintf(stderr, "\rfogmap transfer: %-16s %3d%%", what, static_cast<int>(std::lround(100 * f))); });
+    const Transfer t = compute_transfer(mesh, o);
+    set_work_progress(nullptr);
+    if (!quiet && isatty(STDERR_FILENO)) std::fputc('\n', stderr);
+    write_transfer(*out, mesh, t);
+    if (!quiet)
+        std::fprintf(stderr, "fogmap transfer: %s -> %s: %zu vertices, %zu triangles, %d bands, %d bounces, %d rays a vertex, %.1f s (%.2f Mrays/s)\n",
+                     input.c_str(), out->c_str(), mesh.positions.size(), mesh.triangles(), t.bands, t.bounces, t.rays, t.seconds,
+                     t.rays_cast / std::max(t.seconds, 1e-9) / 1e6);
+    return kExitOk;
+}
+
+}  // namespace fogmap::cli

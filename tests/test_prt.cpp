@@ -1,0 +1,160 @@
+// Precomputed radiance transfer (paper section 6.5): the SH basis against
+// libsharp, transfer vectors against closed forms and an independent
+// brute-force integral with analytic visibility, and lighting x transfer
+// against fogmap's irradiance map.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "core/latlong.h"
+#include "image_files.h"
+#include "pipeline/convolve.h"
+#include "prt/mesh.h"
+#include "prt/transfer.h"
+#include "scratch.h"
+#include "sh/latlong_sh.h"
+#include "sh/real_sh_basis.h"
+#include "sh/sh_transform.h"
+
+namespace fs = std::filesystem;
+using namespace fogmap;
+constexpr double kPi = std::numbers::pi;
+
+namespace {
+
+double norm(const double* v, int n) {
+    double s = 0;
+    for (int i = 0; i < n; ++i) s += v[i] * v[i];
+    return std::sqrt(s);
+}
+
+constexpr double kSphereHeight = 1.5;
+
+// Moller-Trumbore: does the ray o + s d (s > 0) cross triangle (a, b, c)?
+bool ray_hits_triangle(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b, const Vec3& c) {
+    const Vec3 e1{b.x - a.x, b.y - a.y, b.z - a.z}, e2{c.x - a.x, c.y - a.y, c.z - a.z};
+    const Vec3 p{d.y * e2.z - d.z * e2.y, d.z * e2.x - d.x * e2.z, d.x * e2.y - d.y * e2.x};
+    const double det = dot(e1, p);
+    if (std::abs(det) < 1e-14) return false;
+    const Vec3 t{o.x - a.x, o.y - a.y, o.z - a.z};
+    const double u = dot(t, p) / det;
+    if (u < 0 || u > 1) return false;
+    const Vec3 q{t.y * e1.z - t.z * e1.y, t.z * e1.x - t.x * e1.z, t.x * e1.y - t.y * e1.x};
+    const double v = dot(d, q) / det;
+    if (v < 0 || u + v > 1) return false;
+    return dot(e2, q) / det > 1e-9;
+}
+
+// Brute-force transfer of a plane point p (normal +Y) under `sphere`: a
+// midpoint rule in (theta, phi) of V cos Y_lm / pi, V by testing every
+// triangle of the sphere (within its bounding sphere): independent of Embree
+// and of the Fibonacci directions.
+std::vector<double> brute_force_plane_transfer(const Vec3& p, const TriangleMesh& sphere, int bands) {
+    const int nt = 300, np = 600, k = bands * bands;  // 600 x 1200 gives the same figures
+    std::vector<double> t(k, 0.0), y(k);
+    for (int i = 0; i < nt; ++i) {
+        const double theta = (i + 0.5) * (kPi / 2) / nt;
+        for (int j = 0; j < np; ++j) {
+            const double phi = (j + 0.5) * 2 * kPi / np;
+            const Vec3 d{std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi)};
+            const Vec3 oc{-p.x, kSphereHeight - p.y, -p.z};
+            const double along = dot(oc, d), closest2 = dot(oc, oc) - along * along;
+            bool blocked = false;
+            if (along > 0 && closest2 < 1.0001)
+                for (size_t f = 0; f < sphere.triangles() && !blocked; ++f)
+                    blocked = ray_hits_triangle(p, d, sphere.positions[sphere.indices[3 * f]], sphere.positions[sphere.indices[3 * f + 1]],
+                                                sphere.positions[sphere.indices[3 * f + 2]]);
+            if (blocked) continue;
+            real_sh_basis(d, bands, y.data());
+            const double w = std::cos(theta) * std::sin(theta) * (kPi / 2 / nt) * (2 * kPi / np) / kPi;
+            for (int c = 0; c < k; ++c) t[c] += w * y[c];
+        }
+    }
+    return t;
+}
+
+}  // namespace
+
+// Y_lm evaluated here is the basis sh.json's coefficients multiply: a map of
+// Y_lm analysed by libsharp and converted by real_sh() gives the unit vector
+// at (l, m) (to the quadrature's 1e-6).
+TEST(Prt, RealShBasisMatchesLibsharpsConvention) {
+    const int bands = 6, w = 256, h = 128;
+    for (int index : {0, 1, 2, 3, 5, 8, 14, 20, 30, 35}) {
+        Image img{w, h, std::vector<float>(static_cast<size_t>(w) * h * 3)};
+        std::vector<double> y(bands * bands);
+        for (int row = 0; row < h; ++row)
+            for (int col = 0; col < w; ++col) {
+                real_sh_basis(latlong_centre(col, row, w, h), bands, y.data());
+                for (int c = 0; c < 3; ++c) img.rgb[3 * (static_cast<size_t>(row) * w + col) + c] = static_cast<float>(y[index]);
+            }
+        const std::vector<double> c = real_sh(analyse_channel(img, 0, bands - 1), bands);
+        for (int j = 0; j < bands * bands; ++j) EXPECT_NEAR(c[j], j == index ? 1.0 : 0.0, 2e-4) << "basis " << index << " coefficient " << j;
+    }
+}
+
+// An unoccluded plane's transfer is the clamped cosine's SH, and the ray
+// count the error target picks meets it.
+TEST(Prt, UnoccludedPlaneTransferIsTheClampedCosine) {
+    const TriangleMesh plane = ground_plane(0, 0, 0, 4, 8);
+    TransferOptions o;
+    o.bands = 6;
+    o.error = 1e-3;
+    const Transfer t = compute_transfer(plane, o);
+    const std::vector<double> exact = unshadowed_transfer({0, 1, 0}, 6, 1.0);
+    double worst = 0;
+    for (size_t v = 0; v < plane.positions.size(); ++v) {
+        double diff[36];
+        for (int j = 0; j < 36; ++j) diff[j] = t.coefficients[v * 36 + j] - exact[j];
+        worst = std::max(worst, norm(diff, 36) / norm(exact.data(), 36));
+    }
+    EXPECT_LE(worst, 1e-3);
+    EXPECT_NEAR(exact[0], 0.28209479, 1e-8);  // T_00 = A_0 Y_00 / pi = Y_00 = 1 / (2 sqrt(pi))
+    std::printf("unoccluded plane: %d rays per vertex, worst relative error %.2e\n", t.rays, worst);
+}
+
+// A closed convex mesh does not shadow itself: every vertex's transfer is
+// the unshadowed one of its normal.
+TEST(Prt, ConvexMeshHasNoSelfShadowing) {
+    const TriangleMesh sphere = uv_sphere({0, 0, 0}, 1.0, 24);
+    TransferOptions o;
+    o.bands = 4;
+    const Transfer t = compute_transfer(sphere, o);
+    double worst = 0;
+    for (size_t v = 0; v < sphere.positions.size(); ++v) {
+        const std::vector<double> exact = unshadowed_transfer(sphere.normals[v], 4, 1.0);
+        double diff[16];
+        for (int j = 0; j < 16; ++j) diff[j] = t.coefficients[v * 16 + j] - exact[j];
+        worst = std::max(worst, norm(diff, 16) / norm(exact.data(), 16));
+    }
+    EXPECT_LE(worst, 1e-3);
+    std::printf("convex sphere: worst relative error %.2e over %zu vertices\n", worst, sphere.positions.size());
+}
+
+// Transfer at plane vertices around and under the sphere against the
+// brute-force integral: within 1e-3 of the unshadowed coefficient norm.
+TEST(Prt, SphereOverPlaneMatchesBruteForce) {
+    const TriangleMesh sphere = uv_sphere({0, kSphereHeight, 0}, 1.0, 24);
+    TriangleMesh m = ground_plane(0, 0, 0, 12, 12);
+    m.append(sphere);
+    TransferOptions o;
+    o.bands = 6;
+    const Transfer t = compute_transfer(m, o);
+    const double unshadowed = norm(unshadowed_transfer({0, 1, 0}, 6, 1.0).data(), 36);
+    double worst = 0;
+    for (size_t v = 0; v < 169; ++v) {  // the plane's vertices come first
+        const Vec3 p = m.positions[v];
+        if (std::abs(p.x) > 2.1 || std::abs(p.z) > 1.1 || std::abs(p.z) == 1.0) continue;  // 10 vertices: under, beside and beyond the sphere
+        const std::vector<double> ref = brute_force_plane_transfer(p, sphere, 6);
+        double diff[36];
+        for (int j = 0; j < 36; ++j) diff[j] = t.coefficients[v * 36 + j] - ref[j];
+        worst = std::max(worst, norm(diff, 36) / unshadowed);
+        EXPECT_LE(norm(diff, 36) / unshadowed, 1e-3) << "vertex at " << p.x << ", " << p.z;
+    }
+    std::printf("sphere over plane: %d rays, worst %.2e of the unshadowed norm\n", t.rays, worst);
+}
