@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <set>
 
 #include "core/latlong.h"
 #include "image_files.h"
@@ -157,4 +158,83 @@ TEST(Prt, SphereOverPlaneMatchesBruteForce) {
         EXPECT_LE(norm(diff, 36) / unshadowed, 1e-3) << "vertex at " << p.x << ", " << p.z;
     }
     std::printf("sphere over plane: %d rays, worst %.2e of the unshadowed norm\n", t.rays, worst);
+}
+
+namespace {
+
+// sh.json's "fogged" coefficients of the sample map at `tsv` (16 bands), RGB per coefficient.
+std::vector<std::array<double, 3>> fogged_sh(double tsv, const fs::path& dir, bool irradiance_map = false) {
+    ConvolveOptions o;
+    o.input = FOGMAP_SAMPLE_MAP;
+    o.output_dir = dir.string();
+    o.tsv = tsv;
+    o.outputs = irradiance_map ? std::set<std::string>{"sh", "irradiance"} : std::set<std::string>{"sh"};
+    o.sh_bands = 16;
+    run_convolve(o);
+    std::ifstream in(dir / "sh.json");
+    const auto j = nlohmann::json::parse(in);
+    std::vector<std::array<double, 3>> c;
+    for (const auto& v : j.at("fogged")) c.push_back({v[0].get<double>(), v[1].get<double>(), v[2].get<double>()});
+    return c;
+}
+
+// Exit radiance sum_lm L_lm T_lm of vertex v (green channel).
+double exit_radiance(const Transfer& t, size_t v, const std::vector<std::array<double, 3>>& light) {
+    const int k = t.bands * t.bands;
+    double sum = 0;
+    for (int j = 0; j < k; ++j) sum += light[j][1] * t.coefficients[v * k + j];
+    return sum;
+}
+
+}  // namespace
+
+// Lighting x transfer at an unoccluded plane vertex is irradiance.exr / pi at
+// its normal (+Y) to 1%: the transfer's basis, frame and scale are sh.json's
+// (16 bands; at Tsv 2 the sun is attenuated and its SH tail small).
+TEST(Prt, LightingTimesTransferIsIrradianceOverPi) {
+    const fs::path dir = test::scratch_dir("prt-light");
+    const auto light = fogged_sh(2.0, dir, true);
+    const TriangleMesh plane = ground_plane(0, 0, 0, 2, 2);
+    TransferOptions o;
+    o.bands = 16;
+    const Transfer t = compute_transfer(plane, o);
+    const Image irradiance = test::read_rgb((dir / "irradiance.exr").string());
+    // E at +Y: the top row's pixels are half a pixel from the pole; average them.
+    double e = 0;
+    for (int x = 0; x < irradiance.width; ++x) e += irradiance.rgb[3 * x + 1] / irradiance.width;
+    const double got = exit_radiance(t, 4, light);  // the centre vertex
+    EXPECT_NEAR(got / (e / kPi), 1.0, 0.01);
+    std::printf("lighting x transfer at an open plane vertex: %.4f, irradiance.exr / pi %.4f (%.3f%%)\n", got, e / kPi, 100 * (got / (e / kPi) - 1));
+}
+
+// In fog, shadows soften: the contrast of the sphere's shadow of the sun on
+// the plane (the vertex in it over an open one 5 units away) rises towards
+// 1 with Tsv, as the sun dims (e^-Tsv) and its glow spreads.
+TEST(Prt, ShadowsSoftenInFog) {
+    const Image map = test::read_rgb(FOGMAP_SAMPLE_MAP);
+    size_t sun = 0;
+    for (size_t p = 0; p < map.pixels(); ++p)
+        if (map.rgb[3 * p + 1] > map.rgb[3 * sun + 1]) sun = p;
+    const Vec3 s = latlong_centre(static_cast<int>(sun % map.width), static_cast<int>(sun / map.width), map.width, map.height);
+    ASSERT_GT(s.y, 0.1);  // a sun above the horizon
+    // The point of the plane behind the sphere's centre, seen from the sun.
+    const double k = kSphereHeight / s.y;
+    const Vec3 shadow{-k * s.x, 0.0, -k * s.z};
+    TriangleMesh m = ground_plane(shadow.x, shadow.z, 0, 12, 12);  // its centre vertex (6, 6) is `shadow`
+    m.append(uv_sphere({0, kSphereHeight, 0}, 1.0, 24));
+    TransferOptions o;
+    o.bands = 8;
+    o.error = 3e-3;
+    const Transfer t = compute_transfer(m, o);
+    const size_t under = 6 * 13 + 6, open = 1 * 13 + 1;  // the shadow, and 5 units off in x and z
+    double previous = 0;
+    for (double tsv : {0.0, 0.5, 2.0}) {
+        const auto light = fogged_sh(tsv, test::scratch_dir("prt-soft-" + std::to_string(tsv)));
+        std::vector<std::array<double, 3>> l8(light.begin(), light.begin() + 64);
+        const double contrast = exit_radiance(t, under, l8) / exit_radiance(t, open, l8);
+        std::printf("shadow contrast (shadowed / unshadowed radiance) at Tsv %.1f: %.3f\n", tsv, contrast);
+        EXPECT_GT(contrast, previous) << "Tsv " << tsv;
+        EXPECT_LT(contrast, 1.0);
+        previous = contrast;
+    }
 }
