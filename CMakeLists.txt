@@ -118,9 +118,9 @@ if(FOGMAP_BUILD_VIEWER)
   pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
   pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
   find_package(glm REQUIRED)
-  add_executable(fogview cli/fogview/main.cpp cli/fogview/options.cpp cli/fogview/renderer.cpp cli/fogview/environment.cpp cli/fogview/brdf_material.cpp cli/fogview/display_transform.cpp cli/args.cpp)
+  add_executable(fogview cli/fogview/main.cpp cli/fogview/options.cpp cli/fogview/renderer.cpp cli/fogview/environment.cpp cli/fogview/brdf_material.cpp cli/fogview/scene.cpp cli/fogview/display_transform.cpp cli/args.cpp)
   target_include_directories(fogview PRIVATE /usr/include/imgui/backends)
-  target_link_libraries(fogview PRIVATE fogmap_pipeline PkgConfig::OIIO PkgConfig::OCIO PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::IMGUI glm::glm nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:fogmap_warnings>)
+  target_link_libraries(fogview PRIVATE fogmap_pipeline fogmap_prt PkgConfig::OIIO PkgConfig::OCIO PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::IMGUI glm::glm nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:fogmap_warnings>)
 endif()
 
 # --- install: executables, man pages, data, and the library as a CMake and

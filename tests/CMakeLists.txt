@@ -23,8 +23,8 @@ gtest_discover_tests(fogmap_args_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli.kernel COMMAND ${CMAKE_COMMAND}
   -DFOGMAP=$<TARGET_FILE:fogmap> -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_kernel.cmake)
 
-add_test(NAME cli.brdf COMMAND ${CMAKE_COMMAND}
-  -DFOGMAP=$<TARGET_FILE:fogmap> -DWORK=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_brdf.cmake)
+add_test(NAME cli.brdf_transfer COMMAND ${CMAKE_COMMAND}
+  -DFOGMAP=$<TARGET_FILE:fogmap> -DWORK=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_brdf_transfer.cmake)
 
 add_executable(fogmap_pipeline_tests test_convolve.cpp)
 target_link_libraries(fogmap_pipeline_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
@@ -62,7 +62,7 @@ add_test(NAME docs.man_page_lists_every_option COMMAND ${CMAKE_COMMAND}
 if(FOGMAP_BUILD_VIEWER)
   find_program(XVFB_RUN xvfb-run REQUIRED)
   add_executable(fogview_tests test_fogview.cpp ${PROJECT_SOURCE_DIR}/cli/fogview/environment.cpp ${PROJECT_SOURCE_DIR}/cli/fogview/brdf_material.cpp)
-  target_link_libraries(fogview_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
+  target_link_libraries(fogview_tests PRIVATE fogmap_pipeline fogmap_prt fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
   target_compile_definitions(fogview_tests PRIVATE
     FOGVIEW_EXE="$<TARGET_FILE:fogview>"
     FOGMAP_EXE="$<TARGET_FILE:fogmap>"

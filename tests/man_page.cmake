@@ -20,6 +20,7 @@ check_documented(${MAN} ${FOGMAP} kernel)
 check_documented(${MAN} ${FOGMAP} convolve)
 check_documented(${MAN} ${FOGMAP} bench)
 check_documented(${MAN} ${FOGMAP} brdf)
+check_documented(${MAN} ${FOGMAP} transfer)
 if(VIEWER)  # absent when configured with -DFOGMAP_BUILD_VIEWER=OFF
   check_documented(${VIEWER_MAN} ${VIEWER})
 endif()

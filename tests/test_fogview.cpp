@@ -17,6 +17,8 @@
 #include "core/surface.h"
 #include "image_files.h"
 #include "pipeline/convolve.h"
+#include "prt/mesh.h"
+#include "prt/transfer.h"
 #include "scratch.h"
 #include "spawn.h"
 
@@ -381,6 +383,34 @@ TEST(Fogview, TabulatedMaterialMatchesCpu) {
         EXPECT_NEAR(got[c] / expected, 1.0, 0.01) << c;
         std::printf("GGX table in fogview, channel %d: %.3f%% from the CPU\n", c, 100 * (got[c] / expected - 1));
     }
+}
+
+// Scene mode (paper section 6.5): an open plane's PRT pixel under the
+// run-time lighting equals irradiance.exr / pi at +Y (2%: 16 SH bands of a
+// map with a sun), and with the airlight in front e^-Tvp E/pi + La_env by
+// brute force (2%).
+TEST(Fogview, ScenePixelMatchesCpu) {
+    const fs::path file = test::scratch_dir("fogview-scene") / "plane.bin";
+    const TriangleMesh plane = ground_plane(0, 0, 0, 4, 8);
+    TransferOptions o;
+    o.bands = 16;
+    o.rays = 4096;  // an open plane: the unshadowed transfer to 1e-4
+    write_transfer(file.string(), plane, compute_transfer(plane, o));
+    const auto irradiance = load(maps_dir() / "irradiance.exr");
+    double e = 0;  // E at +Y: the top row, half a pixel from the pole
+    for (int x = 0; x < irradiance.width; ++x) e += irradiance.rgb[3 * x + 1] / irradiance.width;
+    const std::string scene = maps_dir().string() + " --mode scene --mesh " + file.string() + " --camera 0,60,4 --target 0.3,0,0.2";
+    const auto lit = centre_pixel(scene + " --model lighting");
+    EXPECT_NEAR(lit[1] / (e / kPi), 1.0, 0.02);
+    std::printf("scene mode, open plane: %.3f%% from irradiance.exr / pi\n", 100 * (lit[1] / (e / kPi) - 1));
+    double d[3];
+    forward(0, 60, d);
+    const double tvp = 0.8 * 4.0 / 10.0;  // Tsv 0.8, 4 units out, environment at 10
+    const auto la = depth_airlight_quadrature(load(FOGMAP_SAMPLE_MAP), d, 0.8, tvp);
+    const auto full = centre_pixel(scene + " --env-distance 10");
+    const double expected = std::exp(-tvp) * lit[1] + la[1];
+    EXPECT_NEAR(full[1] / expected, 1.0, 0.02);
+    std::printf("scene mode with the airlight in front (Tvp %.2f): %.3f%% from the CPU\n", tvp, 100 * (full[1] / expected - 1));
 }
 
 TEST(Fogview, BadInputFailsCleanly) {

@@ -27,6 +27,7 @@
 #include "io/output_safety.h"
 #include "options.h"
 #include "renderer.h"
+#include "scene.h"
 
 namespace fs = std::filesystem;
 using fogmap::Error;
@@ -167,19 +168,23 @@ void environment_panel(ViewState& s, const EnvironmentMaps& maps) {
     }
 }
 
-void panel(ViewState& s, const EnvironmentMaps* maps, const std::string& display_name, double frame_ms) {
+void panel(ViewState& s, const EnvironmentMaps* maps, bool has_scene, const std::string& display_name, double frame_ms) {
     ImGui::Begin("fogview");
     ImGui::Text("frame %.2f ms (%.0f fps)", frame_ms, 1000.0 / std::max(frame_ms, 1e-3));
-    int mode = s.mode == ViewState::Mode::Environment ? 0 : 1;
+    int mode = static_cast<int>(s.mode);
     if (maps) {
         ImGui::RadioButton("environment (1)", &mode, 0);
         ImGui::SameLine();
     }
     ImGui::RadioButton("point lights (2)", &mode, 1);
-    s.mode = mode == 0 && maps ? ViewState::Mode::Environment : ViewState::Mode::Points;
+    if (maps && has_scene) {
+        ImGui::SameLine();
+        ImGui::RadioButton("scene (3)", &mode, 2);
+    }
+    s.mode = static_cast<ViewState::Mode>(mode);
     ImGui::SliderFloat("exposure (+/-)", &s.exposure, 0.01f, 16.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
     ImGui::TextUnformatted(display_name.c_str());
-    if (s.mode == ViewState::Mode::Environment && maps) environment_panel(s, *maps);
+    if (s.mode != ViewState::Mode::Points && maps) environment_panel(s, *maps);
     else {
         ImGui::SliderFloat("beta", &s.beta, 0.0f, 1.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
         ImGui::SliderFloat("kd", &s.kd, 0.0f, 1.0f);
@@ -230,7 +235,7 @@ void take_screenshot(Renderer& renderer, const ViewerOptions& o, const ViewState
 }
 
 // The window's event loop: keys, mouse, the panel, a frame per refresh.
-void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* maps, const DisplayTransform& display, ViewState& s) {
+void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* maps, bool has_scene, const DisplayTransform& display, ViewState& s) {
     // What the callbacks saw since the last frame, reached through the
     // window's user pointer. Our callbacks go in before ImGui's, which chain to them.
     struct Input {
@@ -260,6 +265,7 @@ void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* map
             if (key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(window, 1);
             if (key == GLFW_KEY_1 && maps) s.mode = ViewState::Mode::Environment;
             if (key == GLFW_KEY_2) s.mode = ViewState::Mode::Points;
+            if (key == GLFW_KEY_3 && maps && has_scene) s.mode = ViewState::Mode::Scene;
             if (key == GLFW_KEY_S && maps && maps->has_clear_day())
                 s.split = s.split == ViewState::Split::Models ? ViewState::Split::None : ViewState::Split::Models;
             if (key == GLFW_KEY_D && maps && maps->has_runtime())
@@ -287,7 +293,7 @@ void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* map
             if (scroll != 0) s.distance = std::clamp(s.distance * std::pow(0.9f, scroll), 1.5f, 200.0f);
         }
         scroll = 0;
-        panel(s, maps, display.description(), frame_ms);
+        panel(s, maps, has_scene, display.description(), frame_ms);
         int fw, fh;
         glfwGetFramebufferSize(window, &fw, &fh);
         if (fw > 0 && fh > 0) renderer.render(s, fw, fh, false);
@@ -333,6 +339,16 @@ int run(const std::vector<std::string>& argv) {
                                   " (a folder with runtime/ or basis/ shows any Tsv)");
         s.tsv = static_cast<float>(*v);
     }
+    std::unique_ptr<Scene> scene;
+    if (!o.mesh.empty() && maps) {
+        scene = std::make_unique<Scene>(load_scene(o.mesh, fs::is_directory(o.source) ? o.source : work->path.string(), *maps));
+        if (!o.camera_given) {  // frame the mesh
+            fogmap::Vec3 lo, hi;
+            fogmap::mesh_bounds(scene->mesh, lo, hi);
+            s.target = {static_cast<float>(0.5 * (lo.x + hi.x)), static_cast<float>(lo.y + 0.25 * (hi.y - lo.y)), static_cast<float>(0.5 * (lo.z + hi.z))};
+            s.distance = static_cast<float>(0.5 * std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}));
+        }
+    }
     std::unique_ptr<BrdfMaterial> brdf;
     if (!o.brdf.empty()) brdf = std::make_unique<BrdfMaterial>(load_brdf_material(o.brdf));
     if (maps) {
@@ -346,9 +362,9 @@ int run(const std::vector<std::string>& argv) {
         const GlfwWindow window(o.width, o.height, o.screenshot.empty());
         glfwSwapInterval(o.screenshot.empty() ? 1 : 0);
         const DisplayTransform display(o.ocio_config, o.display, o.view);
-        Renderer renderer(display, maps.get(), brdf.get());
+        Renderer renderer(display, maps.get(), brdf.get(), scene.get());
         if (!o.screenshot.empty()) take_screenshot(renderer, o, s);
-        else interact(window.get(), renderer, maps.get(), display, s);
+        else interact(window.get(), renderer, maps.get(), scene != nullptr, display, s);
     } catch (const GlfwWindow::NoOpenGL& e) {
         std::cerr << "fogview: " << e.what() << "\n";
         return kExitNoOpenGL;

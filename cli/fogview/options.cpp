@@ -17,7 +17,8 @@ namespace {
 
 const std::vector<OptionSpec>& options() {
     static const std::vector<OptionSpec> spec = {
-        {"mode", "env|points", "environment maps (default) or the point-light model"},
+        {"mode", "env|points|scene", "environment maps (default), the point-light model, or a mesh with PRT (--mesh)"},
+        {"mesh", "FILE", "scene mode: a fogmap transfer file (fogmap transfer MESH --ground -o FILE), lit by the folder's fogged SH"},
         {"tsv", "T", "environment mode: optical thickness (default: fogged.exr's; 0.5 for an input map)"},
         {"model", "NAME", "environment mode: clear, glfog, lighting (fog lighting only) or paper (default: fog lighting and airlight in front)"},
         {"basis", "NAME", "environment mode: the lighting at Tsv from runtime (default), rank1 (the paper's NPSF) or exact (fogged.exr's Tsv only)"},
@@ -88,8 +89,12 @@ ViewerOptions parse_viewer_options(const std::vector<std::string>& argv) {
     s.lights = default_lights();
     const std::string mode = a.value("mode").value_or(a.positional().empty() ? "points" : "env");
     if (mode == "points") s.mode = ViewState::Mode::Points, s.yaw = 20, s.pitch = 20, s.distance = 14, s.target = {0, 1, 0};
-    else if (mode != "env") fogmap::throw_invalid("--mode: expected env or points, got '" + mode + "'");
-    if (s.mode == ViewState::Mode::Environment && a.positional().empty()) fogmap::throw_invalid("environment mode needs an OUTDIR or INPUT map");
+    else if (mode == "scene") s.mode = ViewState::Mode::Scene, s.yaw = 30, s.pitch = 20;
+    else if (mode != "env") fogmap::throw_invalid("--mode: expected env, points or scene, got '" + mode + "'");
+    if (s.mode != ViewState::Mode::Points && a.positional().empty()) fogmap::throw_invalid("environment and scene modes need an OUTDIR or INPUT map");
+    o.mesh = a.value("mesh").value_or("");
+    if (s.mode == ViewState::Mode::Scene && o.mesh.empty()) fogmap::throw_invalid("--mode scene needs --mesh FILE (fogmap transfer MESH --ground -o FILE)");
+    if (s.mode != ViewState::Mode::Scene && !o.mesh.empty()) fogmap::throw_invalid("--mesh is for --mode scene");
     if (auto v = a.value("model")) {
         if (*v == "clear") s.model = 0;
         else if (*v == "glfog") s.model = 1;
@@ -118,6 +123,7 @@ ViewerOptions parse_viewer_options(const std::vector<std::string>& argv) {
         if (!(*v > 0) || !std::isfinite(*v)) fogmap::throw_invalid("--exposure must be > 0");
         s.exposure = static_cast<float>(*v);
     }
+    o.camera_given = a.has("camera") || a.has("target");
     if (auto v = a.value("camera")) {
         auto c = parse_floats("--camera", *v);
         if (c.size() != 3 || !(c[2] > 0)) fogmap::throw_invalid("--camera: expected YAW,PITCH,DIST with DIST > 0");

@@ -13,7 +13,7 @@ struct Light {
 
 // What a frame shows; the panel and the keys change it.
 struct ViewState {
-    enum class Mode { Environment, Points } mode = Mode::Environment;
+    enum class Mode { Environment, Points, Scene } mode = Mode::Environment;
     // Environment mode. Models: what the spheres and the background show.
     enum Model { Clear = 0, GlFog = 1, Paper = 2, LightingOnly = 3 };
     // Lighting at Tsv from: the run-time basis (any Tsv), the paper's rank-1
@@ -44,8 +44,10 @@ struct ViewerOptions {
     ViewState state;
     std::string source;               // OUTDIR or INPUT map, "" for none
     std::string brdf;                 // points mode: a fogmap brdf folder for the spheres, "" for eq. 17-18
+    std::string mesh;                 // scene mode: a fogmap transfer file (the mesh and its PRT transfer)
     std::optional<double> tsv;        // --tsv, checked against the maps once loaded
     std::optional<ViewState::Basis> basis;  // --basis, checked against the maps once loaded
+    bool camera_given = false;        // --camera or --target: else scene mode frames the mesh
     int width = 1280, height = 720;
     std::string screenshot;           // "" = interactive
     std::optional<int> time_frames;

@@ -15,6 +15,7 @@
 #include "core/error.h"
 #include "core/surface.h"
 #include "io/image_io.h"
+#include "scene.h"
 #include "shaders.h"
 
 namespace fs = std::filesystem;
@@ -23,7 +24,7 @@ using fogmap::Error;
 namespace fogview {
 namespace {
 
-GLuint compile(const std::string& display_glsl, const char* fragment_body) {
+GLuint compile(const std::string& display_glsl, const std::string& fragment_body, const char* vertex = kFullscreenVertex) {
     auto stage = [](GLenum type, const std::string& source) {
         GLuint s = glCreateShader(type);
         const char* text = source.c_str();
@@ -39,7 +40,7 @@ GLuint compile(const std::string& display_glsl, const char* fragment_body) {
         return s;
     };
     GLuint program = glCreateProgram();
-    glAttachShader(program, stage(GL_VERTEX_SHADER, kFullscreenVertex));
+    glAttachShader(program, stage(GL_VERTEX_SHADER, vertex));
     glAttachShader(program, stage(GL_FRAGMENT_SHADER, std::string("#version 410 core\n") + display_glsl + kCommon + fragment_body));
     glLinkProgram(program);
     GLint ok = 0;
@@ -153,6 +154,45 @@ void set_camera(GLuint program, const ViewState& s, float aspect, bool linear) {
     glUniform1i(glGetUniformLocation(program, "linear_output"), linear ? 1 : 0);
 }
 
+// The run-time coefficients of this Tsv (RuntimeBasis::row_at), uploaded
+// once per change; null without a run-time basis.
+const fogmap::RuntimeBasis* update_coefficients(const EnvironmentMaps& maps, EnvironmentGpu& gpu, float T) {
+    const fogmap::RuntimeBasis* rb = maps.runtime_table ? &maps.runtime_table->basis : nullptr;
+    if (rb && gpu.coefficients_tsv != T) {
+        gpu.row = rb->row_at(T);
+        std::vector<float> texels(gpu.row.size());
+        const int cols = rb->depth_columns + 1;
+        for (int j = 0; j < cols; ++j)
+            for (int k = 0; k < rb->rank; ++k) texels[static_cast<size_t>(k) * cols + j] = static_cast<float>(gpu.row[static_cast<size_t>(j) * rb->rank + k]);
+        glBindTexture(GL_TEXTURE_2D, gpu.coefficients);
+        glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, cols, rb->rank, GL_RED, GL_FLOAT, texels.data());
+        gpu.coefficients_tsv = T;
+    }
+    return rb;
+}
+
+// The airlight in front of objects (this model only): Tvp = beta t with
+// beta = T / env_distance, from the run-time background maps (kAirlightInFront).
+void set_airlight_uniforms(GLuint program, const EnvironmentMaps& maps, const EnvironmentGpu& gpu, const ViewState& s, float T, int model, GLuint spare_array) {
+    const fogmap::RuntimeBasis* rb = maps.runtime_table ? &maps.runtime_table->basis : nullptr;
+    const float beta = std::isinf(s.env_distance) ? 0.0f : T / s.env_distance;
+    const bool depth = rb && model == ViewState::Paper && beta > 0.0f;
+    glUniform1i(glGetUniformLocation(program, "air_rank"), depth ? rb->rank : 0);
+    glUniform1f(glGetUniformLocation(program, "beta"), depth ? beta : 0.0f);
+    glUniform1f(glGetUniformLocation(program, "T"), T);
+    if (rb) {
+        bind_array(program, "air_maps", 6, gpu.runtime.filters[0]);
+        bind(program, "air_coefficients", 7, gpu.coefficients);
+        glUniform1i(glGetUniformLocation(program, "depth_columns"), rb->depth_columns);
+        glUniform1f(glGetUniformLocation(program, "depth_eps"), static_cast<float>(rb->eps));
+        glUniform1f(glGetUniformLocation(program, "depth_scale"), static_cast<float>(rb->depth_scale));
+        glUniform1f(glGetUniformLocation(program, "depth_max"), static_cast<float>(rb->depth_max));
+    } else {  // never sampled (air_rank 0), but each sampler type on its own unit
+        bind_array(program, "air_maps", 6, spare_array);
+        bind(program, "air_coefficients", 7, 0);
+    }
+}
+
 // The layer weights of a draw's lighting, X = sum_i w_i X[layer i]: the exact
 // map; the rank-1 basis e^-T X[L] + T e^-T X[L conv NPSF] (eq. 22); the
 // run-time basis e^-T X[L] + T e^-T sum_k c_k(T, inf) X[B_k]; clear day X[L].
@@ -170,23 +210,12 @@ std::vector<float> lighting_weights(ViewState::Basis basis, bool clear, double T
 }
 
 void draw_environment(GLuint program, const DisplayTransform& display, const EnvironmentMaps& maps, EnvironmentGpu& gpu, const ViewState& s, int x0,
-                      int y0, int w, int h, int model, bool linear) {
+                      int y0, int w, int h, int model, bool linear, bool with_spheres = true) {
     glViewport(x0, y0, w, h);
     glUseProgram(program);
     set_camera(program, s, static_cast<float>(w) / h, linear);
     const float T = s.basis == ViewState::Basis::Exact ? static_cast<float>(maps.exact_tsv) : s.tsv;  // the exact maps have one Tsv
-    // The run-time coefficients of this Tsv, once per change.
-    const fogmap::RuntimeBasis* rb = maps.runtime_table ? &maps.runtime_table->basis : nullptr;
-    if (rb && gpu.coefficients_tsv != T) {
-        gpu.row = rb->row_at(T);
-        std::vector<float> texels(gpu.row.size());
-        const int cols = rb->depth_columns + 1;
-        for (int j = 0; j < cols; ++j)
-            for (int k = 0; k < rb->rank; ++k) texels[static_cast<size_t>(k) * cols + j] = static_cast<float>(gpu.row[static_cast<size_t>(j) * rb->rank + k]);
-        glBindTexture(GL_TEXTURE_2D, gpu.coefficients);
-        glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, cols, rb->rank, GL_RED, GL_FLOAT, texels.data());
-        gpu.coefficients_tsv = T;
-    }
+    const fogmap::RuntimeBasis* rb = update_coefficients(maps, gpu, T);
     // Clear day and OpenGL fog light with X[L]; the exact maps have none, so
     // those models use another basis's layer 0.
     const bool clear = model == ViewState::Clear || model == ViewState::GlFog;
@@ -203,24 +232,7 @@ void draw_environment(GLuint program, const DisplayTransform& display, const Env
     for (int i = 0; i < 4; ++i)  // absent lobes: any texture (never sampled; sphere_count excludes them)
         bind_array(program, ("spec_maps" + std::to_string(i)).c_str(), 2 + i, stack.filters[count == 0 ? 1 : 2 + std::min(i, count - 1)]);
 
-    // The airlight in front of objects (this model only): Tvp = beta t with
-    // beta = T / env_distance, from the run-time background maps.
-    const float beta = std::isinf(s.env_distance) ? 0.0f : T / s.env_distance;
-    const bool depth = rb && model == ViewState::Paper && beta > 0.0f;
-    glUniform1i(glGetUniformLocation(program, "air_rank"), depth ? rb->rank : 0);
-    glUniform1f(glGetUniformLocation(program, "beta"), depth ? beta : 0.0f);
-    glUniform1f(glGetUniformLocation(program, "T"), T);
-    if (rb) {
-        bind_array(program, "air_maps", 6, gpu.runtime.filters[0]);
-        bind(program, "air_coefficients", 7, gpu.coefficients);
-        glUniform1i(glGetUniformLocation(program, "depth_columns"), rb->depth_columns);
-        glUniform1f(glGetUniformLocation(program, "depth_eps"), static_cast<float>(rb->eps));
-        glUniform1f(glGetUniformLocation(program, "depth_scale"), static_cast<float>(rb->depth_scale));
-        glUniform1f(glGetUniformLocation(program, "depth_max"), static_cast<float>(rb->depth_max));
-    } else {
-        bind_array(program, "air_maps", 6, stack.filters[0]);
-        bind(program, "air_coefficients", 7, 0);
-    }
+    set_airlight_uniforms(program, maps, gpu, s, T, model, stack.filters[0]);
 
     // OpenGL fog: the fogged environment's mean radiance, attenuation by beta.
     float fog[3] = {0, 0, 0};
@@ -231,7 +243,7 @@ void draw_environment(GLuint program, const DisplayTransform& display, const Env
     glUniform1f(glGetUniformLocation(program, "glfog_beta"), std::isinf(s.env_distance) ? 0.0f : T / s.env_distance);
     const float spheres[5][4] = {{-4.4f, 0, 0, 1}, {-2.2f, 0, 0, 1}, {0, 0, 0, 1}, {2.2f, 0, 0, 1}, {4.4f, 0, 0, 1}};
     glUniform4fv(glGetUniformLocation(program, "spheres"), 5, &spheres[0][0]);
-    glUniform1i(glGetUniformLocation(program, "sphere_count"), 1 + count);
+    glUniform1i(glGetUniformLocation(program, "sphere_count"), with_spheres ? 1 + count : 0);
     display.bind(program, 16);
     glDrawArrays(GL_TRIANGLES, 0, 3);
 }
@@ -275,6 +287,46 @@ void draw_points(GLuint program, const DisplayTransform& display, PointGpu& gpu,
     glDrawArrays(GL_TRIANGLES, 0, 3);
 }
 
+// GPU side of the scene mode: the mesh, with a clear-day and a fog radiance
+// buffer (the latter rewritten when Tsv changes), one VAO for each.
+struct SceneGpu {
+    GLuint positions = 0, indices = 0, radiance[2] = {0, 0}, vao[2] = {0, 0};
+    float fog_tsv = -1;
+    GLsizei count = 0;
+};
+
+glm::mat4 view_projection(const ViewState& s, float aspect) {
+    const glm::mat4 view = glm::lookAt(eye_of(s), s.target, glm::vec3(0, 1, 0));
+    return glm::perspective(glm::radians(45.0f), aspect, 0.05f, 1000.0f) * view;
+}
+
+// Scene mode: the background (the environment program without spheres),
+// then the mesh with its exit radiance, and for this model the airlight in
+// front of it.
+void draw_scene(GLuint env_program, GLuint mesh_program, const DisplayTransform& display, const EnvironmentMaps& maps, EnvironmentGpu& env, const Scene& scene,
+                SceneGpu& gpu, const ViewState& s, int x0, int w, int h, int model, bool linear) {
+    draw_environment(env_program, display, maps, env, s, x0, 0, w, h, model, linear, false);
+    const float T = s.basis == ViewState::Basis::Exact ? static_cast<float>(maps.exact_tsv) : s.tsv;
+    if (gpu.fog_tsv != T) {  // the fog lighting's exit radiance at this Tsv
+        const std::vector<float> fog = vertex_radiance(scene, scene_lighting(scene, maps, T, false));
+        glBindBuffer(GL_ARRAY_BUFFER, gpu.radiance[1]);
+        glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(fog.size() * sizeof(float)), fog.data());
+        gpu.fog_tsv = T;
+    }
+    glUseProgram(mesh_program);
+    set_camera(mesh_program, s, static_cast<float>(w) / h, linear);
+    const glm::mat4 vp = view_projection(s, static_cast<float>(w) / h);
+    glUniformMatrix4fv(glGetUniformLocation(mesh_program, "view_proj"), 1, GL_FALSE, glm::value_ptr(vp));
+    update_coefficients(maps, env, T);
+    set_airlight_uniforms(mesh_program, maps, env, s, T, model, env.exact.filters[0] /* any array */);
+    if (!maps.has_runtime()) bind_array(mesh_program, "air_maps", 6, 0);
+    display.bind(mesh_program, 16);
+    glEnable(GL_DEPTH_TEST);
+    glBindVertexArray(gpu.vao[model == ViewState::Clear ? 0 : 1]);
+    glDrawElements(GL_TRIANGLES, gpu.count, GL_UNSIGNED_INT, nullptr);
+    glDisable(GL_DEPTH_TEST);
+}
+
 void delete_texture(GLuint& tex) {
     if (tex) glDeleteTextures(1, &tex);
     tex = 0;
@@ -283,19 +335,21 @@ void delete_texture(GLuint& tex) {
 }  // namespace
 
 struct Renderer::Gpu {
-    GLuint vao = 0, env_program = 0, point_program = 0;
+    GLuint vao = 0, env_program = 0, point_program = 0, mesh_program = 0;
+    SceneGpu scene;
     EnvironmentGpu env{};
     PointGpu points;
 };
 
-Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps, const BrdfMaterial* brdf)
-    : display_(display), maps_(maps), brdf_(brdf), gpu_(std::make_unique<Gpu>()) {
+Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps, const BrdfMaterial* brdf, const Scene* scene)
+    : display_(display), maps_(maps), brdf_(brdf), scene_(scene), gpu_(std::make_unique<Gpu>()) {
     if (brdf) {
         gpu_->points.brdf = upload_stack(brdf->layers);
     }
     glGenVertexArrays(1, &gpu_->vao);
     glBindVertexArray(gpu_->vao);
-    gpu_->env_program = compile(display.glsl(), kEnvironmentFragment);
+    gpu_->env_program = compile(display.glsl(), std::string(kAirlightInFront) + kEnvironmentFragment);
+    gpu_->mesh_program = compile(display.glsl(), std::string(kAirlightInFront) + kMeshFragment, kMeshVertex);
     gpu_->point_program = compile(display.glsl(), kPointFragment);
     EnvironmentGpu& env = gpu_->env;
     if (maps) {
@@ -309,6 +363,36 @@ Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps,
             env.coefficients = upload_table(std::vector<float>(static_cast<size_t>(rb.depth_columns + 1) * rb.rank, 0.0f), rb.depth_columns + 1, rb.rank);
         }
     }
+    if (scene && maps) {
+        SceneGpu& g = gpu_->scene;
+        std::vector<float> positions;
+        for (const fogmap::Vec3& p : scene->mesh.positions) positions.insert(positions.end(), {static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z)});
+        const std::vector<float> clear = vertex_radiance(*scene, scene_lighting(*scene, *maps, 0.0, true));
+        glGenBuffers(1, &g.positions);
+        glBindBuffer(GL_ARRAY_BUFFER, g.positions);
+        glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(positions.size() * sizeof(float)), positions.data(), GL_STATIC_DRAW);
+        glGenBuffers(2, g.radiance);
+        for (int i = 0; i < 2; ++i) {
+            glBindBuffer(GL_ARRAY_BUFFER, g.radiance[i]);
+            glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(clear.size() * sizeof(float)), clear.data(), i == 0 ? GL_STATIC_DRAW : GL_DYNAMIC_DRAW);
+        }
+        glGenBuffers(1, &g.indices);
+        glGenVertexArrays(2, g.vao);
+        for (int i = 0; i < 2; ++i) {
+            glBindVertexArray(g.vao[i]);
+            glBindBuffer(GL_ARRAY_BUFFER, g.positions);
+            glEnableVertexAttribArray(0);
+            glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+            glBindBuffer(GL_ARRAY_BUFFER, g.radiance[i]);
+            glEnableVertexAttribArray(1);
+            glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+            glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices);
+            if (i == 0)
+                glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(scene->mesh.indices.size() * sizeof(uint32_t)), scene->mesh.indices.data(), GL_STATIC_DRAW);
+        }
+        g.count = static_cast<GLsizei>(scene->mesh.indices.size());
+        glBindVertexArray(gpu_->vao);
+    }
 }
 
 Renderer::~Renderer() {
@@ -317,6 +401,12 @@ Renderer::~Renderer() {
         for (GLuint& t : stack->filters) delete_texture(t);
     delete_texture(e.coefficients);
     for (GLuint* t : {&gpu_->points.air, &gpu_->points.g0, &gpu_->points.gn, &gpu_->points.brdf}) delete_texture(*t);
+    SceneGpu& g = gpu_->scene;
+    if (g.positions) {
+        glDeleteBuffers(1, &g.positions), glDeleteBuffers(2, g.radiance), glDeleteBuffers(1, &g.indices);
+        glDeleteVertexArrays(2, g.vao);
+    }
+    glDeleteProgram(gpu_->mesh_program);
     glDeleteProgram(gpu_->env_program);
     glDeleteProgram(gpu_->point_program);
     glDeleteVertexArrays(1, &gpu_->vao);
@@ -324,7 +414,18 @@ Renderer::~Renderer() {
 
 void Renderer::render(const ViewState& s, int w, int h, bool linear) {
     glClearColor(0, 0, 0, 1);
-    glClear(GL_COLOR_BUFFER_BIT);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    if (s.mode == ViewState::Mode::Scene && maps_ && scene_) {
+        const int models[2][3] = {{ViewState::Clear, ViewState::LightingOnly, ViewState::Paper}, {ViewState::Clear, ViewState::Clear, ViewState::Clear}};
+        const int panels = s.split == ViewState::Split::None ? 1 : 3;
+        for (int m = 0; m < panels; ++m) {
+            const int model = panels == 1 ? s.model : models[0][m];
+            draw_scene(gpu_->env_program, gpu_->mesh_program, display_, *maps_, gpu_->env, *scene_, gpu_->scene, s, m * w / panels,
+                       (m + 1) * w / panels - m * w / panels, h, model, linear);
+            glBindVertexArray(gpu_->vao);
+        }
+        return;
+    }
     if (s.mode == ViewState::Mode::Points || !maps_) {
         if (s.split != ViewState::Split::None) {  // figure 14: the same scene without fog | in fog
             draw_points(gpu_->point_program, display_, gpu_->points, brdf_, s, 0.0f, 0, w / 2, h, linear);
@@ -349,6 +450,10 @@ OffscreenTarget::OffscreenTarget(int w, int h) {
     glBindTexture(GL_TEXTURE_2D, color_);
     glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, w, h, 0, GL_RGBA, GL_FLOAT, nullptr);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, color_, 0);
+    glGenRenderbuffers(1, &depth_);  // scene mode draws a mesh
+    glBindRenderbuffer(GL_RENDERBUFFER, depth_);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
         glDeleteTextures(1, &color_);
         glDeleteFramebuffers(1, &fbo_);
@@ -358,6 +463,7 @@ OffscreenTarget::OffscreenTarget(int w, int h) {
 
 OffscreenTarget::~OffscreenTarget() {
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glDeleteRenderbuffers(1, &depth_);
     glDeleteTextures(1, &color_);
     glDeleteFramebuffers(1, &fbo_);
 }

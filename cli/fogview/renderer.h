@@ -11,6 +11,7 @@
 #include "display_transform.h"
 #include "environment.h"
 #include "options.h"
+#include "scene.h"
 
 namespace fogview {
 
@@ -18,7 +19,8 @@ class Renderer {
 public:
     // `maps` may be null (point-light mode only), `brdf` too (the spheres of
     // the point-light mode then use eq. 17-18); both must outlive the renderer.
-    Renderer(const DisplayTransform& display, const EnvironmentMaps* maps, const BrdfMaterial* brdf = nullptr);
+    // `scene` (scene mode) needs `maps` for its background and lighting.
+    Renderer(const DisplayTransform& display, const EnvironmentMaps* maps, const BrdfMaterial* brdf = nullptr, const Scene* scene = nullptr);
     ~Renderer();
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
@@ -32,6 +34,7 @@ private:
     const DisplayTransform& display_;
     const EnvironmentMaps* maps_;
     const BrdfMaterial* brdf_;
+    const Scene* scene_;
     std::unique_ptr<Gpu> gpu_;
 };
 
@@ -44,7 +47,7 @@ public:
     OffscreenTarget& operator=(const OffscreenTarget&) = delete;
 
 private:
-    GLuint fbo_ = 0, color_ = 0;
+    GLuint fbo_ = 0, color_ = 0, depth_ = 0;
 };
 
 // Reads the bound framebuffer and writes it to `path` (.png display-referred

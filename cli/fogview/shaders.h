@@ -58,6 +58,35 @@ vec3 display(vec3 c) {
 }
 )";
 
+// The airlight between the viewer and an object at optical depth Tvp from
+// the run-time basis (docs/design.md section 11), shared by the environment
+// and scene shaders.
+inline const char* kAirlightInFront = R"(
+uniform sampler2DArray air_maps;     // the run-time background maps: layer 1 + k is B_k
+uniform sampler2D air_coefficients;  // c_k(T, column j) at texel (j, k), this frame's Tsv
+uniform int air_rank;                // 0: no airlight in front of objects
+uniform float beta, T;               // Tvp = beta t
+uniform int depth_columns;
+uniform float depth_eps, depth_scale, depth_max;
+
+// La_env(T, Tvp) in view direction uv: the table's column of d = Tvp / T
+// (s = depth_scale d - ln(1 - d), linear across columns), as runtime.json says.
+vec3 airlight_in_front(vec2 uv, float tvp) {
+    float d = min(tvp / T, 1.0 - depth_eps);
+    float s = depth_scale * d - log(1.0 - d);
+    float x = clamp(s / depth_max, 0.0, 1.0) * float(depth_columns - 1);
+    int x0 = min(int(x), depth_columns - 2);
+    float f = x - float(x0);
+    vec3 sum = vec3(0.0);
+    for (int k = 0; k < air_rank; ++k) {
+        float c = mix(texelFetch(air_coefficients, ivec2(x0, k), 0).r, texelFetch(air_coefficients, ivec2(x0 + 1, k), 0).r, f);
+        sum += c * texture(air_maps, vec3(uv, float(1 + k))).rgb;
+    }
+    return max(min(tvp, T) * exp(-T) * sum, 0.0);  // a radiance: the fit's last 1e-3 may dip below 0 where it is ~0
+}
+
+)";
+
 // Environment mode (paper section 6.4, figure 16): background and a row of
 // spheres lit by the fogged lighting, each filter's maps a texture array
 // combined with per-draw weights (renderer.cpp lighting_weights):
@@ -77,13 +106,6 @@ uniform vec3 fog_color;              // OpenGL fog: mean radiance of the fogged 
 uniform float glfog_beta;            // OpenGL fog: T per scene unit for the spheres
 uniform vec4 spheres[5];
 uniform int sphere_count;
-// The airlight between the viewer and an object (this model).
-uniform sampler2DArray air_maps;     // the run-time background maps: layer 1 + k is B_k
-uniform sampler2D air_coefficients;  // c_k(T, column j) at texel (j, k), this frame's Tsv
-uniform int air_rank;                // 0: no airlight in front of objects
-uniform float beta, T;               // Tvp = beta t
-uniform int depth_columns;
-uniform float depth_eps, depth_scale, depth_max;
 
 vec3 lighting(sampler2DArray maps, vec2 uv) {
     vec3 sum = vec3(0.0);
@@ -97,22 +119,6 @@ vec3 specular(int i, vec2 uv) {
     if (i == 1) return lighting(spec_maps1, uv);
     if (i == 2) return lighting(spec_maps2, uv);
     return lighting(spec_maps3, uv);
-}
-
-// La_env(T, Tvp) in view direction uv: the table's column of d = Tvp / T
-// (s = depth_scale d - ln(1 - d), linear across columns), as runtime.json says.
-vec3 airlight_in_front(vec2 uv, float tvp) {
-    float d = min(tvp / T, 1.0 - depth_eps);
-    float s = depth_scale * d - log(1.0 - d);
-    float x = clamp(s / depth_max, 0.0, 1.0) * float(depth_columns - 1);
-    int x0 = min(int(x), depth_columns - 2);
-    float f = x - float(x0);
-    vec3 sum = vec3(0.0);
-    for (int k = 0; k < air_rank; ++k) {
-        float c = mix(texelFetch(air_coefficients, ivec2(x0, k), 0).r, texelFetch(air_coefficients, ivec2(x0 + 1, k), 0).r, f);
-        sum += c * texture(air_maps, vec3(uv, float(1 + k))).rgb;
-    }
-    return max(min(tvp, T) * exp(-T) * sum, 0.0);  // a radiance: the fit's last 1e-3 may dip below 0 where it is ~0
 }
 
 void main() {
@@ -142,6 +148,38 @@ void main() {
         }
     }
     if (model == 1) c = mix(fog_color, c, fog_factor);  // glFog: f c + (1 - f) fog colour
+    color = vec4(display(c), 1.0);
+}
+)";
+
+// Scene mode (paper section 6.5): a mesh with per-vertex PRT exit radiance
+// (transfer . fogged SH, made on the CPU), in front of the background.
+inline const char* kMeshVertex = R"(#version 410 core
+layout(location = 0) in vec3 position;
+layout(location = 1) in vec3 radiance;
+uniform mat4 view_proj;
+out vec3 world;
+out vec3 exit_radiance;
+void main() {
+    world = position;
+    exit_radiance = radiance;
+    gl_Position = view_proj * vec4(position, 1.0);
+}
+)";
+
+// Fog lighting only, or also the airlight in front (e^-Tvp L + La_env).
+inline const char* kMeshFragment = R"(
+in vec3 world;
+in vec3 exit_radiance;
+out vec4 color;
+void main() {
+    vec3 c = exit_radiance;
+    if (air_rank > 0) {
+        vec3 d = world - eye;
+        float t = length(d);
+        float tvp = beta * t;
+        c = exp(-tvp) * c + airlight_in_front(latlong_uv(d / t), tvp);
+    }
     color = vec4(display(c), 1.0);
 }
 )";

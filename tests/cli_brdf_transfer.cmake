@@ -1,4 +1,4 @@
-# fogmap brdf through the real executable: a small run writes its files, a
+# fogmap brdf and fogmap transfer through the real executable: a small run writes its files, a
 # MERL file it saved is read back, and bad input exits with the documented
 # codes (2 usage, 3 unreadable, 4 bad content) and a message naming it.
 include(${CMAKE_CURRENT_LIST_DIR}/run_expect.cmake)
@@ -25,4 +25,20 @@ if(EXISTS ${out}/c)
   if(left)
     message(FATAL_ERROR "a refused run left files: ${left}")
   endif()
+endif()
+
+# fogmap transfer: a mesh written here (one triangle over a quad) gives a
+# file of the documented size; bad input exits 2 or 3.
+file(WRITE ${out}/scene.obj "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv 0 1 0\nv 0.2 1 0\nv 0 1 0.2\nf 1 3 2\nf 1 4 3\nf 5 6 7\n")
+run_expect(0 "7 vertices, 3 triangles, 2 bands, 0 bounces, 64 rays a vertex" ${FOGMAP} transfer ${out}/scene.obj -o ${out}/scene.bin --bands 2 --rays 64)
+file(SIZE ${out}/scene.bin size)
+math(EXPR expected "8 + 20 + 4 + 24 * 7 + 12 * 3 + 4 * 7 * 4")
+if(NOT size EQUAL expected)
+  message(FATAL_ERROR "transfer file of ${size} bytes, the documented layout has ${expected}")
+endif()
+run_expect(3 "nothere.obj: no such file" ${FOGMAP} transfer ${out}/nothere.obj -o ${out}/x.bin)
+run_expect(2 "--bands must lie in \\[1, 16\\]" ${FOGMAP} transfer ${out}/scene.obj -o ${out}/x.bin --bands 17)
+run_expect(2 "give --rays or --error, not both" ${FOGMAP} transfer ${out}/scene.obj -o ${out}/x.bin --rays 8 --error 0.1)
+if(EXISTS ${out}/x.bin)
+  message(FATAL_ERROR "a refused transfer run wrote its output")
 endif()
