@@ -51,10 +51,10 @@ std::string help_text() {
            "Shows fogmap's maps on a row of spheres (white diffuse, Phong, near-mirror) in front of the\n"
            "fogged environment, at any Tsv through the run-time basis (runtime/) and with the airlight\n"
            "between the viewer and the spheres, or renders the paper's point-light model (glows and\n"
-           "surface radiance).\n"
+           "surface radiance), or a mesh with precomputed radiance transfer in fog (--mode scene).\n"
            "Given an input map instead of a fogmap output folder, it runs the convolve pipeline first.\n\n"
            "options:\n" + format_options(options()) +
-           "\nkeys: 1 environment, 2 points, S split view, D figure 16 split, B next basis, +/- exposure, [ ] Tsv,\n"
+           "\nkeys: 1 environment, 2 points, 3 scene, S split view, D figure 16 split, B next basis, +/- exposure, [ ] Tsv,\n"
            "     , . environment distance, R reset camera, Esc quit;\n"
            "mouse: drag to orbit, wheel to zoom.\n";
 }
