@@ -102,7 +102,8 @@ gtest_discover_tests(fogmap_split_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 
 # Precomputed radiance transfer (paper section 6.5).
 add_executable(fogmap_prt_tests test_prt.cpp)
 target_link_libraries(fogmap_prt_tests PRIVATE fogmap_prt fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
-target_compile_definitions(fogmap_prt_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
+target_compile_definitions(fogmap_prt_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr"
+  FOGMAP_TEST_MESH="/usr/share/assimp/models/Collada/teapots.DAE")  # Debian assimp-testmodels (scripts/install-deps.sh)
 gtest_discover_tests(fogmap_prt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # Tabulated BRDFs and the effective BRDF (paper section 6.3).

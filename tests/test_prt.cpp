@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -237,4 +238,91 @@ TEST(Prt, ShadowsSoftenInFog) {
         EXPECT_LT(contrast, 1.0);
         previous = contrast;
     }
+}
+
+// One bounce against a closed form. Uniform white lighting (only L_00 =
+// sqrt(4 pi)), albedo 1, the sphere over a plane 400 wide: the plane point
+// under the sphere sees the sky except the sphere's cap, a cosine-weighted
+// fraction sin^2(asin(1/1.5)) = 4/9, so its direct radiance is 5/9; a sphere
+// point with normal n sees all but the plane below the horizon, radiance
+// (1 + n_y) / 2, and the bounce adds int_cap (cos / pi) (1 + n_y(hit)) / 2 dw.
+TEST(Prt, OneBounceMatchesAClosedForm) {
+    TriangleMesh m = ground_plane(0, 0, 0, 400, 4);  // its centre vertex (2, 2) is the origin
+    m.append(uv_sphere({0, kSphereHeight, 0}, 1.0, 24));
+    TransferOptions o;
+    o.bands = 2;
+    o.bounces = 1;
+    o.error = 3e-3;
+    const Transfer t = compute_transfer(m, o);
+    const size_t origin = 2 * 5 + 2;
+    ASSERT_NEAR(m.positions[origin].x, 0.0, 1e-9);
+    const double l00 = std::sqrt(4 * kPi), got = l00 * t.coefficients[origin * 4];
+    // The bounce: midpoint rule over the cap (directions that hit the sphere).
+    double bounce = 0;
+    const int nt = 2000, np = 64;
+    const double cap = std::asin(1.0 / kSphereHeight);
+    for (int i = 0; i < nt; ++i) {
+        const double theta = (i + 0.5) * cap / nt;  // from +Y, the sphere's centre straight up
+        // The near hit of the ray (sin theta, cos theta) from the origin on the sphere.
+        const double b = kSphereHeight * std::cos(theta), s = b - std::sqrt(b * b - (kSphereHeight * kSphereHeight - 1));
+        const double ny = s * std::cos(theta) - kSphereHeight;  // n = hit - centre, radius 1
+        bounce += np * (2 * kPi / np) * (cap / nt) * std::sin(theta) * std::cos(theta) / kPi * (1 + ny) / 2;
+    }
+    const double expected = 5.0 / 9.0 + bounce;
+    EXPECT_NEAR(got, expected, 2e-3);
+    // The bounce alone, against the same run without it (the same rays): 10%.
+    o.bounces = 0;
+    const double direct = l00 * compute_transfer(m, o).coefficients[origin * 4];
+    EXPECT_NEAR((got - direct) / bounce, 1.0, 0.1);
+    std::printf("one bounce under the sphere: %.4f (direct %.4f against 5/9, bounce %.4f against %.4f)\n", got, direct, got - direct, bounce);
+}
+
+// A real mesh (a teapot of assimp's test models): transfer at its most and
+// least occluded vertices against the brute-force integral with every
+// triangle tested, within 1e-3 of the unshadowed norm.
+TEST(Prt, RealMeshMatchesBruteForce) {
+    const TriangleMesh mesh = load_mesh(FOGMAP_TEST_MESH);
+    TransferOptions o;
+    o.bands = 4;
+    const Transfer t = compute_transfer(mesh, o);
+    Vec3 lo, hi;
+    mesh_bounds(mesh, lo, hi);
+    const double eps = 1e-5 * std::sqrt(dot({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}, {hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}));
+    // The vertices whose T_00 is lowest (the most occluded), and two others.
+    std::vector<size_t> order(mesh.positions.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return t.coefficients[a * 16] < t.coefficients[b * 16]; });
+    const std::vector<size_t> samples = {order[0], order[order.size() / 20], order[order.size() / 2], order.back()};
+    const double unshadowed = norm(unshadowed_transfer({0, 1, 0}, 4, 1.0).data(), 16);
+    double worst = 0;
+    for (size_t v : samples) {
+        const Vec3 n = mesh.normals[v], p{mesh.positions[v].x + eps * n.x, mesh.positions[v].y + eps * n.y, mesh.positions[v].z + eps * n.z};
+        Vec3 a = std::abs(n.y) < 0.9 ? Vec3{n.z, 0, -n.x} : Vec3{0, -n.z, n.y};
+        const double al = std::sqrt(dot(a, a));
+        a = {a.x / al, a.y / al, a.z / al};
+        const Vec3 b{n.y * a.z - n.z * a.y, n.z * a.x - n.x * a.z, n.x * a.y - n.y * a.x};
+        const int nt = 160, np = 320;
+        std::vector<double> ref(16, 0.0), y(16);
+        for (int i = 0; i < nt; ++i) {
+            const double theta = (i + 0.5) * (kPi / 2) / nt;
+            for (int j = 0; j < np; ++j) {
+                const double phi = (j + 0.5) * 2 * kPi / np, st = std::sin(theta);
+                const Vec3 d{st * std::cos(phi) * a.x + st * std::sin(phi) * b.x + std::cos(theta) * n.x,
+                             st * std::cos(phi) * a.y + st * std::sin(phi) * b.y + std::cos(theta) * n.y,
+                             st * std::cos(phi) * a.z + st * std::sin(phi) * b.z + std::cos(theta) * n.z};
+                bool blocked = false;
+                for (size_t f = 0; f < mesh.triangles() && !blocked; ++f)
+                    blocked = ray_hits_triangle(p, d, mesh.positions[mesh.indices[3 * f]], mesh.positions[mesh.indices[3 * f + 1]], mesh.positions[mesh.indices[3 * f + 2]]);
+                if (blocked) continue;
+                real_sh_basis(d, 4, y.data());
+                const double w = std::cos(theta) * st * (kPi / 2 / nt) * (2 * kPi / np) / kPi;
+                for (int c = 0; c < 16; ++c) ref[c] += w * y[c];
+            }
+        }
+        double diff[16];
+        for (int c = 0; c < 16; ++c) diff[c] = t.coefficients[v * 16 + c] - ref[c];
+        worst = std::max(worst, norm(diff, 16) / unshadowed);
+        EXPECT_LE(norm(diff, 16) / unshadowed, 1e-3) << "vertex " << v << " (T_00 " << t.coefficients[v * 16] << ")";
+    }
+    std::printf("%s: %zu vertices, %d rays; worst %.2e of the unshadowed norm at 4 sampled vertices\n", FOGMAP_TEST_MESH, mesh.positions.size(), t.rays, worst);
 }
