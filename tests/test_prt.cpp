@@ -8,12 +8,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <set>
 
 #include "core/latlong.h"
+#include "core/parallel.h"
 #include "image_files.h"
 #include "pipeline/convolve.h"
 #include "prt/mesh.h"
@@ -325,4 +327,21 @@ TEST(Prt, RealMeshMatchesBruteForce) {
         EXPECT_LE(norm(diff, 16) / unshadowed, 1e-3) << "vertex " << v << " (T_00 " << t.coefficients[v * 16] << ")";
     }
     std::printf("%s: %zu vertices, %d rays; worst %.2e of the unshadowed norm at 4 sampled vertices\n", FOGMAP_TEST_MESH, mesh.positions.size(), t.rays, worst);
+}
+
+// The same transfer at any thread count, bit for bit.
+TEST(Prt, DeterministicAcrossThreadCounts) {
+    TriangleMesh m = ground_plane(0, 0, 0, 6, 6);
+    m.append(uv_sphere({0, kSphereHeight, 0}, 1.0, 12));
+    TransferOptions o;
+    o.bands = 3;
+    o.bounces = 1;
+    o.rays = 512;
+    set_thread_count(1);
+    const Transfer one = compute_transfer(m, o);
+    set_thread_count(2);
+    const Transfer two = compute_transfer(m, o);
+    set_thread_count(0);
+    ASSERT_EQ(one.coefficients.size(), two.coefficients.size());
+    EXPECT_EQ(std::memcmp(one.coefficients.data(), two.coefficients.data(), one.coefficients.size() * sizeof(float)), 0);
 }

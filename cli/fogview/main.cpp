@@ -342,9 +342,11 @@ int run(const std::vector<std::string>& argv) {
     std::unique_ptr<Scene> scene;
     if (!o.mesh.empty() && maps) {
         scene = std::make_unique<Scene>(load_scene(o.mesh, fs::is_directory(o.source) ? o.source : work->path.string(), *maps));
+        fogmap::Vec3 lo, hi;
+        fogmap::mesh_bounds(scene->mesh, lo, hi);
+        // 2.5 bounding extents: 10 mesh extents when its ground plane (4x the mesh) is in the file.
+        if (!o.env_distance_given) s.env_distance = static_cast<float>(2.5 * std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}));
         if (!o.camera_given) {  // frame the mesh
-            fogmap::Vec3 lo, hi;
-            fogmap::mesh_bounds(scene->mesh, lo, hi);
             s.target = {static_cast<float>(0.5 * (lo.x + hi.x)), static_cast<float>(lo.y + 0.25 * (hi.y - lo.y)), static_cast<float>(0.5 * (lo.z + hi.z))};
             s.distance = static_cast<float>(0.5 * std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}));
         }

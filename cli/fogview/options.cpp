@@ -18,11 +18,11 @@ namespace {
 const std::vector<OptionSpec>& options() {
     static const std::vector<OptionSpec> spec = {
         {"mode", "env|points|scene", "environment maps (default), the point-light model, or a mesh with PRT (--mesh)"},
-        {"mesh", "FILE", "scene mode: a fogmap transfer file (fogmap transfer MESH --ground -o FILE), lit by the folder's fogged SH"},
+        {"mesh", "FILE", "scene mode: a fogmap transfer file (fogmap transfer MESH --ground -o FILE), or a mesh (its transfer made first)"},
         {"tsv", "T", "environment mode: optical thickness (default: fogged.exr's; 0.5 for an input map)"},
         {"model", "NAME", "environment mode: clear, glfog, lighting (fog lighting only) or paper (default: fog lighting and airlight in front)"},
         {"basis", "NAME", "environment mode: the lighting at Tsv from runtime (default), rank1 (the paper's NPSF) or exact (fogged.exr's Tsv only)"},
-        {"env-distance", "D", "environment mode: the environment's distance in scene units, so Tvp = Tsv * distance / D (default 25; inf: none)"},
+        {"env-distance", "D", "environment and scene modes: the environment's distance in scene units, so Tvp = Tsv * distance / D (default 25, scene mode 10 mesh extents; inf: none)"},
         {"split", "", "environment mode: clear day | OpenGL fog | this model; points mode: no fog | fog (figure 14)"},
         {"split-depth", "", "environment mode, the paper's figure 16: clear | fog lighting only | fog lighting and airlight in front"},
         {"exposure", "E", "exposure multiplier before the display transform (default 1)"},
@@ -124,6 +124,7 @@ ViewerOptions parse_viewer_options(const std::vector<std::string>& argv) {
         s.exposure = static_cast<float>(*v);
     }
     o.camera_given = a.has("camera") || a.has("target");
+    o.env_distance_given = a.has("env-distance");
     if (auto v = a.value("camera")) {
         auto c = parse_floats("--camera", *v);
         if (c.size() != 3 || !(c[2] > 0)) fogmap::throw_invalid("--camera: expected YAW,PITCH,DIST with DIST > 0");

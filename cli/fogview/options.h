@@ -48,6 +48,7 @@ struct ViewerOptions {
     std::optional<double> tsv;        // --tsv, checked against the maps once loaded
     std::optional<ViewState::Basis> basis;  // --basis, checked against the maps once loaded
     bool camera_given = false;        // --camera or --target: else scene mode frames the mesh
+    bool env_distance_given = false;  // else scene mode puts the environment 10 mesh extents away
     int width = 1280, height = 720;
     std::string screenshot;           // "" = interactive
     std::optional<int> time_frames;

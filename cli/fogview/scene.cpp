@@ -1,6 +1,8 @@
 #include "scene.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -28,7 +30,23 @@ std::vector<Rgb> sh_of(const fogmap::Image& map, int bands) {
 
 Scene load_scene(const std::string& transfer_file, const std::string& folder, const EnvironmentMaps& maps) {
     Scene s;
-    fogmap::read_transfer(transfer_file, s.mesh, s.transfer);
+    std::ifstream probe(transfer_file, std::ios::binary);
+    char magic[8] = {};
+    probe.read(magic, 8);
+    if (probe && std::string(magic, 7) == "FOGPRT1") {
+        fogmap::read_transfer(transfer_file, s.mesh, s.transfer);
+    } else {
+        // A mesh itself: its transfer is made now, on a ground plane, as
+        // `fogmap transfer MESH --ground --error 3e-3` would (4096 rays a vertex).
+        s.mesh = fogmap::load_mesh(transfer_file);
+        fogmap::Vec3 lo, hi;
+        fogmap::mesh_bounds(s.mesh, lo, hi);
+        s.mesh.append(fogmap::ground_plane(0.5 * (lo.x + hi.x), 0.5 * (lo.z + hi.z), lo.y, 4 * std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}), 64));
+        fogmap::TransferOptions o;
+        o.error = 3e-3;
+        std::fprintf(stderr, "fogview: %s is a mesh: making its transfer (fogmap transfer MESH --ground -o FILE saves it)\n", transfer_file.c_str());
+        s.transfer = fogmap::compute_transfer(s.mesh, o);
+    }
     s.bands = s.transfer.bands;
     if (maps.has_runtime()) {
         const std::vector<fogmap::Image>& background = maps.runtime.front();  // {L, B_0, ...}
