@@ -31,7 +31,7 @@ namespace {
 const std::vector<OptionSpec>& brdf_options() {
     static const std::vector<OptionSpec> spec = {
         {"output", "DIR", "output folder (created if missing); required", "o"},
-        {"tsp", "T1,T2,...", "optical distances source-surface, each > 0 (default 0.1,0.2,0.5,1,2,5,10)"},
+        {"tsp", "T1,T2,...", "optical distances source-surface, each in (0, 80] (default 0.1,0.2,0.5,1,2,5,10)"},
         {"theta-o", "N", "outgoing polar angles, at (j + 0.5) / N * 90 degrees (default 32)"},
         {"width", "W", "slice grid W x W/2 over incident directions, even, 16..2048 (default 256: 1.4 degrees)"},
         {"save-table", "FILE", "also write the input table as FILE (.binary MERL or .exr), e.g. a generated one"},
@@ -122,7 +122,7 @@ int run_brdf_command(const std::vector<std::string>& args) {
     if (!out_dir) throw_invalid("--output DIR is required");
     std::vector<double> tsps = a.has("tsp") ? a.number_list("tsp") : std::vector<double>{0.1, 0.2, 0.5, 1, 2, 5, 10};
     for (double t : tsps)
-        if (!(t > 0) || !std::isfinite(t) || t > 700) throw_invalid("--tsp: each value must lie in (0, 700]");
+        if (!(t > 0) || !std::isfinite(t) || t > 80) throw_invalid("--tsp: each value must lie in (0, 80] (beyond, e^-Tsp is below the float range of the EXR files)");
     std::sort(tsps.begin(), tsps.end());
     tsps.erase(std::unique(tsps.begin(), tsps.end()), tsps.end());
     const int theta_o = a.integer("theta-o").value_or(32);

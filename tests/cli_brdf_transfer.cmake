@@ -15,7 +15,7 @@ run_expect(0 "ggx.binary -> " ${FOGMAP} brdf ${out}/ggx.binary -o ${out}/b --tsp
 run_expect(3 "nothere.binary: no such file" ${FOGMAP} brdf ${out}/nothere.binary -o ${out}/c)
 file(WRITE ${out}/short.binary "not a brdf")
 run_expect(4 "short.binary: not a MERL BRDF" ${FOGMAP} brdf ${out}/short.binary -o ${out}/c)
-run_expect(2 "--tsp: each value must lie in \\(0, 700\\]" ${FOGMAP} brdf ggx:alpha=0.3 -o ${out}/c --tsp 0)
+run_expect(2 "--tsp: each value must lie in \\(0, 80\\]" ${FOGMAP} brdf ggx:alpha=0.3 -o ${out}/c --tsp 0)
 run_expect(2 "--width must be even" ${FOGMAP} brdf ggx:alpha=0.3 -o ${out}/c --width 63)
 run_expect(2 "alpha must lie in" ${FOGMAP} brdf ggx:alpha=2 -o ${out}/c)
 run_expect(2 "unknown parameter 'q'" ${FOGMAP} brdf phong:q=1 -o ${out}/c)
