@@ -28,12 +28,7 @@ namespace {
 // phi from the outgoing azimuth): the map's +Y is the normal, +Z phi = 0.
 double slice_at(const Image& s, double theta, double phi, int c) {
     const Vec3 d{std::sin(theta) * std::sin(phi), std::cos(theta), std::sin(theta) * std::cos(phi)};
-    const double u = (kPi - std::atan2(d.x, d.z)) / (2 * kPi), v = theta / kPi;
-    const double fx = u * s.width - 0.5, fy = std::clamp(v * s.height - 0.5, 0.0, s.height - 1.0);
-    const int x0 = static_cast<int>(std::floor(fx)), y0 = std::min(static_cast<int>(fy), s.height - 1), y1 = std::min(y0 + 1, s.height - 1);
-    const double ax = fx - x0, ay = fy - y0;
-    auto at = [&](int x, int y) { return static_cast<double>(s.rgb[3 * (static_cast<size_t>(y) * s.width + ((x % s.width) + s.width) % s.width) + c]); };
-    return (1 - ay) * ((1 - ax) * at(x0, y0) + ax * at(x0 + 1, y0)) + ay * ((1 - ax) * at(x0, y1) + ax * at(x0 + 1, y1));
+    return sample_bilinear(s, (kPi - std::atan2(d.x, d.z)) / (2 * kPi), theta / kPi, c);
 }
 
 }  // namespace

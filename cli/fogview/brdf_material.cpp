@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "core/error.h"
+#include "core/latlong.h"
 #include "io/brdf_io.h"
 #include "pipeline/effective_brdf.h"
 
@@ -55,20 +56,8 @@ BrdfMaterial load_brdf_material(const std::string& dir) {
     return m;
 }
 
-namespace {
-constexpr double kPi = std::numbers::pi;
-
-// GL_LINEAR with repeat in u, clamp in v, at the slice's lat-long uv.
-double bilinear(const fogmap::Image& s, double u, double v, int c) {
-    const double fx = u * s.width - 0.5, fy = std::clamp(v * s.height - 0.5, 0.0, s.height - 1.0);
-    const int x0 = static_cast<int>(std::floor(fx)), y0 = std::min(static_cast<int>(fy), s.height - 1), y1 = std::min(y0 + 1, s.height - 1);
-    const double ax = fx - x0, ay = fy - y0;
-    auto at = [&](int x, int y) { return static_cast<double>(s.rgb[3 * (static_cast<size_t>(y) * s.width + ((x % s.width) + s.width) % s.width) + c]); };
-    return (1 - ay) * ((1 - ax) * at(x0, y0) + ax * at(x0 + 1, y0)) + ay * ((1 - ax) * at(x0, y1) + ax * at(x0 + 1, y1));
-}
-}  // namespace
-
 void brdf_material_radiance(const BrdfMaterial& m, double theta_o, const double l[3], double tsp, double i0_over_d2, double rgb[3]) {
+    constexpr double kPi = std::numbers::pi;
     // The slice map's direction: +Y the normal (local z), +Z the outgoing azimuth (local x), +X local y.
     const double dx = l[1], dy = l[2], dz = l[0];
     const double u = (kPi - std::atan2(dx, dz)) / (2 * kPi), v = (0.5 * kPi - std::asin(std::clamp(dy, -1.0, 1.0))) / kPi;
@@ -76,7 +65,7 @@ void brdf_material_radiance(const BrdfMaterial& m, double theta_o, const double 
     const int j0 = std::min(static_cast<int>(jf), m.theta_o_count - 2);
     const double fj = jf - j0;
     auto slice = [&](int group, int c) {
-        return (1 - fj) * bilinear(m.layers[group * m.theta_o_count + j0], u, v, c) + fj * bilinear(m.layers[group * m.theta_o_count + j0 + 1], u, v, c);
+        return (1 - fj) * fogmap::sample_bilinear(m.layers[group * m.theta_o_count + j0], u, v, c) + fj * fogmap::sample_bilinear(m.layers[group * m.theta_o_count + j0 + 1], u, v, c);
     };
     // ln Tsp between nodes, held beyond them.
     const int n = static_cast<int>(m.tsp.size());

@@ -12,6 +12,7 @@
 #include <regex>
 
 #include "core/error.h"
+#include "core/latlong.h"
 #include "core/parallel.h"
 #include "pipeline/convolve.h"
 
@@ -165,17 +166,7 @@ void mean_radiance(const Image& image, float rgb[3]) {
 void sample_latlong(const Image& image, const double d[3], double rgb[3]) {
     const double pi = std::numbers::pi;
     const double u = (pi - std::atan2(d[0], d[2])) / (2 * pi), v = (0.5 * pi - std::asin(std::clamp(d[1], -1.0, 1.0))) / pi;
-    // GL_LINEAR with repeat in u, clamp-to-edge in v.
-    const double fx = u * image.width - 0.5, fy = std::clamp(v * image.height - 0.5, 0.0, image.height - 1.0);
-    const int x0 = static_cast<int>(std::floor(fx)), y0 = std::min(static_cast<int>(fy), image.height - 1);
-    const int y1 = std::min(y0 + 1, image.height - 1);
-    const double ax = fx - x0, ay = fy - y0;
-    auto at = [&](int x, int y, int c) {
-        x = ((x % image.width) + image.width) % image.width;
-        return static_cast<double>(image.rgb[3 * (static_cast<size_t>(y) * image.width + x) + c]);
-    };
-    for (int c = 0; c < 3; ++c)
-        rgb[c] = (1 - ay) * ((1 - ax) * at(x0, y0, c) + ax * at(x0 + 1, y0, c)) + ay * ((1 - ax) * at(x0, y1, c) + ax * at(x0 + 1, y1, c));
+    for (int c = 0; c < 3; ++c) rgb[c] = fogmap::sample_bilinear(image, u, v, c);
 }
 
 }  // namespace fogview

@@ -178,4 +178,15 @@ Vec3 cell_vector_integral(const Cell& c) {
     return {(std::cos(c.lon0) - std::cos(c.lon1)) * su, 0.5 * (c.u1 * c.u1 - c.u0 * c.u0) * (c.lon1 - c.lon0), (std::sin(c.lon1) - std::sin(c.lon0)) * su};
 }
 
+double sample_bilinear(const Image& image, double u, double v, int c) {
+    const double fx = u * image.width - 0.5, fy = std::clamp(v * image.height - 0.5, 0.0, image.height - 1.0);
+    const int x0 = static_cast<int>(std::floor(fx)), y0 = std::min(static_cast<int>(fy), image.height - 1), y1 = std::min(y0 + 1, image.height - 1);
+    const double ax = fx - x0, ay = fy - y0;
+    auto at = [&](int x, int y) {
+        x = ((x % image.width) + image.width) % image.width;
+        return static_cast<double>(image.rgb[3 * (static_cast<size_t>(y) * image.width + x) + c]);
+    };
+    return (1 - ay) * ((1 - ax) * at(x0, y0) + ax * at(x0 + 1, y0)) + ay * ((1 - ax) * at(x0, y1) + ax * at(x0 + 1, y1));
+}
+
 }  // namespace fogmap

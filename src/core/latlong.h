@@ -8,6 +8,7 @@
 #pragma once
 #include <cmath>
 
+#include "core/image.h"
 #include "core/kernel.h"
 
 namespace fogmap {
@@ -65,5 +66,11 @@ double cell_clamped_cosine(const Vec3& axis, const Cell& cell);
 // integral over the cell of omega d omega, in closed form: with it, the
 // clamped cosine over a cell wholly above the horizon of n is n . V.
 Vec3 cell_vector_integral(const Cell& cell);
+
+// Channel c of a lat-long image at texture coordinates (u, v) in [0, 1],
+// filtered as a GPU's GL_LINEAR does with repeat in u and clamp-to-edge in
+// v (texel centres at (i + 0.5) / size): what a shader's texture() returns,
+// for the CPU references of the viewer and its tables.
+double sample_bilinear(const Image& image, double u, double v, int c);
 
 }  // namespace fogmap
