@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <string>
 
 #include "args.h"
 #include "commands.h"
@@ -74,11 +75,18 @@ int run_transfer_command(const std::vector<std::string>& args) {
         mesh.append(ground_plane(0.5 * (lo.x + hi.x), 0.5 * (lo.z + hi.z), lo.y, 4 * extent, 64));
     }
     const bool quiet = a.has("quiet");
-    if (!quiet && isatty(STDERR_FILENO))
-        set_work_progress([](const char* what, double f) { std::fprintf(stderr, "\rfogmap transfer: %-16s %3d%%", what, static_cast<int>(std::lround(100 * f))); });
+    // Progress: a line rewritten on a terminal, else a line per tenth (logs).
+    const bool tty = isatty(STDERR_FILENO);
+    if (!quiet)
+        set_work_progress([tty, last = std::string(), tenth = -1](const char* what, double f) mutable {
+            if (tty) return void(std::fprintf(stderr, "\rfogmap transfer: %-16s %3d%%", what, static_cast<int>(std::lround(100 * f))));
+            const int t = static_cast<int>(10 * f);
+            if (what != last) last = what, tenth = -1;
+            if (t > tenth) tenth = t, std::fprintf(stderr, "fogmap transfer: %s %d%%\n", what, 10 * t);
+        });
     const Transfer t = compute_transfer(mesh, o);
     set_work_progress(nullptr);
-    if (!quiet && isatty(STDERR_FILENO)) std::fputc('\n', stderr);
+    if (!quiet && tty) std::fputc('\n', stderr);
     write_transfer(*out, mesh, t);
     if (!quiet)
         std::fprintf(stderr, "fogmap transfer: %s -> %s: %zu vertices, %zu triangles, %d bands, %d bounces, %d rays a vertex, %.1f s (%.2f Mrays/s)\n",
