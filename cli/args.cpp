@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace fogmap::cli {
 
@@ -135,6 +136,13 @@ std::string format_options(const std::vector<OptionSpec>& spec) {
         out += left + s.help + "\n";
     }
     return out;
+}
+
+void apply_threads_option(const ParsedArgs& args) {
+    if (auto v = args.integer("threads")) {
+        if (*v < 1 || *v > 1024) throw_invalid("--threads must lie in [1, 1024]");
+        set_thread_count(*v);
+    }
 }
 
 }  // namespace fogmap::cli

@@ -43,6 +43,9 @@ ParsedArgs parse_args(const std::vector<std::string>& args, const std::vector<Op
 double parse_number(const std::string& flag, const std::string& text);
 int parse_integer(const std::string& flag, const std::string& text);
 
+// --threads N (1..1024), when given, set for the whole run (core/parallel.h).
+void apply_threads_option(const ParsedArgs& args);
+
 // "  --name VALUE   help" lines for --help.
 std::string format_options(const std::vector<OptionSpec>& spec);
 

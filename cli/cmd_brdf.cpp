@@ -15,7 +15,6 @@
 #include "commands.h"
 #include "core/brdf.h"
 #include "core/error.h"
-#include "core/parallel.h"
 #include "core/progress.h"
 #include "exit_codes.h"
 #include "io/brdf_io.h"
@@ -129,10 +128,7 @@ int run_brdf_command(const std::vector<std::string>& args) {
     if (theta_o < 2 || theta_o > 90) throw_invalid("--theta-o must lie in [2, 90]");
     const int width = a.integer("width").value_or(256);
     if (width < 16 || width > 2048 || width % 2) throw_invalid("--width must be even and lie in [16, 2048]");
-    if (auto t = a.integer("threads")) {
-        if (*t < 0) throw_invalid("--threads must be >= 0");
-        set_thread_count(*t);
-    }
+    apply_threads_option(a);
     const bool quiet = a.has("quiet");
     const std::string input = a.positional()[0];
 

@@ -172,10 +172,7 @@ int run_convolve_command(const std::vector<std::string>& args) {
         if (!(*v >= 1.0 && *v <= 1e15) || *v != std::floor(*v)) throw_invalid("--max-pixels must be a whole number in [1, 1e15]");
         o.max_pixels = static_cast<size_t>(*v);
     }
-    if (auto v = a.integer("threads")) {
-        if (*v < 1 || *v > 1024) throw_invalid("--threads must lie in [1, 1024]");
-        set_thread_count(*v);
-    }
+    apply_threads_option(a);
     const bool quiet = a.has("quiet");
     const bool show_progress = !quiet && isatty(STDERR_FILENO);
 

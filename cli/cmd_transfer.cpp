@@ -11,7 +11,6 @@
 #include "args.h"
 #include "commands.h"
 #include "core/error.h"
-#include "core/parallel.h"
 #include "core/progress.h"
 #include "exit_codes.h"
 #include "prt/mesh.h"
@@ -61,10 +60,7 @@ int run_transfer_command(const std::vector<std::string>& args) {
     if (a.has("rays") && a.has("error")) throw_invalid("give --rays or --error, not both");
     o.rays = a.integer("rays").value_or(0);
     if (a.has("rays") && o.rays < 1) throw_invalid("--rays must lie in [1, 1048576]");
-    if (auto t = a.integer("threads")) {
-        if (*t < 0) throw_invalid("--threads must be >= 0");
-        set_thread_count(*t);
-    }
+    apply_threads_option(a);
     const std::string input = a.positional()[0];
     if (fs::exists(*out) && fs::exists(input) && fs::equivalent(*out, input)) throw_invalid(*out + ": the input would be overwritten");
     TriangleMesh mesh = load_mesh(input);

@@ -42,3 +42,5 @@ run_expect(2 "give --rays or --error, not both" ${FOGMAP} transfer ${out}/scene.
 if(EXISTS ${out}/x.bin)
   message(FATAL_ERROR "a refused transfer run wrote its output")
 endif()
+run_expect(2 "--threads must lie in \\[1, 1024\\]" ${FOGMAP} transfer ${out}/scene.obj -o ${out}/x.bin --threads 0)
+run_expect(2 "--threads must lie in \\[1, 1024\\]" ${FOGMAP} brdf ggx:alpha=0.3 -o ${out}/c --threads 2000)

@@ -101,7 +101,6 @@ struct EnvironmentGpu {
     StackGpu exact, rank1, runtime;
     GLuint coefficients = 0;
     float coefficients_tsv = -1;
-    std::vector<double> row;  // the current Tsv's coefficients, [column * rank + k]
 };
 
 // GPU side of the point-light mode: fogmap's tables as textures.
@@ -159,11 +158,11 @@ void set_camera(GLuint program, const ViewState& s, float aspect, bool linear) {
 const fogmap::RuntimeBasis* update_coefficients(const EnvironmentMaps& maps, EnvironmentGpu& gpu, float T) {
     const fogmap::RuntimeBasis* rb = maps.runtime_table ? &maps.runtime_table->basis : nullptr;
     if (rb && gpu.coefficients_tsv != T) {
-        gpu.row = rb->row_at(T);
-        std::vector<float> texels(gpu.row.size());
+        const std::vector<double> row = rb->row_at(T);
+        std::vector<float> texels(row.size());
         const int cols = rb->depth_columns + 1;
         for (int j = 0; j < cols; ++j)
-            for (int k = 0; k < rb->rank; ++k) texels[static_cast<size_t>(k) * cols + j] = static_cast<float>(gpu.row[static_cast<size_t>(j) * rb->rank + k]);
+            for (int k = 0; k < rb->rank; ++k) texels[static_cast<size_t>(k) * cols + j] = static_cast<float>(row[static_cast<size_t>(j) * rb->rank + k]);
         glBindTexture(GL_TEXTURE_2D, gpu.coefficients);
         glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, cols, rb->rank, GL_RED, GL_FLOAT, texels.data());
         gpu.coefficients_tsv = T;
@@ -196,16 +195,15 @@ void set_airlight_uniforms(GLuint program, const EnvironmentMaps& maps, const En
 // The layer weights of a draw's lighting, X = sum_i w_i X[layer i]: the exact
 // map; the rank-1 basis e^-T X[L] + T e^-T X[L conv NPSF] (eq. 22); the
 // run-time basis e^-T X[L] + T e^-T sum_k c_k(T, inf) X[B_k]; clear day X[L].
-std::vector<float> lighting_weights(ViewState::Basis basis, bool clear, double T, const std::vector<double>& row, int rank, int depth_columns) {
+std::vector<float> lighting_weights(ViewState::Basis basis, bool clear, double T, const fogmap::RuntimeBasis* rb) {
     if (basis == ViewState::Basis::Exact) return {1.0f};
-    const int layers = basis == ViewState::Basis::Rank1 ? 2 : 1 + rank;
-    std::vector<float> w(layers, 0.0f);
-    w[0] = clear ? 1.0f : static_cast<float>(std::exp(-T));
-    if (clear) return w;
-    const double scale = T * std::exp(-T);
-    if (basis == ViewState::Basis::Rank1) w[1] = static_cast<float>(scale);
-    else
-        for (int k = 0; k < rank; ++k) w[1 + k] = static_cast<float>(scale * row[static_cast<size_t>(depth_columns) * rank + k]);
+    if (basis == ViewState::Basis::Rank1) return {clear ? 1.0f : static_cast<float>(std::exp(-T)), clear ? 0.0f : static_cast<float>(T * std::exp(-T))};
+    std::vector<float> w(1 + rb->rank, 0.0f);
+    if (clear) w[0] = 1.0f;
+    else {
+        const std::vector<double> fogged = rb->background_weights(T);
+        std::copy(fogged.begin(), fogged.end(), w.begin());
+    }
     return w;
 }
 
@@ -222,7 +220,7 @@ void draw_environment(GLuint program, const DisplayTransform& display, const Env
     ViewState::Basis basis = s.basis;
     if (clear && basis == ViewState::Basis::Exact) basis = maps.has_runtime() ? ViewState::Basis::Runtime : ViewState::Basis::Rank1;
     const StackGpu& stack = basis == ViewState::Basis::Exact ? gpu.exact : basis == ViewState::Basis::Rank1 ? gpu.rank1 : gpu.runtime;
-    const std::vector<float> weights = lighting_weights(basis, clear, T, gpu.row, rb ? rb->rank : 0, rb ? rb->depth_columns : 0);
+    const std::vector<float> weights = lighting_weights(basis, clear, T, rb);
     glUniform1i(glGetUniformLocation(program, "layers"), static_cast<int>(weights.size()));
     glUniform1fv(glGetUniformLocation(program, "weights"), static_cast<GLsizei>(weights.size()), weights.data());
     glUniform1i(glGetUniformLocation(program, "model"), model);
@@ -236,7 +234,7 @@ void draw_environment(GLuint program, const DisplayTransform& display, const Env
 
     // OpenGL fog: the fogged environment's mean radiance, attenuation by beta.
     float fog[3] = {0, 0, 0};
-    const std::vector<float> fogged = lighting_weights(basis, false, T, gpu.row, rb ? rb->rank : 0, rb ? rb->depth_columns : 0);
+    const std::vector<float> fogged = clear ? lighting_weights(basis, false, T, rb) : weights;
     for (size_t i = 0; i < fogged.size(); ++i)
         for (int c = 0; c < 3; ++c) fog[c] += fogged[i] * stack.background_means[i][c];
     glUniform3fv(glGetUniformLocation(program, "fog_color"), 1, fog);

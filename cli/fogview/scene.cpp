@@ -77,14 +77,12 @@ Scene load_scene(const std::string& transfer_file, const std::string& folder, co
 std::vector<Rgb> scene_lighting(const Scene& s, const EnvironmentMaps& maps, double tsv, bool clear) {
     if (clear) return s.sh_L.empty() ? s.sh_fixed : s.sh_L;
     if (s.sh_B.empty()) return s.sh_fixed;
-    const fogmap::RuntimeBasis& rb = maps.runtime_table->basis;
-    const std::vector<double> row = rb.row_at(tsv);
+    const std::vector<double> w = maps.runtime_table->basis.background_weights(tsv);
     std::vector<Rgb> out(s.sh_L.size());
-    const double a = std::exp(-tsv), b = tsv * std::exp(-tsv);
     for (size_t j = 0; j < out.size(); ++j)
         for (int c = 0; c < 3; ++c) {
-            double v = a * s.sh_L[j][c];
-            for (int k = 0; k < rb.rank; ++k) v += b * row[static_cast<size_t>(rb.depth_columns) * rb.rank + k] * s.sh_B[k][j][c];
+            double v = w[0] * s.sh_L[j][c];
+            for (size_t k = 0; k < s.sh_B.size(); ++k) v += w[1 + k] * s.sh_B[k][j][c];
             out[j][c] = v;
         }
     return out;

@@ -185,6 +185,16 @@ RowWeights row_weights(double y, int rows) {
     r.w[0] = 0.5 * (-t3 + 2 * t2 - t), r.w[1] = 0.5 * (3 * t3 - 5 * t2 + 2), r.w[2] = 0.5 * (-3 * t3 + 4 * t2 + t), r.w[3] = 0.5 * (t3 - t2);
     return r;
 }
+
+// Table entry n (= column * rank + k) of row r; rows past either end are
+// extrapolated linearly (2 c_0 - c_1), as runtime.json documents.
+double table_entry(const RuntimeBasis& b, int r, size_t n) {
+    const size_t row_size = static_cast<size_t>(b.depth_columns + 1) * b.rank;
+    auto at = [&](int i) { return b.table[static_cast<size_t>(i) * row_size + n]; };
+    if (r < 0) return 2.0 * at(0) - at(std::min(1, b.rows - 1));
+    if (r >= b.rows) return 2.0 * at(b.rows - 1) - at(std::max(b.rows - 2, 0));
+    return at(r);
+}
 }  // namespace
 
 std::vector<double> RuntimeBasis::coefficients(double tsv, double tvp) const {
@@ -193,37 +203,30 @@ std::vector<double> RuntimeBasis::coefficients(double tsv, double tvp) const {
     const int x0 = background ? depth_columns : std::min(static_cast<int>(x), depth_columns - 2);
     const int x1 = background ? depth_columns : x0 + 1;
     const double fx = background ? 0.0 : x - x0;
-    const int cols = depth_columns + 1;
-    // Linear in the column at row i (rows beyond the ends extrapolated linearly).
-    auto at_row = [&](int i, int k) {
-        auto node = [&](int r) {
-            const double* c = &table[static_cast<size_t>(r) * cols * rank + k];
-            return (1 - fx) * c[x0 * rank] + fx * c[x1 * rank];
-        };
-        if (i < 0) return 2.0 * node(0) - node(std::min(1, rows - 1));
-        if (i >= rows) return 2.0 * node(rows - 1) - node(std::max(rows - 2, 0));
-        return node(i);
-    };
     const RowWeights rw = row_weights(y, rows);
     std::vector<double> c(rank, 0.0);
     for (int k = 0; k < rank; ++k)
-        for (int j = 0; j < (rows == 1 ? 1 : 4); ++j) c[k] += rw.w[j] * at_row(rw.first + j, k);
+        for (int j = 0; j < (rows == 1 ? 1 : 4); ++j) {
+            const int r = rw.first + j;  // linear in the column, Catmull-Rom across rows
+            c[k] += rw.w[j] * ((1 - fx) * table_entry(*this, r, static_cast<size_t>(x0) * rank + k) + fx * table_entry(*this, r, static_cast<size_t>(x1) * rank + k));
+        }
     return c;
 }
 
 std::vector<double> RuntimeBasis::row_at(double tsv) const {
-    const int cols = depth_columns + 1;
-    auto node = [&](int r, size_t n) {  // n = column * rank + k
-        auto at = [&](int i) { return table[static_cast<size_t>(i) * cols * rank + n]; };
-        if (r < 0) return 2.0 * at(0) - at(std::min(1, rows - 1));
-        if (r >= rows) return 2.0 * at(rows - 1) - at(std::max(rows - 2, 0));
-        return at(r);
-    };
     const RowWeights rw = row_weights(row_coordinate(tsv), rows);
-    std::vector<double> row(static_cast<size_t>(cols) * rank, 0.0);
+    std::vector<double> row(static_cast<size_t>(depth_columns + 1) * rank, 0.0);
     for (size_t n = 0; n < row.size(); ++n)
-        for (int j = 0; j < (rows == 1 ? 1 : 4); ++j) row[n] += rw.w[j] * node(rw.first + j, n);
+        for (int j = 0; j < (rows == 1 ? 1 : 4); ++j) row[n] += rw.w[j] * table_entry(*this, rw.first + j, n);
     return row;
+}
+
+std::vector<double> RuntimeBasis::background_weights(double tsv) const {
+    const std::vector<double> c = coefficients(tsv, INFINITY);
+    std::vector<double> w(1 + rank);
+    w[0] = std::exp(-tsv);
+    for (int k = 0; k < rank; ++k) w[1 + k] = tsv * std::exp(-tsv) * c[k];
+    return w;
 }
 
 RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {

@@ -61,6 +61,9 @@ struct RuntimeBasis {
     // at [j * rank + k], j = 0..depth_columns (the last: the background). An
     // engine uploads this once a frame and interpolates columns per pixel.
     std::vector<double> row_at(double tsv) const;
+    // The weights of fogged(Tsv) = w_0 X[L] + sum_k w_(1+k) X[B_k]:
+    // w_0 = e^-Tsv, w_(1+k) = Tsv e^-Tsv c_k(Tsv, inf).
+    std::vector<double> background_weights(double tsv) const;
     // Table coordinates (u, column as a real number) of (tsv, tvp).
     double row_coordinate(double tsv) const;
     double depth_coordinate(double tsv, double tvp) const;

@@ -475,18 +475,23 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         // The prefiltered maps of L set each lobe's size; the basis maps' follow it.
         const std::vector<std::pair<std::string, std::string>> runtime_lobes = all_lobes(o);
         std::vector<ZonalKernel> lobe_kernels;
-        std::vector<int> lobe_height;
+        for (const auto& lobe : runtime_lobes) lobe_kernels.push_back(make_kernel(lobe.second));
         std::vector<std::vector<int>> made_height(runtime_lobes.size());  // per lobe: L's, then each B_k's
-        for (const auto& [stem, spec] : runtime_lobes) {
-            lobe_kernels.push_back(make_kernel(spec));
-            const PrefilterResult r = prefilter_split(input, lobe_kernels.back(), o.tolerance, full_lmax, o.min_prefilter_height);
-            lobe_height.push_back(r.image.height);
-            made_height[lobe_height.size() - 1].push_back(r.image.height);
-            emit_runtime("runtime/" + stem + "_L.exr", r.image, r.lmax, r.estimated_error);
+        double worst_map_error = 0.0;
+        // Lobe i of L (k < 0) or of B_k, on at least `height` rows: made, written, its height noted.
+        auto make_lobe_map = [&](size_t i, int k, const Image& source, int height) {
+            const std::string& stem = runtime_lobes[i].first;
+            const PrefilterResult r = prefilter_split(source, lobe_kernels[i], o.tolerance, full_lmax, height);
+            if (k >= 0 && !r.met) worst_map_error = std::max(worst_map_error, r.estimated_error);
+            made_height[i].push_back(r.image.height);
+            emit_runtime(k < 0 ? "runtime/" + stem + "_L.exr" : name(stem, k), r.image, r.lmax, r.estimated_error);
+        };
+        for (size_t i = 0; i < runtime_lobes.size(); ++i) {
+            const std::string& stem = runtime_lobes[i].first;
+            make_lobe_map(i, -1, input, o.min_prefilter_height);
             files[stem] = {{"L", "runtime/" + stem + "_L.exr"}, {"basis", Json::array()}};
         }
         files["background"] = {{"L", "runtime/background_L.exr"}, {"basis", Json::array()}};
-        double worst_map_error = 0.0;
         for (int k = 0; k < basis.rank; ++k) {
             progress("runtime", (k + 0.5) / basis.rank);
             const ZonalKernel kernel = runtime_basis_kernel(basis.tsv_k[k], basis.tvp_k[k]);
@@ -495,12 +500,8 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
             emit_runtime(name("background", k), air.image, air.lmax, air.far_error);
             files["background"]["basis"].push_back(name("background", k));
             for (size_t i = 0; i < runtime_lobes.size(); ++i) {
-                const std::string& stem = runtime_lobes[i].first;
-                const PrefilterResult r = prefilter_split(air.image, lobe_kernels[i], o.tolerance, full_lmax, lobe_height[i]);
-                if (!r.met) worst_map_error = std::max(worst_map_error, r.estimated_error);
-                made_height[i].push_back(r.image.height);
-                emit_runtime(name(stem, k), r.image, r.lmax, r.estimated_error);
-                files[stem]["basis"].push_back(name(stem, k));
+                make_lobe_map(i, k, air.image, made_height[i].front());
+                files[runtime_lobes[i].first]["basis"].push_back(name(runtime_lobes[i].first, k));
             }
         }
         // The maps of one filter share a size (an engine's texture array, one
@@ -509,18 +510,11 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         for (size_t i = 0; i < runtime_lobes.size(); ++i) {
             int height = *std::max_element(made_height[i].begin(), made_height[i].end());
             while (std::any_of(made_height[i].begin(), made_height[i].end(), [&](int h) { return h != height; })) {
-                const std::string& stem = runtime_lobes[i].first;
                 made_height[i].clear();
-                const PrefilterResult l = prefilter_split(input, lobe_kernels[i], o.tolerance, full_lmax, height);
-                made_height[i].push_back(l.image.height);
-                emit_runtime("runtime/" + stem + "_L.exr", l.image, l.lmax, l.estimated_error);
+                make_lobe_map(i, -1, input, height);
                 for (int k = 0; k < basis.rank; ++k) {
                     ReadInfo staged_info;
-                    const Image air = read_image(staging.path(name("background", k)), ColorOptions{}, staged_info);
-                    const PrefilterResult r = prefilter_split(air, lobe_kernels[i], o.tolerance, full_lmax, height);
-                    if (!r.met) worst_map_error = std::max(worst_map_error, r.estimated_error);
-                    made_height[i].push_back(r.image.height);
-                    emit_runtime(name(stem, k), r.image, r.lmax, r.estimated_error);
+                    make_lobe_map(i, k, read_image(staging.path(name("background", k)), ColorOptions{}, staged_info), height);
                 }
                 height = *std::max_element(made_height[i].begin(), made_height[i].end());
             }
