@@ -2,10 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
 
 #include "core/kernel.h"
+#include "core/direct.h"
 #include "core/latlong.h"
 
 using namespace fogmap;
@@ -84,4 +86,80 @@ TEST(LatLong, ClampedCosineAwayFromTheHorizon) {
     // And the kernels that are multiples of it use it.
     EXPECT_NEAR(cell_integral(cosine_kernel(), p, c), dot(p, m), 1e-14);
     EXPECT_NEAR(cell_integral(phong_kernel(1.0), p, c), dot(p, m) / kPi, 1e-14);
+}
+
+// integral over the cell of K(angle(o, omega)) d omega for a cell that does
+// not hold o: 48 x 48 sub-cells of a 4x4 Gauss rule each, in (t, lon) with
+// u = 1 - t^2 (or t^2 - 1) in a pole's row, whose cos(latitude) has a
+// square-root end there, and in (u, lon) elsewhere: sub-cells 1/48 of the
+// cell, for cells at least half a pixel from o (96 gives the test's worst
+// figures unchanged).
+double brute_cell(const ZonalKernel& k, const Vec3& o, const Cell& c) {
+    constexpr double x[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526};
+    constexpr double w[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461, 0.3478548451374538};
+    const int m = 48;
+    const bool north = c.u1 >= 1.0, south = c.u0 <= -1.0;
+    const double a = north ? 0.0 : south ? std::sqrt(1.0 - (-c.u1)) : c.u0;
+    const double b = north ? std::sqrt(1.0 - c.u0) : south ? 0.0 : c.u1;
+    double sum = 0.0;
+    for (int i = 0; i < m; ++i)
+        for (int gi = 0; gi < 4; ++gi) {
+            const double v = a + (b - a) * (i + 0.5 + 0.5 * x[gi]) / m;
+            double u = v, jac = 1.0;
+            if (north) u = 1.0 - v * v, jac = 2.0 * v;
+            if (south) u = v * v - 1.0, jac = 2.0 * v;
+            for (int j = 0; j < m; ++j)
+                for (int gj = 0; gj < 4; ++gj) {
+                    const double lon = c.lon0 + (c.lon1 - c.lon0) * (j + 0.5 + 0.5 * x[gj]) / m;
+                    sum += w[gi] * w[gj] * jac * k.value(angle_between(o, cell_point(u, lon)));
+                }
+        }
+    return sum * std::abs(b - a) * (c.lon1 - c.lon0) / (4.0 * m * m);
+}
+
+// The stencil's shared-geometry rules (src/core/direct.cpp, FastStencil: a
+// Duffy map in the cell that holds the output centre, quartered 4x4 Gauss
+// next to it, fixed 3x3 and 4x4 rules beyond) against independent
+// quadratures. One bright pixel at a time, in the rows at a pole (cells up
+// to 160 times longer than wide) and at mid-latitude: each output pixel
+// within the stencil's radius is that pixel's weight. Measured worst:
+// 4.6e-6 of the weight, one row from a pole (1e-5 allowed; the split
+// method's bound is 1e-3 of the output). cell_integral, the library's
+// general rule, places its nodes in u and is 5e-4 off in a pole's row; it
+// is the reference only for the holding cell away from the poles' rows,
+// where its refinement reaches 2^-16 of a pixel.
+TEST(LatLong, StencilWeightsMatchIndependentQuadrature) {
+    const ZonalKernel psf = psf_kernel(0.5);
+    for (const auto& [w, h] : {std::pair{64, 32}, std::pair{512, 256}}) {
+        const LatLongGrid g{w, h};
+        NearField near;
+        near.radius = 6.5 * kPi / h;
+        for (const auto& [sx, sy] : {std::pair{5, 0}, std::pair{w / 3, 1}, std::pair{w / 2, h - 1}, std::pair{7, h / 3}}) {
+            Image one{w, h, std::vector<float>(3 * static_cast<size_t>(w) * h, 0.0f)};
+            one.rgb[3 * (static_cast<size_t>(sy) * w + sx)] = 1.0f;
+            const Image out = stencil_convolve(one, psf, near);
+            const Cell cell = pixel_cell(g, sx, sy);
+            double worst = 0.0;
+            int checked = 0;
+            for (int y = std::max(0, sy - 3); y <= std::min(h - 1, sy + 3); ++y)
+                for (int x = 0; x < w; ++x) {
+                    const Vec3 o = g.centre(x, y);
+                    const double d = angle_between(o, g.centre(sx, sy));
+                    const bool holding = x == sx && y == sy;
+                    // The holding cell, a third of the pixels within 1.5 px
+                    // (a pole's rows hold hundreds), a sample of the rest.
+                    if (d > near.radius || (!holding && (x + 3 * y) % (d <= 1.5 * kPi / h ? 3 : 17) != 0)) continue;
+                    if (holding && (sy == 0 || sy == h - 1)) continue;
+                    // The sub-cells' reach: the pole row's neighbours lie 0.006 px apart at 512.
+                    if (!holding && d < 0.5 * kPi / h) continue;
+                    const double expected = holding ? cell_integral(psf, o, cell) : brute_cell(psf, o, cell);
+                    const double got = out.rgb[3 * (static_cast<size_t>(y) * w + x)];
+                    worst = std::max(worst, std::abs(got - expected) / expected);
+                    ++checked;
+                }
+            EXPECT_GE(checked, 8) << w << "x" << h << " source " << sx << "," << sy;
+            EXPECT_LT(worst, 1e-5) << w << "x" << h << " source " << sx << "," << sy;
+            std::printf("%dx%d source (%d, %d): %d weights, worst %.2g\n", w, h, sx, sy, checked, worst);
+        }
+    }
 }

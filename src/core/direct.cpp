@@ -5,6 +5,7 @@
 #include <complex>
 #include <map>
 #include <numbers>
+#include <optional>
 
 #include "core/parallel.h"
 
@@ -13,6 +14,18 @@
 namespace fogmap {
 namespace {
 constexpr double kPi = std::numbers::pi;
+
+// Gauss-Legendre nodes and weights on [-1, 1] (as cell_integral's rules).
+constexpr double kG3x[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
+constexpr double kG3w[3] = {0.5555555555555556, 0.8888888888888888, 0.5555555555555556};
+constexpr double kG4x[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526};
+constexpr double kG4w[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461, 0.3478548451374538};
+constexpr double kG12x[12] = {-0.9815606342467192, -0.9041172563704749, -0.7699026741943047, -0.5873179542866175,
+                              -0.3678314989981802, -0.1252334085114689, 0.1252334085114689,  0.3678314989981802,
+                              0.5873179542866175,  0.7699026741943047,  0.9041172563704749,  0.9815606342467192};
+constexpr double kG12w[12] = {0.0471753363865118, 0.1069393259953184, 0.1600783285433462, 0.2031674267230659,
+                              0.2334925365383548, 0.2491470458134028, 0.2491470458134028, 0.2334925365383548,
+                              0.2031674267230659, 0.1600783285433462, 0.1069393259953184, 0.0471753363865118};
 
 struct Tap {
     int row;     // input row
@@ -46,7 +59,244 @@ void for_each_tap(const LatLongGrid& g, int y, double radius, const F& visit) {
     }
 }
 
-std::vector<Tap> build_stencil(const LatLongGrid& g, int y, const ZonalKernel& kernel, const NearField& near) {
+// The cells of a stencil away from a 1/gamma kernel's core take a fixed
+// Gauss rule whose geometry is shared: along a row every cell is the same
+// cell rotated in longitude, so the nodes' sin/cos of latitude are per row,
+// those of longitude per column offset, and the distance to the output
+// centre is a chord s = |o - omega| from a handful of products. The kernel,
+// less the far field the SH pass gave, is read from a table of s D(s)
+// (bounded: D ~ core / gamma), cubic in s. The rule is 3x3 Gauss beyond 8 cell radii, 4x4 beyond 3.5; the
+// cells nearer the core are quartered, and the one holding it mapped by
+// Duffy's transform (no cell_integral: its 2^-16 refinement is slow). On
+// forest at 2048x1024 this builds the airlight's stencils ~8x faster.
+class FastStencil {
+public:
+    // A cell nearer than this many of its radii to o is refined: 4x4 Gauss
+    // on 1/gamma at 3.5 radii is within ~1e-6 of the cell's weight (at 2.5,
+    // cell_integral's choice, 3e-5 on a pole's long thin cells).
+    static constexpr double kRuleReach = 3.5;
+    static bool applies(const ZonalKernel& kernel, const NearField& near) {
+        const KernelFeatures& f = kernel.features();
+        if (!(f.core > 0.0) || f.kink >= 0.0 || f.width > 0.0 || f.support < kPi) return false;
+        if (!near.far) return true;
+        const KernelFeatures& g = near.far->features();
+        return g.core == 0.0 && g.kink < 0.0 && g.support >= kPi;
+    }
+
+    FastStencil(const LatLongGrid& g, const ZonalKernel& kernel, const NearField& near)
+        : kernel_(&kernel), far_(near.far ? &*near.far : nullptr), width_(g.width) {
+        const int w = g.width, h = g.height;
+        rows_.resize(h);
+        out_u_.resize(h);
+        out_c_.resize(h);
+        for (int y = 0; y < h; ++y) {
+            const double lat = g.lat_of_row_edge(y + 0.5);
+            out_u_[y] = std::sin(lat);
+            out_c_[y] = std::cos(lat);
+            const Cell cell = pixel_cell(g, 0, y);
+            Row& r = rows_[y];
+            r.hu = 0.5 * (cell.u1 - cell.u0);
+            const double mu = 0.5 * (cell.u1 + cell.u0);
+            r.u = mu;
+            r.c = std::sqrt(std::max(0.0, 1.0 - mu * mu));
+            r.radius = cell_radius(cell, cell_point(mu, 0.5 * (cell.lon0 + cell.lon1)));
+            set_nodes(cell.u0, cell.u1, kG3x, kG3w, r.u3, r.c3, r.w3);
+            set_nodes(cell.u0, cell.u1, kG4x, kG4w, r.u4, r.c4, r.w4);
+        }
+        hl_ = kPi / w;  // half a column
+        const int half = w / 2;
+        columns_.resize(half + 1);
+        for (int d = 0; d <= half; ++d) {
+            Column& c = columns_[d];
+            const double ml = 2.0 * kPi * d / w;
+            c.cos_mid = std::cos(ml);
+            for (int j = 0; j < 3; ++j) c.s3[j] = std::sin(ml + hl_ * kG3x[j]), c.k3[j] = std::cos(ml + hl_ * kG3x[j]);
+            for (int j = 0; j < 4; ++j) c.s4[j] = std::sin(ml + hl_ * kG4x[j]), c.k4[j] = std::cos(ml + hl_ * kG4x[j]);
+        }
+        // s D(s) on uniform nodes of the chord, up to the farthest node a
+        // stencil cell can hold. The nearest fast node lies at least 1.5 cell
+        // radii (about 0.7 rows) from the core, and at 32 nodes per row the
+        // cubic's error there is ~(1/22)^4 of the curvature: far below 1e-6.
+        double max_radius = 0.0;
+        for (const Row& r : rows_) max_radius = std::max(max_radius, r.radius);
+        const double reach = std::min(kPi, near.radius + 2.0 * max_radius);
+        const double s_max = 2.0 * std::sin(0.5 * reach) + 1e-12;
+        step_ = kPi / h / 32.0;
+        const int n = static_cast<int>(std::ceil(s_max / step_)) + 4;
+        table_.resize(n);
+        for (int k = 0; k < n; ++k) {
+            const double s = std::max(k * step_, 1e-12), gamma = 2.0 * std::asin(std::min(1.0, 0.5 * s));
+            double d = kernel.value(gamma);
+            if (near.far) d -= near.far->value(gamma);
+            table_[k] = s * d;
+        }
+    }
+
+    struct Row {
+        double u, c, hu, radius;
+        // Gauss nodes in u, cos(latitude) there, and weights (du included).
+        double u3[3], c3[3], w3[3], u4[4], c4[4], w4[4];
+    };
+
+    // The weight of the cell of `row` at column offset `d` (0 <= d <= W/2)
+    // seen from the centre of column 0 of output row `y`, or NaN when the
+    // cell is too near the core for the fixed rule.
+    double weight(int y, int row, int d) const {
+        const Row& p = rows_[row];
+        const Column& col = columns_[d];
+        // The output centre o is at longitude 0 of this frame (column 0's
+        // centre), at its pixel centre's latitude (as LatLongGrid::centre).
+        const double ou = out_u_[y], oc = out_c_[y];
+        // Distance to the cell's centre (mid-u, as cell_integral takes it).
+        const double dist = std::acos(std::clamp(ou * p.u + oc * p.c * col.cos_mid, -1.0, 1.0));
+        if (!(dist >= kRuleReach * p.radius)) {
+            const double u0 = p.u - p.hu, u1 = p.u + p.hu, l0 = 2.0 * kPi * d / width_ - hl_, l1 = l0 + 2.0 * hl_;
+            if (row == y && d == 0) return holding_core(ou, oc, u0, u1, l0, l1);
+            return near_core(ou, oc, u0, u1, l0, l1, 0);
+        }
+        if (dist > 8.0 * p.radius) return rule<3>(ou, oc, p.u3, p.c3, p.w3, col.s3, col.k3, kG3w) * hl_;
+        return rule<4>(ou, oc, p.u4, p.c4, p.w4, col.s4, col.k4, kG4w) * hl_;
+    }
+
+private:
+    // |o - omega| for omega at (u, lon), o at (ou, lon 0), without the
+    // cancellation of cos lon c - oc when omega is next to o.
+    static double chord(double ou, double oc, double u, double lon) {
+        const double c = std::sqrt(std::max(0.0, 1.0 - u * u)), sh = std::sin(0.5 * lon);
+        const double x = std::sin(lon) * c, du = u - ou, dz = -2.0 * sh * sh * c + (ou - u) * (ou + u) / (c + oc);
+        return std::sqrt(x * x + du * du + dz * dz);
+    }
+    // K - far at chord s, evaluated directly (for the few nodes next to the core).
+    double direct(double s) const {
+        const double gamma = 2.0 * std::asin(std::min(1.0, 0.5 * s));
+        return kernel_->value(gamma) - (far_ ? far_->value(gamma) : 0.0);
+    }
+
+    // The cell holding o: four rectangles in (u, lon) with o at a corner.
+    // Each is cut along its long side into near-square parts (in angle: du
+    // spans du / cos lat, dlon spans cos lat dlon; a cell near a pole is
+    // long and thin); the part at o is two triangles under Duffy's map
+    // (point = o + t (a, q b), Jacobian t |a b|), which cancels the 1/gamma
+    // core, so that 12x12 Gauss points per triangle suffice; the other
+    // parts do not hold o and go to near_core.
+    double holding_core(double ou, double oc, double u0, double u1, double l0, double l1) const {
+        double sum = 0.0;
+        for (double a : {u0 - ou, u1 - ou})
+            for (double b : {l0, l1}) {
+                const double along_u = std::abs(a) / oc, along_lon = std::abs(b) * oc;
+                const int ku = std::clamp(static_cast<int>(std::lround(along_u / along_lon)), 1, 4096);
+                const int kl = std::clamp(static_cast<int>(std::lround(along_lon / along_u)), 1, 4096);
+                const double pa = a / ku, pb = b / kl;  // the part at o: [0, pa] x [0, pb]
+                for (int tri = 0; tri < 2; ++tri)
+                    for (int i = 0; i < 12; ++i) {
+                        const double t = 0.5 * (1.0 + kG12x[i]);
+                        for (int j = 0; j < 12; ++j) {
+                            const double q = 0.5 * (1.0 + kG12x[j]);
+                            const double du = tri == 0 ? t * pa : t * q * pa, dl = tri == 0 ? t * q * pb : t * pb;
+                            const double s = chord(ou, oc, ou + du, dl);
+                            sum += 0.25 * kG12w[i] * kG12w[j] * t * std::abs(pa * pb) * (s > 0.0 ? direct(s) : 0.0);
+                        }
+                    }
+                // The rest of the rectangle: the strip beyond the part, along its long side.
+                if (ku > 1) sum += near_core(ou, oc, std::min(ou + pa, ou + a), std::max(ou + pa, ou + a), std::min(0.0, b), std::max(0.0, b), 0);
+                if (kl > 1) sum += near_core(ou, oc, std::min(ou, ou + a), std::max(ou, ou + a), std::min(pb, b), std::max(pb, b), 0);
+            }
+        return sum;
+    }
+
+    // A cell within 2.5 of its radii of o that does not hold it: quartered
+    // until each part lies 2.5 of its radii away, then 4x4 Gauss.
+    double near_core(double ou, double oc, double u0, double u1, double l0, double l1, int depth) const {
+        const double um = 0.5 * (u0 + u1), lm = 0.5 * (l0 + l1);
+        const double dist = chord(ou, oc, um, lm);
+        double r = 0.0;
+        const Vec3 centre = cell_point(um, lm);
+        for (double u : {u0, u1})
+            for (double l : {l0, lm, l1}) {
+                const Vec3 q = cell_point(u, l);
+                const double dx = q.x - centre.x, dy = q.y - centre.y, dz = q.z - centre.z;
+                r = std::max(r, std::sqrt(dx * dx + dy * dy + dz * dz));
+            }
+        if (dist < kRuleReach * r && depth < 24) {
+            // Halve the long side only (a cell near a pole is long and thin), both when near-square.
+            const double c = std::sqrt(std::max(1e-300, 1.0 - um * um)), along_u = (u1 - u0) / c, along_lon = (l1 - l0) * c;
+            if (along_u > 2.0 * along_lon) return near_core(ou, oc, u0, um, l0, l1, depth + 1) + near_core(ou, oc, um, u1, l0, l1, depth + 1);
+            if (along_lon > 2.0 * along_u) return near_core(ou, oc, u0, u1, l0, lm, depth + 1) + near_core(ou, oc, u0, u1, lm, l1, depth + 1);
+            return near_core(ou, oc, u0, um, l0, lm, depth + 1) + near_core(ou, oc, u0, um, lm, l1, depth + 1) +
+                   near_core(ou, oc, um, u1, l0, lm, depth + 1) + near_core(ou, oc, um, u1, lm, l1, depth + 1);
+        }
+        const double hl = 0.5 * (l1 - l0);
+        double u[4], c[4], wu[4];
+        set_nodes(u0, u1, kG4x, kG4w, u, c, wu);
+        double sum = 0.0;
+        for (int i = 0; i < 4; ++i)
+            for (int j = 0; j < 4; ++j) {
+                const double s = chord(ou, oc, u[i], lm + hl * kG4x[j]);
+                sum += wu[i] * kG4w[j] * (s > 0.0 ? direct(s) : 0.0);
+            }
+        return sum * hl;
+    }
+
+    struct Column {
+        double cos_mid;
+        double s3[3], k3[3], s4[4], k4[4];
+    };
+
+    double chord_kernel(double s) const {
+        // Cubic Lagrange on the four nodes around s.
+        const double t = s / step_;
+        const int i = std::clamp(static_cast<int>(t) - 1, 0, static_cast<int>(table_.size()) - 4);
+        const double x = t - i;  // in [1, 2) away from the ends
+        const double* f = table_.data() + i;
+        const double a = x - 1.0, b = x - 2.0, c = x - 3.0;
+        const double v = -f[0] * a * b * c / 6.0 + f[1] * x * b * c / 2.0 - f[2] * x * a * c / 2.0 + f[3] * x * a * b / 6.0;
+        return v / s;
+    }
+
+    // Gauss nodes over [u0, u1], placed in latitude (du = cos lat dlat):
+    // cos(latitude) = sqrt(1 - u^2) has a square-root end at u = +-1, which
+    // Gauss nodes in u resolve poorly near a pole (3e-5 of a weight one row
+    // from it, 5e-4 in the pole's row); in latitude all is smooth.
+    template <int N>
+    static void set_nodes(double u0, double u1, const double (&x)[N], const double (&wx)[N], double (&u)[N], double (&c)[N], double (&w)[N]) {
+        const double a = std::asin(std::clamp(u0, -1.0, 1.0)), b = std::asin(std::clamp(u1, -1.0, 1.0));
+        const double mid = 0.5 * (a + b), half = 0.5 * (b - a);
+        for (int i = 0; i < N; ++i) {
+            const double lat = mid + half * x[i];
+            u[i] = std::sin(lat);
+            c[i] = std::cos(lat);
+            w[i] = half * wx[i] * c[i];
+        }
+    }
+
+    template <int N>
+    double rule(double ou, double oc, const double (&u)[N], const double (&c)[N], const double (&wu)[N], const double (&sl)[N],
+                const double (&cl)[N], const double (&w)[N]) const {
+        double sum = 0.0;
+        for (int i = 0; i < N; ++i) {
+            double row = 0.0;
+            const double du = u[i] - ou;
+            for (int j = 0; j < N; ++j) {
+                // omega = (sin dlon c, u, cos dlon c), o = (0, ou, oc).
+                const double x = sl[j] * c[i], z = cl[j] * c[i] - oc;
+                row += w[j] * chord_kernel(std::sqrt(x * x + du * du + z * z));
+            }
+            sum += wu[i] * row;
+        }
+        return sum;
+    }
+
+    const ZonalKernel* kernel_;
+    const ZonalKernel* far_;
+    int width_;
+    std::vector<Row> rows_;
+    std::vector<Column> columns_;
+    std::vector<double> out_u_, out_c_;
+    double hl_ = 0.0, step_ = 0.0;
+    std::vector<double> table_;
+};
+
+std::vector<Tap> build_stencil(const LatLongGrid& g, int y, const ZonalKernel& kernel, const NearField& near, const FastStencil* fast) {
     std::vector<Tap> taps;
     const Vec3 o = g.centre(0, y);
     // Columns d and W - d are mirror images about the meridian of the output
@@ -59,9 +309,12 @@ std::vector<Tap> build_stencil(const LatLongGrid& g, int y, const ZonalKernel& k
         if (row != current_row) std::fill(known.begin(), known.end(), 0), current_row = row;
         const int distance = std::min(offset, g.width - offset);
         if (!known[distance]) {
-            const Cell cell = pixel_cell(g, distance, row);
-            double w = cell_integral(kernel, o, cell);
-            if (near.far) w -= cell_integral(*near.far, o, cell);
+            double w = fast ? fast->weight(y, row, distance) : std::nan("");
+            if (std::isnan(w)) {
+                const Cell cell = pixel_cell(g, distance, row);
+                w = cell_integral(kernel, o, cell);
+                if (near.far) w -= cell_integral(*near.far, o, cell);
+            }
             by_distance[distance] = w;
             known[distance] = 1;
         }
@@ -84,7 +337,7 @@ namespace {
 // (all but the rim of the disc; near the poles whole rows), are applied as a
 // circular correlation through the FFT: O(W log W) instead of O(W taps).
 // Measured on forest at 2048x1024: the airlight's near field 4.5 s -> 1.7 s.
-constexpr size_t kFftTaps = 24;
+constexpr size_t kFftTaps = 12;
 
 // FFTW plans and buffers of one row length. Plans are made once, before the
 // parallel loops (FFTW's planner is not thread-safe); fftw_execute_dft_* on
@@ -134,7 +387,9 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
     // The stencils of the northern rows; row h-1-y mirrors row y.
     const int north = (h + 1) / 2;
     std::vector<std::vector<Tap>> stencils(north);
-    parallel_for(north, [&](int y) { stencils[y] = build_stencil(g, y, kernel, near); });
+    std::optional<FastStencil> fast;
+    if (FastStencil::applies(kernel, near)) fast.emplace(g, kernel, near);
+    parallel_for(north, [&](int y) { stencils[y] = build_stencil(g, y, kernel, near, fast ? &*fast : nullptr); });
 
     // Input rows with many taps in a stencil leave its tap list: they are
     // applied as correlations through the FFT.
@@ -157,16 +412,20 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
     const RowFft fft(w);
     const size_t stride = 3 * static_cast<size_t>(w);
 
-    // Output rows in runs of consecutive rows, so that the spectra of the
-    // input rows a run reads are made once for it (a sliding window: input
-    // rows behind the current output row's reach are dropped).
-    constexpr int kRun = 16;
-    parallel_for((h + kRun - 1) / kRun, [&](int item) {
+    // North rows in runs of consecutive rows, each with its mirror h-1-y,
+    // which reads the mirrored input rows with the same weights: one weight
+    // spectrum serves both. The spectra of the input rows a run reads are
+    // made once for it (two sliding windows, north and south).
+    constexpr int kRun = 8;
+    parallel_for((north + kRun - 1) / kRun, [&](int item) {
         FftBuffer buffer(fft);
-        std::map<int, std::vector<std::complex<double>>> spectra;  // input row -> 3 channels x bins
-        auto spectrum_of = [&](int row) -> const std::vector<std::complex<double>>& {
-            auto it = spectra.find(row);
-            if (it != spectra.end()) return it->second;
+        // Input row -> 3 channels x bins; rows behind the window are dropped.
+        struct Window {
+            std::map<int, std::vector<std::complex<double>>> spectra;
+        } windows[2];
+        auto spectrum_of = [&](Window& win, int row) -> const std::vector<std::complex<double>>& {
+            auto it = win.spectra.find(row);
+            if (it != win.spectra.end()) return it->second;
             std::vector<std::complex<double>> sp(3 * static_cast<size_t>(fft.bins));
             const float* in = input.rgb.data() + row * stride;
             for (int c = 0; c < 3; ++c) {
@@ -174,59 +433,79 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
                 fftw_execute_dft_r2c(fft.forward, buffer.real, buffer.spec);
                 for (int k = 0; k < fft.bins; ++k) sp[c * fft.bins + k] = {buffer.spec[k][0], buffer.spec[k][1]};
             }
-            return spectra.emplace(row, std::move(sp)).first->second;
+            return win.spectra.emplace(row, std::move(sp)).first->second;
         };
-        std::vector<std::complex<double>> sum(3 * static_cast<size_t>(fft.bins)), weights(fft.bins);
-        for (int y = item * kRun; y < std::min(h, (item + 1) * kRun); ++y) {
-            const bool mirrored = y >= north;
-            const int sy = mirrored ? h - 1 - y : y;
-            const std::vector<Tap>& taps = stencils[sy];
-            float* o = out.rgb.data() + y * stride;
-            // out(x) += w L(x + offset), wrapping in longitude. The row is done in
-            // blocks of columns whose sums stay in the first-level cache while
-            // every tap passes over them.
-            constexpr size_t kBlock = 768;  // values: 6 KB of doubles
-            double acc[kBlock];
-            for (size_t k0 = 0; k0 < stride; k0 += kBlock) {
-                const size_t n = std::min(kBlock, stride - k0);
-                std::fill(acc, acc + n, 0.0);
-                for (const Tap& t : taps) {
-                    const int row = mirrored ? h - 1 - t.row : t.row;
-                    const float* in = input.rgb.data() + row * stride;
-                    const size_t shift = 3 * static_cast<size_t>(t.offset);
-                    const double wt = t.weight;
-                    // Source index (k + shift) mod stride, in at most two runs.
-                    size_t k = 0, src = (k0 + shift) % stride;
-                    while (k < n) {
-                        const size_t run = std::min(n - k, stride - src);
-                        const float* s = in + src;
-                        for (size_t i = 0; i < run; ++i) acc[k + i] += wt * s[i];
-                        k += run;
-                        src = 0;
+        std::vector<std::complex<double>> sums[2] = {std::vector<std::complex<double>>(3 * static_cast<size_t>(fft.bins)),
+                                                     std::vector<std::complex<double>>(3 * static_cast<size_t>(fft.bins))};
+        std::vector<double> weights(fft.bins);
+        constexpr size_t kBlock = 768;  // values: 6 KB of doubles
+        std::vector<double> acc(kBlock);
+        for (int y = item * kRun; y < std::min(north, (item + 1) * kRun); ++y) {
+            const int mirror = h - 1 - y;
+            const int outputs = mirror == y ? 1 : 2;  // the middle row of an odd height is its own mirror
+            auto input_row = [&](int side, int row) { return side == 0 ? row : h - 1 - row; };
+            const std::vector<Tap>& taps = stencils[y];
+            for (int side = 0; side < outputs; ++side) {
+                float* o = out.rgb.data() + (side == 0 ? y : mirror) * stride;
+                // out(x) += w L(x + offset), wrapping in longitude. The row is done in
+                // blocks of columns whose sums stay in the first-level cache while
+                // every tap passes over them.
+                for (size_t k0 = 0; k0 < stride; k0 += kBlock) {
+                    const size_t n = std::min(kBlock, stride - k0);
+                    std::fill(acc.begin(), acc.begin() + n, 0.0);
+                    for (const Tap& t : taps) {
+                        const float* in = input.rgb.data() + input_row(side, t.row) * stride;
+                        const size_t shift = 3 * static_cast<size_t>(t.offset);
+                        const double wt = t.weight;
+                        // Source index (k + shift) mod stride, in at most two runs.
+                        size_t k = 0, src = (k0 + shift) % stride;
+                        while (k < n) {
+                            const size_t run = std::min(n - k, stride - src);
+                            const float* sp = in + src;
+                            for (size_t q = 0; q < run; ++q) acc[k + q] += wt * sp[q];
+                            k += run;
+                            src = 0;
+                        }
                     }
+                    for (size_t q = 0; q < n; ++q) o[k0 + q] = static_cast<float>(o[k0 + q] + acc[q]);
                 }
-                for (size_t i = 0; i < n; ++i) o[k0 + i] = static_cast<float>(o[k0 + i] + acc[i]);
             }
-            if (spectral[sy].empty()) continue;
+            if (spectral[y].empty()) continue;
             // The correlation out(x) = sum_d w(d) L(x + d) is conj(W(k)) L(k) in
-            // the DFT; summed over the spectral rows, then one inverse per channel.
-            int lowest = h;
-            for (const SpectralRow& sr : spectral[sy]) lowest = std::min(lowest, mirrored ? h - 1 - sr.row : sr.row);
-            spectra.erase(spectra.begin(), spectra.lower_bound(lowest));
-            std::fill(sum.begin(), sum.end(), 0.0);
-            for (const SpectralRow& sr : spectral[sy]) {
+            // the DFT, and W is real: the taps are symmetric, w(d) = w(W - d).
+            // Summed over the spectral rows, then one inverse per channel.
+            for (int side = 0; side < outputs; ++side) {
+                int lowest = h, highest = -1;
+                for (const SpectralRow& sr : spectral[y]) {
+                    lowest = std::min(lowest, input_row(side, sr.row));
+                    highest = std::max(highest, input_row(side, sr.row));
+                }
+                auto& sp = windows[side].spectra;
+                // North rows advance southwards, their mirrors northwards.
+                if (side == 0) sp.erase(sp.begin(), sp.lower_bound(lowest));
+                else sp.erase(sp.upper_bound(highest), sp.end());
+                std::fill(sums[side].begin(), sums[side].end(), 0.0);
+            }
+            for (const SpectralRow& sr : spectral[y]) {
                 std::fill(buffer.real, buffer.real + w, 0.0);
                 for (const Tap& t : sr.taps) buffer.real[t.offset] = t.weight;
                 fftw_execute_dft_r2c(fft.forward, buffer.real, buffer.spec);
-                for (int k = 0; k < fft.bins; ++k) weights[k] = {buffer.spec[k][0], -buffer.spec[k][1]};  // conjugated
-                const std::vector<std::complex<double>>& f = spectrum_of(mirrored ? h - 1 - sr.row : sr.row);
-                for (int c = 0; c < 3; ++c)
-                    for (int k = 0; k < fft.bins; ++k) sum[c * fft.bins + k] += weights[k] * f[c * fft.bins + k];
+                for (int k = 0; k < fft.bins; ++k) weights[k] = buffer.spec[k][0];
+                for (int side = 0; side < outputs; ++side) {
+                    const std::vector<std::complex<double>>& f = spectrum_of(windows[side], input_row(side, sr.row));
+                    std::complex<double>* sum = sums[side].data();
+                    for (int c = 0; c < 3; ++c)
+                        for (int k = 0; k < fft.bins; ++k) sum[c * fft.bins + k] += weights[k] * f[c * fft.bins + k];
+                }
             }
-            for (int c = 0; c < 3; ++c) {
-                for (int k = 0; k < fft.bins; ++k) buffer.spec[k][0] = sum[c * fft.bins + k].real(), buffer.spec[k][1] = sum[c * fft.bins + k].imag();
-                fftw_execute_dft_c2r(fft.backward, buffer.spec, buffer.real);
-                for (int x = 0; x < w; ++x) o[3 * x + c] = static_cast<float>(o[3 * x + c] + buffer.real[x] / w);
+            for (int side = 0; side < outputs; ++side) {
+                float* o = out.rgb.data() + (side == 0 ? y : mirror) * stride;
+                for (int c = 0; c < 3; ++c) {
+                    for (int k = 0; k < fft.bins; ++k)
+                        buffer.spec[k][0] = sums[side][c * fft.bins + k].real(), buffer.spec[k][1] = sums[side][c * fft.bins + k].imag();
+                    fftw_execute_dft_c2r(fft.backward, buffer.spec, buffer.real);
+                    for (int x = 0; x < w; ++x) o[3 * x + c] = static_cast<float>(o[3 * x + c] + buffer.real[x] / w);
+                }
             }
         }
     });
