@@ -382,6 +382,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     // A lobe that is a multiple of the clamped cosine (Phong s = 1 is the
     // cosine over pi) is that multiple of the first such output: computed once.
     std::optional<PrefilterResult> cosine_result;
+    MapAnalysis fogged_analysis;
     double cosine_scale = 0.0;
     auto emit_prefiltered = [&](const std::string& file, const ZonalKernel& lobe) {
         const auto t_lobe = Clock::now();
@@ -392,7 +393,13 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
             const float scale = static_cast<float>(cosine_multiple / cosine_scale);
             for (float& v : r.image.rgb) v *= scale;
         } else {
-            r = prefilter_split(fogged_map, lobe, o.tolerance, full_lmax, o.min_prefilter_height);
+            // One analysis of the fogged map serves every lobe that sends it through SH whole.
+            if (fogged_analysis.lmax < 0) {
+                int band = -1;
+                for (const auto& [stem, spec] : lobes(o)) band = std::max(band, whole_map_band(make_kernel(spec), o.tolerance, full_lmax));
+                if (band >= 0) fogged_analysis = analyse_map(fogged_map, band);
+            }
+            r = prefilter_split(fogged_map, lobe, o.tolerance, full_lmax, o.min_prefilter_height, {}, &fogged_analysis);
             if (cosine_multiple > 0.0) cosine_result = r, cosine_scale = cosine_multiple;
         }
         const double lobe_seconds = seconds_since(t_lobe);
@@ -426,6 +433,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         emit(stem + ".exr", filtered(lambda, 2 * h, h, l), l, truncation_error(lambda, power, l, o.window));
     }
     fogged_map = Image{};
+    fogged_analysis = MapAnalysis{};
     // Basis for run-time Tsv: the same filters on L and on L conv NPSF (eq. 22):
     // fogged(T) = e^-T X[L] + T e^-T X[L conv NPSF].
     if (wants("basis")) {

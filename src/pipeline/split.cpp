@@ -102,7 +102,33 @@ std::vector<BrightPixel> split_bright(Image& map, double tau) {
         }
     return bright;
 }
+// The band the lobe needs: beyond it every multiplier is below 1e-3 X of Lambda_0.
+int needed_band(const std::vector<double>& spectrum, double tolerance) {
+    int needed = static_cast<int>(spectrum.size()) - 1;
+    while (needed > 0 && std::abs(spectrum[needed]) < 1e-3 * tolerance * spectrum[0]) --needed;
+    return needed;
+}
+
+// The band ladder's top: for a lobe without a kink, one doubling past
+// `needed`, so that the last band that matters is confirmed by the next
+// (beyond `needed` its spectrum falls faster than geometrically).
+int ladder_top(const ZonalKernel& lobe, int needed, int cap) {
+    return lobe.features().kink < 0.0 ? std::min(cap, 2 * needed) : std::min(cap, needed);
+}
 }  // namespace
+
+int whole_map_band(const ZonalKernel& lobe, double tolerance, int cap) {
+    const int needed = needed_band(lobe.multipliers(std::max(8 * cap, 64)), tolerance);
+    if (lobe.features().kink >= 0.0 || needed > cap) return -1;  // split or stencil: never the whole map
+    return ladder_top(lobe, needed, cap);
+}
+
+MapAnalysis analyse_map(const Image& map, int lmax) {
+    MapAnalysis a;
+    a.lmax = lmax;
+    for (int c = 0; c < 3; ++c) a.sh[c] = analyse_cells(map, c, lmax);
+    return a;
+}
 
 void sphere_mean(const Image& image, double mean[3]) {
     const LatLongGrid g{image.width, image.height};
@@ -179,15 +205,13 @@ AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lm
 }
 
 PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
-                                const SplitProgress& progress) {
+                                const SplitProgress& progress, const MapAnalysis* whole_map) {
     PrefilterResult result;
     double mean[3];
     sphere_mean(map, mean);
     const double mean_lum = luminance(mean[0], mean[1], mean[2]);
-    // The band the lobe needs: beyond it every multiplier is below 1e-3 X of Lambda_0.
     const std::vector<double> spectrum = lobe.multipliers(std::max(8 * cap, 64));
-    int needed = static_cast<int>(spectrum.size()) - 1;
-    while (needed > 0 && std::abs(spectrum[needed]) < 1e-3 * tolerance * spectrum[0]) --needed;
+    const int needed = needed_band(spectrum, tolerance);
 
     if (needed > cap && lobe.features().kink < 0.0) {
         // A lobe narrower than the input's bands: exact pixel sums at the input's resolution.
@@ -210,10 +234,7 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
     // if it converges within the bound; else move the bright pixels out.
     std::vector<double> thresholds{30.0, 10.0, 3.0};
     if (lobe.features().kink < 0.0 && needed <= cap) thresholds.insert(thresholds.begin(), INFINITY);
-    // The band ladder's top: for a lobe without a kink, one doubling past
-    // `needed`, so that the last band that matters is confirmed by the next
-    // (beyond `needed` its spectrum falls faster than geometrically).
-    const int top = lobe.features().kink < 0.0 ? std::min(cap, 2 * needed) : std::min(cap, needed);
+    const int top = ladder_top(lobe, needed, cap);
     for (double k : thresholds) {
         const double tau = k * mean_lum;
         // The whole map (k = inf) is analysed as it is, with no copy to split.
@@ -221,24 +242,36 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
         Image rest = whole ? Image{} : map;
         std::vector<BrightPixel> bright = whole ? std::vector<BrightPixel>{} : split_bright(rest, tau);
         const bool last = k == 3.0 || bright.size() > max_bright;
+        // The whole map's analysis may be shared by every lobe (a_lm does not
+        // depend on the band it is computed to).
         ShCoefficients sh[3];
-        for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(whole ? map : rest, c, top);
+        const bool shared = whole && whole_map && whole_map->lmax >= top;
+        for (int c = 0; c < 3; ++c) sh[c] = shared ? whole_map->sh[c] : analyse_cells(whole ? map : rest, c, top);
         const std::vector<double> lambda(spectrum.begin(), spectrum.begin() + top + 1);
 
         std::vector<int> bands;
-        for (int b = 8; b < top; b *= 2) bands.push_back(b);
+        // Rungs at 1 and 1.5 times the powers of two: the output's grid is
+        // the power of two that carries its band (grid_rows), so a band just
+        // above one (e.g. 256, 514 rows -> 1024) costs four times the pixels
+        // of one just below (192 -> 512).
+        for (int b = 8; b < top; b *= 2) {
+            bands.push_back(b);
+            if (b + b / 2 < top) bands.push_back(b + b / 2);
+        }
         bands.push_back(top);
         int chosen = bands.back();
         double error = 0.0;
         Image out;
+        Image carried;  // the previous step's "next", when it is this step's band on this step's grid
         for (size_t i = 0; i < bands.size(); ++i) {
             const int h = grid_rows(bands[i], min_height, map.height);
-            Image at_band = apply_multipliers(sh, lambda, bands[i], 2 * h, h);
+            Image at_band = carried.height == h ? std::move(carried) : apply_multipliers(sh, lambda, bands[i], 2 * h, h);
+            carried = Image{};
             if (i + 1 == bands.size()) {
                 out = std::move(at_band);
                 break;
             }
-            const Image next = apply_multipliers(sh, lambda, bands[i + 1], 2 * h, h);
+            Image next = apply_multipliers(sh, lambda, bands[i + 1], 2 * h, h);
             double worst = 0.0;
             for (size_t q = 0; q < at_band.rgb.size(); ++q) {
                 const double bound = std::abs(next.rgb[q]) + floor_scale * mean[q % 3];
@@ -251,6 +284,7 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
                 out = std::move(at_band);
                 break;
             }
+            if (grid_rows(bands[i + 1], min_height, map.height) == h) carried = std::move(next);
         }
         if (chosen == bands.back() && bands.size() > 1 && error > 0.5 * tolerance && !last) continue;  // try a lower tau
         scatter_bright(bright, map.width, map.height, lobe, out);

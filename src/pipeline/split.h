@@ -23,6 +23,7 @@
 #include "core/direct.h"
 #include "core/image.h"
 #include "core/kernel.h"
+#include "sh/sh_transform.h"
 
 namespace fogmap {
 
@@ -71,10 +72,23 @@ struct PrefilterResult {
     bool met = true;                // estimated_error <= tolerance
 };
 
+// The pixel-constant SH analysis of a map's three channels (the truth's
+// own reading of it), to share among the lobes that filter one map.
+struct MapAnalysis {
+    int lmax = -1;
+    ShCoefficients sh[3];
+};
+MapAnalysis analyse_map(const Image& map, int lmax);
+// The band to which prefilter_split analyses the whole map for this lobe
+// (-1 when it never does: a kink, or a lobe narrower than the cap).
+int whole_map_band(const ZonalKernel& lobe, double tolerance, int cap);
+
 // The lobe convolution of `map` on the smallest grid of at least
-// min_height rows that carries the band it needs.
+// min_height rows that carries the band it needs. `whole_map`, if given,
+// is analyse_map(map, L) for some L: lobes whose band fits in it skip their
+// own analysis.
 PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
-                                const SplitProgress& progress = {});
+                                const SplitProgress& progress = {}, const MapAnalysis* whole_map = nullptr);
 
 // Mean of each channel over the sphere, each pixel weighted by its solid angle.
 void sphere_mean(const Image& image, double mean[3]);
