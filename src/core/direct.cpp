@@ -386,17 +386,16 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
     const int w = input.width, h = input.height;
     // The stencils of the northern rows; row h-1-y mirrors row y.
     const int north = (h + 1) / 2;
-    std::vector<std::vector<Tap>> stencils(north);
     std::optional<FastStencil> fast;
     if (FastStencil::applies(kernel, near)) fast.emplace(g, kernel, near);
-    parallel_for(north, [&](int y) { stencils[y] = build_stencil(g, y, kernel, near, fast ? &*fast : nullptr); });
-
-    // Input rows with many taps in a stencil leave its tap list: they are
-    // applied as correlations through the FFT.
-    std::vector<std::vector<SpectralRow>> spectral(north);
-    for (int y = 0; y < north; ++y) {
-        std::vector<Tap>& taps = stencils[y];
-        std::vector<Tap> kept;
+    // A north row's stencil serves that row and its mirror only, so each is
+    // built where it is applied and dropped after (at 16384x8192 all of them
+    // together would hold ~0.3 GB). Input rows with many taps in a stencil
+    // leave its tap list: they are applied as correlations through the FFT.
+    auto make_stencil = [&](int y, std::vector<Tap>& kept, std::vector<SpectralRow>& spectral) {
+        const std::vector<Tap> taps = build_stencil(g, y, kernel, near, fast ? &*fast : nullptr);
+        kept.clear();
+        spectral.clear();
         for (size_t i = 0; i < taps.size();) {
             size_t j = i;
             while (j < taps.size() && taps[j].row == taps[i].row) ++j;
@@ -404,11 +403,10 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
             // non-negative map) must stay exactly non-negative, which rounding
             // in the FFT (~1e-16 of the row's largest term) would not keep.
             if (j - i < kFftTaps || !near.far) kept.insert(kept.end(), taps.begin() + i, taps.begin() + j);
-            else spectral[y].push_back({taps[i].row, std::vector<Tap>(taps.begin() + i, taps.begin() + j)});
+            else spectral.push_back({taps[i].row, std::vector<Tap>(taps.begin() + i, taps.begin() + j)});
             i = j;
         }
-        taps = std::move(kept);
-    }
+    };
     const RowFft fft(w);
     const size_t stride = 3 * static_cast<size_t>(w);
 
@@ -444,7 +442,9 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
             const int mirror = h - 1 - y;
             const int outputs = mirror == y ? 1 : 2;  // the middle row of an odd height is its own mirror
             auto input_row = [&](int side, int row) { return side == 0 ? row : h - 1 - row; };
-            const std::vector<Tap>& taps = stencils[y];
+            std::vector<Tap> taps;
+            std::vector<SpectralRow> spectral;
+            make_stencil(y, taps, spectral);
             for (int side = 0; side < outputs; ++side) {
                 float* o = out.rgb.data() + (side == 0 ? y : mirror) * stride;
                 // out(x) += w L(x + offset), wrapping in longitude. The row is done in
@@ -470,13 +470,13 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
                     for (size_t q = 0; q < n; ++q) o[k0 + q] = static_cast<float>(o[k0 + q] + acc[q]);
                 }
             }
-            if (spectral[y].empty()) continue;
+            if (spectral.empty()) continue;
             // The correlation out(x) = sum_d w(d) L(x + d) is conj(W(k)) L(k) in
             // the DFT, and W is real: the taps are symmetric, w(d) = w(W - d).
             // Summed over the spectral rows, then one inverse per channel.
             for (int side = 0; side < outputs; ++side) {
                 int lowest = h, highest = -1;
-                for (const SpectralRow& sr : spectral[y]) {
+                for (const SpectralRow& sr : spectral) {
                     lowest = std::min(lowest, input_row(side, sr.row));
                     highest = std::max(highest, input_row(side, sr.row));
                 }
@@ -486,7 +486,7 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
                 else sp.erase(sp.upper_bound(highest), sp.end());
                 std::fill(sums[side].begin(), sums[side].end(), 0.0);
             }
-            for (const SpectralRow& sr : spectral[y]) {
+            for (const SpectralRow& sr : spectral) {
                 std::fill(buffer.real, buffer.real + w, 0.0);
                 for (const Tap& t : sr.taps) buffer.real[t.offset] = t.weight;
                 fftw_execute_dft_r2c(fft.forward, buffer.real, buffer.spec);

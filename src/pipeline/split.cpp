@@ -60,7 +60,11 @@ std::vector<BrightPixel> split_bright(Image& map, double tau) {
     std::vector<char> known(map.pixels(), 1);
     for (size_t p = 0; p < map.pixels(); ++p)
         if (luminance(map.rgb[3 * p], map.rgb[3 * p + 1], map.rgb[3 * p + 2]) > tau) pending.push_back(p), known[p] = 0;
-    const std::vector<float> original = map.rgb;
+    // Only the pending pixels change: their original values, not a copy of the map.
+    std::vector<float> original(3 * pending.size());
+    for (size_t i = 0; i < pending.size(); ++i)
+        for (int c = 0; c < 3; ++c) original[3 * i + c] = map.rgb[3 * pending[i] + c];
+    const std::vector<size_t> moved = pending;
     while (!pending.empty()) {
         std::vector<size_t> next, filled;
         std::vector<float> values;
@@ -80,7 +84,8 @@ std::vector<BrightPixel> split_bright(Image& map, double tau) {
                 continue;
             }
             filled.push_back(p);
-            for (int c = 0; c < 3; ++c) values.push_back(static_cast<float>(std::min<double>(sum[c] / n, original[3 * p + c])));
+            // A pending pixel still holds its original value until it is filled.
+            for (int c = 0; c < 3; ++c) values.push_back(static_cast<float>(std::min<double>(sum[c] / n, map.rgb[3 * p + c])));
         }
         if (filled.empty()) {  // no dim pixel anywhere: nothing to fill from
             for (size_t p : next)
@@ -94,12 +99,15 @@ std::vector<BrightPixel> split_bright(Image& map, double tau) {
         pending = std::move(next);
     }
     std::vector<BrightPixel> bright;
-    for (size_t p = 0; p < map.pixels(); ++p)
-        if (original[3 * p] != map.rgb[3 * p] || original[3 * p + 1] != map.rgb[3 * p + 1] || original[3 * p + 2] != map.rgb[3 * p + 2]) {
+    for (size_t i = 0; i < moved.size(); ++i) {
+        const size_t p = moved[i];
+        const float* before = original.data() + 3 * i;
+        if (before[0] != map.rgb[3 * p] || before[1] != map.rgb[3 * p + 1] || before[2] != map.rgb[3 * p + 2]) {
             BrightPixel b{static_cast<int>(p % w), static_cast<int>(p / w), {}};
-            for (int c = 0; c < 3; ++c) b.rgb[c] = original[3 * p + c] - map.rgb[3 * p + c];
+            for (int c = 0; c < 3; ++c) b.rgb[c] = before[c] - map.rgb[3 * p + c];
             bright.push_back(b);
         }
+    }
     return bright;
 }
 // The band the lobe needs: beyond it every multiplier is below 1e-3 X of Lambda_0.
@@ -188,10 +196,15 @@ AirlightResult AirlightSplitPlan::apply(const Image& input, const SplitProgress&
         return r;
     }
     progress(0.2);
-    ShCoefficients sh[3];
-    for (int c = 0; c < 3; ++c) sh[c] = analyse_cells(input, c, lmax_);
-    Image far_image = apply_multipliers(sh, lambda_, lmax_, input.width, input.height);
-    progress(0.5);
+    // One channel at a time, so that a single channel's coefficients (134 MB
+    // at 16384x8192) are held, not six sets.
+    Image far_image{input.width, input.height, std::vector<float>(input.rgb.size())};
+    for (int c = 0; c < 3; ++c) {
+        const ShCoefficients filtered = sh_multiply(analyse_cells(input, c, lmax_), lambda_, lmax_);
+        const RingMap ring = sh_synthesis(filtered, input.width, input.height, -kPi + kPi / input.width);
+        copy_from_ring_map(ring, c, far_image);
+        progress(0.2 + 0.1 * (c + 1));
+    }
     stencil_accumulate(input, psf_, near_, far_image);
     r.image = std::move(far_image);
     progress(1.0);

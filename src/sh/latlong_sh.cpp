@@ -24,16 +24,20 @@ RingMap to_ring_map(const Image& image, int channel) {
 
 ShCoefficients analyse_channel(const Image& image, int channel, int lmax) { return sh_analysis(to_ring_map(image, channel), lmax); }
 
+void copy_from_ring_map(const RingMap& map, int channel, Image& image) {
+    const int width = image.width;
+    for (int j = 0; j < image.height; ++j)
+        for (int x = 0; x < width; ++x)
+            image.rgb[3 * (static_cast<size_t>(j) * width + x) + channel] = static_cast<float>(map.values[static_cast<size_t>(j) * width + (width - 1 - x)]);
+}
+
 Image synthesize(const ShCoefficients (&rgb)[3], int width, int height, const std::function<void(int)>& on_channel) {
     Image image;
     image.width = width;
     image.height = height;
     image.rgb.resize(image.pixels() * 3);
     for (int c = 0; c < 3; ++c) {
-        const RingMap map = sh_synthesis(rgb[c], width, height, -kPi + kPi / width);
-        for (int j = 0; j < height; ++j)
-            for (int x = 0; x < width; ++x)
-                image.rgb[3 * (static_cast<size_t>(j) * width + x) + c] = static_cast<float>(map.values[static_cast<size_t>(j) * width + (width - 1 - x)]);
+        copy_from_ring_map(sh_synthesis(rgb[c], width, height, -kPi + kPi / width), c, image);
         if (on_channel) on_channel(c);
     }
     return image;

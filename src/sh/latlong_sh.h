@@ -19,6 +19,9 @@ RingMap to_ring_map(const Image& image, int channel);
 ShCoefficients analyse_channel(const Image& image, int channel, int lmax);
 // on_channel(c), if given, is called as each channel is done (progress).
 Image synthesize(const ShCoefficients (&rgb)[3], int width, int height, const std::function<void(int)>& on_channel = {});
+// Writes a ring map (to_ring_map's frame) into channel `channel` of `image`
+// (same size): the inverse of to_ring_map.
+void copy_from_ring_map(const RingMap& map, int channel, Image& image);
 
 // Power per band, summed over the channels: S_l = sum_m |a_lm|^2, m = -l..l.
 std::vector<double> power_spectrum(const ShCoefficients (&rgb)[3]);
