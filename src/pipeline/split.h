@@ -11,7 +11,7 @@
 // Prefiltered lighting (clamped cosine, Phong lobes): the map is split into a
 // compact bright part B (the few pixels far above the mean: suns, lamps),
 // convolved exactly in pixel space, and the clipped remainder R = min(M, tau),
-// sent through SH at the smallest band whose next doubling changes no pixel
+// sent through SH at the smallest band whose next rung (8, 12, 16, 24, ...) changes no pixel
 // by more than half the tolerance. Lobes narrower than the input's bands can
 // carry use the stencil alone.
 #pragma once
