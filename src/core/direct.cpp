@@ -336,7 +336,9 @@ namespace {
 // A stencil's taps in one input row, when there are at least this many
 // (all but the rim of the disc; near the poles whole rows), are applied as a
 // circular correlation through the FFT: O(W log W) instead of O(W taps).
-// Measured on forest at 2048x1024: the airlight's near field 4.5 s -> 1.7 s.
+// Measured on forest at 2048x1024 (stencil built and applied, before
+// mirrored rows shared their weight spectra): 4, 12, 24 and 48 taps gave
+// 0.89, 0.85, 1.31 and 2.8 s.
 constexpr size_t kFftTaps = 12;
 
 // FFTW plans and buffers of one row length. Plans are made once, before the
