@@ -8,24 +8,13 @@
 #include <optional>
 
 #include "core/parallel.h"
+#include "core/quadrature.h"
 
 #include <fftw3.h>
 
 namespace fogmap {
 namespace {
 constexpr double kPi = std::numbers::pi;
-
-// Gauss-Legendre nodes and weights on [-1, 1] (as cell_integral's rules).
-constexpr double kG3x[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
-constexpr double kG3w[3] = {0.5555555555555556, 0.8888888888888888, 0.5555555555555556};
-constexpr double kG4x[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526};
-constexpr double kG4w[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461, 0.3478548451374538};
-constexpr double kG12x[12] = {-0.9815606342467192, -0.9041172563704749, -0.7699026741943047, -0.5873179542866175,
-                              -0.3678314989981802, -0.1252334085114689, 0.1252334085114689,  0.3678314989981802,
-                              0.5873179542866175,  0.7699026741943047,  0.9041172563704749,  0.9815606342467192};
-constexpr double kG12w[12] = {0.0471753363865118, 0.1069393259953184, 0.1600783285433462, 0.2031674267230659,
-                              0.2334925365383548, 0.2491470458134028, 0.2491470458134028, 0.2334925365383548,
-                              0.2031674267230659, 0.1600783285433462, 0.1069393259953184, 0.0471753363865118};
 
 struct Tap {
     int row;     // input row
@@ -65,15 +54,17 @@ void for_each_tap(const LatLongGrid& g, int y, double radius, const F& visit) {
 // those of longitude per column offset, and the distance to the output
 // centre is a chord s = |o - omega| from a handful of products. The kernel,
 // less the far field the SH pass gave, is read from a table of s D(s)
-// (bounded: D ~ core / gamma), cubic in s. The rule is 3x3 Gauss beyond 8 cell radii, 4x4 beyond 3.5; the
-// cells nearer the core are quartered, and the one holding it mapped by
-// Duffy's transform (no cell_integral: its 2^-16 refinement is slow). On
-// forest at 2048x1024 this builds the airlight's stencils ~8x faster.
+// (bounded: D ~ core / gamma), cubic in s. The rule is 3x3 Gauss beyond 8
+// cell radii, 4x4 beyond 3.5; cells nearer the core are halved or
+// quartered, and the one holding it is mapped by Duffy's transform (no
+// cell_integral: its 2^-16 refinement is slow). On forest at 2048x1024
+// the airlight's stencil took 3.0 s and takes 0.75 s.
 class FastStencil {
 public:
-    // A cell nearer than this many of its radii to o is refined: 4x4 Gauss
-    // on 1/gamma at 3.5 radii is within ~1e-6 of the cell's weight (at 2.5,
-    // cell_integral's choice, 3e-5 on a pole's long thin cells).
+    // A cell nearer than this many of its radii to o is refined: at 3.5
+    // radii 4x4 Gauss keeps every weight within 4.6e-6 of an independent
+    // quadrature (tests/test_latlong.cpp); at 2.5, cell_integral's choice,
+    // with nodes still in u, a pole's long thin cells were 3e-5 off.
     static constexpr double kRuleReach = 3.5;
     static bool applies(const ZonalKernel& kernel, const NearField& near) {
         const KernelFeatures& f = kernel.features();
@@ -100,8 +91,8 @@ public:
             r.u = mu;
             r.c = std::sqrt(std::max(0.0, 1.0 - mu * mu));
             r.radius = cell_radius(cell, cell_point(mu, 0.5 * (cell.lon0 + cell.lon1)));
-            set_nodes(cell.u0, cell.u1, kG3x, kG3w, r.u3, r.c3, r.w3);
-            set_nodes(cell.u0, cell.u1, kG4x, kG4w, r.u4, r.c4, r.w4);
+            set_nodes(cell.u0, cell.u1, kGauss3Nodes, kGauss3Weights, r.u3, r.c3, r.w3);
+            set_nodes(cell.u0, cell.u1, kGauss4Nodes, kGauss4Weights, r.u4, r.c4, r.w4);
         }
         hl_ = kPi / w;  // half a column
         const int half = w / 2;
@@ -110,13 +101,14 @@ public:
             Column& c = columns_[d];
             const double ml = 2.0 * kPi * d / w;
             c.cos_mid = std::cos(ml);
-            for (int j = 0; j < 3; ++j) c.s3[j] = std::sin(ml + hl_ * kG3x[j]), c.k3[j] = std::cos(ml + hl_ * kG3x[j]);
-            for (int j = 0; j < 4; ++j) c.s4[j] = std::sin(ml + hl_ * kG4x[j]), c.k4[j] = std::cos(ml + hl_ * kG4x[j]);
+            for (int j = 0; j < 3; ++j) c.s3[j] = std::sin(ml + hl_ * kGauss3Nodes[j]), c.k3[j] = std::cos(ml + hl_ * kGauss3Nodes[j]);
+            for (int j = 0; j < 4; ++j) c.s4[j] = std::sin(ml + hl_ * kGauss4Nodes[j]), c.k4[j] = std::cos(ml + hl_ * kGauss4Nodes[j]);
         }
         // s D(s) on uniform nodes of the chord, up to the farthest node a
-        // stencil cell can hold. The nearest fast node lies at least 1.5 cell
-        // radii (about 0.7 rows) from the core, and at 32 nodes per row the
-        // cubic's error there is ~(1/22)^4 of the curvature: far below 1e-6.
+        // stencil cell can hold. The nearest node of a fixed rule lies at
+        // least kRuleReach - 1 cell radii (over a row) from the core, and at
+        // 32 nodes per row the cubic's error there is ~(1/32)^4 of the
+        // curvature: far below 1e-6.
         double max_radius = 0.0;
         for (const Row& r : rows_) max_radius = std::max(max_radius, r.radius);
         const double reach = std::min(kPi, near.radius + 2.0 * max_radius);
@@ -154,8 +146,8 @@ public:
             if (row == y && d == 0) return holding_core(ou, oc, u0, u1, l0, l1);
             return near_core(ou, oc, u0, u1, l0, l1, 0);
         }
-        if (dist > 8.0 * p.radius) return rule<3>(ou, oc, p.u3, p.c3, p.w3, col.s3, col.k3, kG3w) * hl_;
-        return rule<4>(ou, oc, p.u4, p.c4, p.w4, col.s4, col.k4, kG4w) * hl_;
+        if (dist > 8.0 * p.radius) return rule<3>(ou, oc, p.u3, p.c3, p.w3, col.s3, col.k3, kGauss3Weights) * hl_;
+        return rule<4>(ou, oc, p.u4, p.c4, p.w4, col.s4, col.k4, kGauss4Weights) * hl_;
     }
 
 private:
@@ -189,12 +181,12 @@ private:
                 const double pa = a / ku, pb = b / kl;  // the part at o: [0, pa] x [0, pb]
                 for (int tri = 0; tri < 2; ++tri)
                     for (int i = 0; i < 12; ++i) {
-                        const double t = 0.5 * (1.0 + kG12x[i]);
+                        const double t = 0.5 * (1.0 + kGauss12Nodes[i]);
                         for (int j = 0; j < 12; ++j) {
-                            const double q = 0.5 * (1.0 + kG12x[j]);
+                            const double q = 0.5 * (1.0 + kGauss12Nodes[j]);
                             const double du = tri == 0 ? t * pa : t * q * pa, dl = tri == 0 ? t * q * pb : t * pb;
                             const double s = chord(ou, oc, ou + du, dl);
-                            sum += 0.25 * kG12w[i] * kG12w[j] * t * std::abs(pa * pb) * (s > 0.0 ? direct(s) : 0.0);
+                            sum += 0.25 * kGauss12Weights[i] * kGauss12Weights[j] * t * std::abs(pa * pb) * (s > 0.0 ? direct(s) : 0.0);
                         }
                     }
                 // The rest of the rectangle: the strip beyond the part, along its long side.
@@ -204,8 +196,8 @@ private:
         return sum;
     }
 
-    // A cell within 2.5 of its radii of o that does not hold it: quartered
-    // until each part lies 2.5 of its radii away, then 4x4 Gauss.
+    // A cell within kRuleReach of its radii of o that does not hold it:
+    // halved or quartered until each part lies that far, then 4x4 Gauss.
     double near_core(double ou, double oc, double u0, double u1, double l0, double l1, int depth) const {
         const double um = 0.5 * (u0 + u1), lm = 0.5 * (l0 + l1);
         const double dist = chord(ou, oc, um, lm);
@@ -227,12 +219,12 @@ private:
         }
         const double hl = 0.5 * (l1 - l0);
         double u[4], c[4], wu[4];
-        set_nodes(u0, u1, kG4x, kG4w, u, c, wu);
+        set_nodes(u0, u1, kGauss4Nodes, kGauss4Weights, u, c, wu);
         double sum = 0.0;
         for (int i = 0; i < 4; ++i)
             for (int j = 0; j < 4; ++j) {
-                const double s = chord(ou, oc, u[i], lm + hl * kG4x[j]);
-                sum += wu[i] * kG4w[j] * (s > 0.0 ? direct(s) : 0.0);
+                const double s = chord(ou, oc, u[i], lm + hl * kGauss4Nodes[j]);
+                sum += wu[i] * kGauss4Weights[j] * (s > 0.0 ? direct(s) : 0.0);
             }
         return sum * hl;
     }
@@ -526,15 +518,15 @@ namespace {
 // pixels acts through one vector: c n . sum_p L_p integral_p omega d omega.
 // Only the normals whose horizon crosses a cluster's bounding cap (a band
 // about as wide as the cap) take its pixels one by one. On forest at
-// 2048x1024 (891 bright pixels, 512x256 irradiance) this is what takes the
-// bright part from seconds to milliseconds.
+// 2048x1024 (891 bright pixels, 512x256 irradiance) the irradiance took
+// 2.58 s and takes 0.63 s.
 void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, int height, const ZonalKernel& kernel, Image& out) {
     const LatLongGrid in{width, height}, og{out.width, out.height};
     const double cosine = kernel.features().clamped_cosine;
     struct Source {
         Cell cell;
         Vec3 centre, moment;
-        double radius;
+        double radius, sin_radius;  // sin of the cell's radius, at most 1
         double rgb[3];
     };
     struct Cluster {
@@ -544,7 +536,8 @@ void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, in
         std::vector<Source> sources;
     };
     // Clusters: the bright pixels of each tile of kTile x kTile input pixels
-    // (a tile wider than 0.5 rad in longitude, near a pole, is split further).
+    // (a tile whose cap is pi/4 or wider, near a pole, becomes one cluster
+    // per pixel).
     constexpr int kTile = 16;
     std::map<std::pair<int, int>, Cluster> tiles;
     for (const BrightPixel& p : pixels) {
@@ -553,6 +546,7 @@ void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, in
         s.centre = in.centre(p.x, p.y);
         s.moment = cell_vector_integral(s.cell);
         s.radius = cell_radius(s.cell, s.centre);
+        s.sin_radius = std::sin(std::min(s.radius, 0.5 * kPi));
         for (int c = 0; c < 3; ++c) s.rgb[c] = p.rgb[c];
         tiles[{p.y / kTile, p.x / kTile}].sources.push_back(s);
     }
@@ -577,7 +571,7 @@ void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, in
             for (const Source& s : cluster.sources) {
                 Cluster one;
                 one.centre = s.centre;
-                one.sin_radius = std::sin(std::min(s.radius, 0.5 * kPi));
+                one.sin_radius = s.sin_radius;
                 for (int c = 0; c < 3; ++c) one.moment[c] = {s.rgb[c] * s.moment.x, s.rgb[c] * s.moment.y, s.rgb[c] * s.moment.z};
                 one.sources.push_back(s);
                 clusters.push_back(std::move(one));
@@ -598,9 +592,9 @@ void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, in
                     continue;
                 }
                 for (const Source& s : cl.sources) {  // the horizon crosses the cap
-                    const double cs = dot(n, s.centre), sr = std::sin(std::min(s.radius, 0.5 * kPi));
-                    if (cs <= -sr) continue;
-                    const double w = cs > sr ? cosine * dot(n, s.moment) : cell_integral(kernel, n, s.cell);
+                    const double cs = dot(n, s.centre);
+                    if (cs <= -s.sin_radius) continue;
+                    const double w = cs > s.sin_radius ? cosine * dot(n, s.moment) : cell_integral(kernel, n, s.cell);
                     for (int k = 0; k < 3; ++k) a[k] += w * s.rgb[k];
                 }
             }

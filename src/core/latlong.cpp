@@ -11,14 +11,6 @@ namespace fogmap {
 namespace {
 constexpr double kPi = std::numbers::pi;
 
-// Gauss-Legendre nodes and weights on [-1, 1], 2, 3 and 4 points.
-constexpr double kG3x[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
-constexpr double kG3w[3] = {0.5555555555555556, 0.8888888888888888, 0.5555555555555556};
-constexpr double kG2x[2] = {-0.5773502691896258, 0.5773502691896258};
-constexpr double kG2w[2] = {1.0, 1.0};
-constexpr double kG4x[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526};
-constexpr double kG4w[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461, 0.3478548451374538};
-
 template <int N>
 double gauss_cell(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell, const double (&x)[N], const double (&w)[N]) {
     const double hu = 0.5 * (cell.u1 - cell.u0), mu = 0.5 * (cell.u1 + cell.u0);
@@ -62,9 +54,9 @@ double integrate(const ZonalKernel& kernel, const Vec3& axis, const Cell& cell, 
     if (r < 0.02 * scale) return kernel.value(d) * (cell.u1 - cell.u0) * (cell.lon1 - cell.lon0);
     // A smooth kernel (no 1/gamma core) over a cell well inside its scale:
     // 2x2 Gauss is exact for cubics, error ~ (r / scale)^4 / 135 < 4e-6.
-    if (f.core == 0.0 && r < 0.15 * scale) return gauss_cell(kernel, axis, cell, kG2x, kG2w);
-    if (d > 6.0 * r) return gauss_cell(kernel, axis, cell, kG3x, kG3w);
-    return gauss_cell(kernel, axis, cell, kG4x, kG4w);
+    if (f.core == 0.0 && r < 0.15 * scale) return gauss_cell(kernel, axis, cell, kGauss2Nodes, kGauss2Weights);
+    if (d > 6.0 * r) return gauss_cell(kernel, axis, cell, kGauss3Nodes, kGauss3Weights);
+    return gauss_cell(kernel, axis, cell, kGauss4Nodes, kGauss4Weights);
 }
 }  // namespace
 
