@@ -68,7 +68,7 @@ target_link_libraries(fogmap_core PUBLIC Threads::Threads PRIVATE OpenMP::OpenMP
 
 # fogmap::sh: spherical harmonics of lat-long maps, the one place that knows libsharp.
 add_library(fogmap_sh STATIC src/sh/sh_transform.cpp src/sh/latlong_sh.cpp src/sh/real_sh_basis.cpp)
-target_link_libraries(fogmap_sh PUBLIC fogmap_core PRIVATE PkgConfig::SHARP OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
+target_link_libraries(fogmap_sh PUBLIC fogmap_core PRIVATE PkgConfig::SHARP PkgConfig::FFTW OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::io: files and colour (OpenImageIO, OpenEXR, OpenColorIO).
 add_library(fogmap_io STATIC src/io/image_io.cpp src/io/output_safety.cpp src/io/brdf_io.cpp)

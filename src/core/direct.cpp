@@ -367,6 +367,19 @@ struct FftBuffer {
     FftBuffer& operator=(const FftBuffer&) = delete;
 };
 
+// The inner loops of the stencil, compiled also for AVX2 and picked at run
+// time: the same operations in wider registers (no FMA), so every clone
+// rounds alike and the results do not depend on the CPU's vector width.
+// sum[i] += w[i] f[i], n doubles (complex spectra as re, im pairs; w repeats each real weight).
+__attribute__((target_clones("avx2", "default"))) void accumulate_product(double* __restrict sum, const double* __restrict w,
+                                                                         const double* __restrict f, size_t n) {
+    for (size_t i = 0; i < n; ++i) sum[i] += w[i] * f[i];
+}
+// acc[i] += weight in[i], n values.
+__attribute__((target_clones("avx2", "default"))) void accumulate_tap(double* __restrict acc, const float* __restrict in, double weight, size_t n) {
+    for (size_t i = 0; i < n; ++i) acc[i] += weight * in[i];
+}
+
 // The taps of one input row of a stencil, applied through the FFT.
 struct SpectralRow {
     int row;
@@ -429,7 +442,7 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
         };
         std::vector<std::complex<double>> sums[2] = {std::vector<std::complex<double>>(3 * static_cast<size_t>(fft.bins)),
                                                      std::vector<std::complex<double>>(3 * static_cast<size_t>(fft.bins))};
-        std::vector<double> weights(fft.bins);
+        std::vector<double> weights(2 * static_cast<size_t>(fft.bins));  // each real weight twice: re, im
         constexpr size_t kBlock = 768;  // values: 6 KB of doubles
         std::vector<double> acc(kBlock);
         for (int y = item * kRun; y < std::min(north, (item + 1) * kRun); ++y) {
@@ -455,8 +468,7 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
                         size_t k = 0, src = (k0 + shift) % stride;
                         while (k < n) {
                             const size_t run = std::min(n - k, stride - src);
-                            const float* sp = in + src;
-                            for (size_t q = 0; q < run; ++q) acc[k + q] += wt * sp[q];
+                            accumulate_tap(acc.data() + k, in + src, wt, run);
                             k += run;
                             src = 0;
                         }
@@ -484,12 +496,12 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
                 std::fill(buffer.real, buffer.real + w, 0.0);
                 for (const Tap& t : sr.taps) buffer.real[t.offset] = t.weight;
                 fftw_execute_dft_r2c(fft.forward, buffer.real, buffer.spec);
-                for (int k = 0; k < fft.bins; ++k) weights[k] = buffer.spec[k][0];
+                for (int k = 0; k < fft.bins; ++k) weights[2 * k] = weights[2 * k + 1] = buffer.spec[k][0];
                 for (int side = 0; side < outputs; ++side) {
-                    const std::vector<std::complex<double>>& f = spectrum_of(windows[side], input_row(side, sr.row));
-                    std::complex<double>* sum = sums[side].data();
-                    for (int c = 0; c < 3; ++c)
-                        for (int k = 0; k < fft.bins; ++k) sum[c * fft.bins + k] += weights[k] * f[c * fft.bins + k];
+                    // std::complex<double> is an array of two doubles (re, im).
+                    const double* f = reinterpret_cast<const double*>(spectrum_of(windows[side], input_row(side, sr.row)).data());
+                    double* sum = reinterpret_cast<double*>(sums[side].data());
+                    for (int c = 0; c < 3; ++c) accumulate_product(sum + 2 * c * fft.bins, weights.data(), f + 2 * c * fft.bins, 2 * static_cast<size_t>(fft.bins));
                 }
             }
             for (int side = 0; side < outputs; ++side) {

@@ -36,7 +36,7 @@ std::vector<double> flat_top(int lmax) {
 // SH analysis of one channel of the pixel-constant map (the truth's own
 // reading of the input): a_lm = sum_p f_p integral_p Y*_lm d omega, so the SH
 // pass applies sum_p f_p integral_p K_L(angle) d omega (docs/design.md section 8).
-ShCoefficients analyse_cells(const Image& image, int channel, int lmax) { return sh_analysis_cells(to_ring_map(image, channel), lmax); }
+ShCoefficients analyse_cells(const Image& image, int channel, int lmax) { return analyse_channel_cells(image, channel, lmax); }
 
 Image apply_multipliers(const ShCoefficients (&sh)[3], const std::vector<double>& lambda, int lmax, int width, int height) {
     ShCoefficients out[3];
@@ -50,66 +50,98 @@ int grid_rows(int lmax, int min_height, int input_height) {
     return std::min(h, input_height);
 }
 
+// The bright part of a map, and the remainder left where it was: the map
+// itself except at the moved pixels (no copy of the map is made).
+struct BrightSplit {
+    std::vector<BrightPixel> bright;  // what moved: the map less the remainder
+    std::vector<size_t> moved;        // ascending pixel indices where the remainder differs from the map
+    std::vector<float> remainder;     // the remainder there, 3 values per pixel
+};
+
 // Moves the pixels of luminance above tau out of `map`, leaving in their place
 // the background around them (filled inwards from the nearest dim pixels,
 // each pass the mean of the already-known 8-neighbours, at most the pixel
-// itself), so the remainder has no peak and no hole. Returns what was moved.
-std::vector<BrightPixel> split_bright(Image& map, double tau) {
+// itself), so the remainder has no peak and no hole.
+BrightSplit split_bright(const Image& map, double tau) {
     const int w = map.width, h = map.height;
-    std::vector<size_t> pending;
-    std::vector<char> known(map.pixels(), 1);
+    std::vector<size_t> pending;  // ascending: found in scan order
     for (size_t p = 0; p < map.pixels(); ++p)
-        if (luminance(map.rgb[3 * p], map.rgb[3 * p + 1], map.rgb[3 * p + 2]) > tau) pending.push_back(p), known[p] = 0;
-    // Only the pending pixels change: their original values, not a copy of the map.
-    std::vector<float> original(3 * pending.size());
-    for (size_t i = 0; i < pending.size(); ++i)
-        for (int c = 0; c < 3; ++c) original[3 * i + c] = map.rgb[3 * pending[i] + c];
-    const std::vector<size_t> moved = pending;
-    while (!pending.empty()) {
-        std::vector<size_t> next, filled;
+        if (luminance(map.rgb[3 * p], map.rgb[3 * p + 1], map.rgb[3 * p + 2]) > tau) pending.push_back(p);
+    const std::vector<size_t> candidates = pending;
+    // Each candidate's current value (its original until it is filled) and
+    // whether it is known yet; any other pixel is the map's and known.
+    std::vector<float> value(3 * candidates.size());
+    std::vector<char> known(candidates.size(), 0);
+    for (size_t i = 0; i < candidates.size(); ++i)
+        for (int c = 0; c < 3; ++c) value[3 * i + c] = map.rgb[3 * candidates[i] + c];
+    auto slot = [&](size_t p) -> long {
+        const auto it = std::lower_bound(candidates.begin(), candidates.end(), p);
+        return it != candidates.end() && *it == p ? static_cast<long>(it - candidates.begin()) : -1;
+    };
+    std::vector<long> pending_slot(pending.size());
+    for (size_t i = 0; i < pending.size(); ++i) pending_slot[i] = static_cast<long>(i);
+    while (!pending_slot.empty()) {
+        std::vector<long> next, filled;
         std::vector<float> values;
-        for (size_t p : pending) {
+        for (long i : pending_slot) {
+            const size_t p = candidates[i];
             const int x = static_cast<int>(p % w), y = static_cast<int>(p / w);
             double sum[3] = {0, 0, 0};
             int n = 0;
             for (int dy = -1; dy <= 1; ++dy)
                 for (int dx = -1; dx <= 1; ++dx) {
                     const int yy = y + dy, xx = (x + dx + w) % w;
-                    if ((dx == 0 && dy == 0) || yy < 0 || yy >= h || !known[static_cast<size_t>(yy) * w + xx]) continue;
-                    for (int c = 0; c < 3; ++c) sum[c] += map.rgb[3 * (static_cast<size_t>(yy) * w + xx) + c];
+                    if ((dx == 0 && dy == 0) || yy < 0 || yy >= h) continue;
+                    const size_t q = static_cast<size_t>(yy) * w + xx;
+                    const long k = slot(q);
+                    if (k >= 0 && !known[k]) continue;
+                    for (int c = 0; c < 3; ++c) sum[c] += k >= 0 ? value[3 * k + c] : map.rgb[3 * q + c];
                     ++n;
                 }
             if (n == 0) {
-                next.push_back(p);
+                next.push_back(i);
                 continue;
             }
-            filled.push_back(p);
-            // A pending pixel still holds its original value until it is filled.
-            for (int c = 0; c < 3; ++c) values.push_back(static_cast<float>(std::min<double>(sum[c] / n, map.rgb[3 * p + c])));
+            filled.push_back(i);
+            for (int c = 0; c < 3; ++c) values.push_back(static_cast<float>(std::min<double>(sum[c] / n, value[3 * i + c])));
         }
         if (filled.empty()) {  // no dim pixel anywhere: nothing to fill from
-            for (size_t p : next)
-                for (int c = 0; c < 3; ++c) map.rgb[3 * p + c] = 0.0f;
+            for (long i : next)
+                for (int c = 0; c < 3; ++c) value[3 * i + c] = 0.0f;
             break;
         }
-        for (size_t i = 0; i < filled.size(); ++i) {
-            for (int c = 0; c < 3; ++c) map.rgb[3 * filled[i] + c] = values[3 * i + c];
-            known[filled[i]] = 1;
+        for (size_t f = 0; f < filled.size(); ++f) {
+            for (int c = 0; c < 3; ++c) value[3 * filled[f] + c] = values[3 * f + c];
+            known[filled[f]] = 1;
         }
-        pending = std::move(next);
+        pending_slot = std::move(next);
     }
-    std::vector<BrightPixel> bright;
-    for (size_t i = 0; i < moved.size(); ++i) {
-        const size_t p = moved[i];
-        const float* before = original.data() + 3 * i;
-        if (before[0] != map.rgb[3 * p] || before[1] != map.rgb[3 * p + 1] || before[2] != map.rgb[3 * p + 2]) {
-            BrightPixel b{static_cast<int>(p % w), static_cast<int>(p / w), {}};
-            for (int c = 0; c < 3; ++c) b.rgb[c] = before[c] - map.rgb[3 * p + c];
-            bright.push_back(b);
-        }
+    BrightSplit split;
+    for (size_t i = 0; i < candidates.size(); ++i) {
+        const size_t p = candidates[i];
+        const float* before = map.rgb.data() + 3 * p;
+        const float* after = value.data() + 3 * i;
+        if (before[0] == after[0] && before[1] == after[1] && before[2] == after[2]) continue;
+        BrightPixel b{static_cast<int>(p % w), static_cast<int>(p / w), {}};
+        for (int c = 0; c < 3; ++c) b.rgb[c] = before[c] - after[c];
+        split.bright.push_back(b);
+        split.moved.push_back(p);
+        split.remainder.insert(split.remainder.end(), after, after + 3);
     }
-    return bright;
+    return split;
 }
+
+// Ring reader of one channel of the remainder: the map's ring with the moved
+// pixels' remainder put in.
+RingReader remainder_reader(const Image& map, const BrightSplit& split, int channel) {
+    return [&map, &split, channel, base = image_ring_reader(map, channel)](int ring, double* values) {
+        base(ring, values);
+        const size_t first = static_cast<size_t>(ring) * map.width;
+        for (auto it = std::lower_bound(split.moved.begin(), split.moved.end(), first); it != split.moved.end() && *it < first + map.width; ++it)
+            values[map.width - 1 - static_cast<int>(*it - first)] = split.remainder[3 * static_cast<size_t>(it - split.moved.begin()) + channel];
+    };
+}
+
 // The band the lobe needs: beyond it every multiplier is below 1e-3 X of Lambda_0.
 int needed_band(const std::vector<double>& spectrum, double tolerance) {
     int needed = static_cast<int>(spectrum.size()) - 1;
@@ -197,12 +229,14 @@ AirlightResult AirlightSplitPlan::apply(const Image& input, const SplitProgress&
     }
     progress(0.2);
     // One channel at a time, so that a single channel's coefficients (134 MB
-    // at 16384x8192) are held, not six sets.
+    // at 16384x8192) are held, not six sets; analysis and synthesis stream
+    // rings from and into the float images (no double copy of the map).
     Image far_image{input.width, input.height, std::vector<float>(input.rgb.size())};
     for (int c = 0; c < 3; ++c) {
-        const ShCoefficients filtered = sh_multiply(analyse_cells(input, c, lmax_), lambda_, lmax_);
-        const RingMap ring = sh_synthesis(filtered, input.width, input.height, -kPi + kPi / input.width);
-        copy_from_ring_map(ring, c, far_image);
+        ShCoefficients far = analyse_cells(input, c, lmax_);
+        for (int m = 0; m <= lmax_; ++m)
+            for (int l = m; l <= lmax_; ++l) far.at(l, m) *= lambda_[l];
+        synthesize_channel(far, c, far_image);
         progress(0.2 + 0.1 * (c + 1));
     }
     stencil_accumulate(input, psf_, near_, far_image);
@@ -250,16 +284,30 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
     const int top = ladder_top(lobe, needed, cap);
     for (double k : thresholds) {
         const double tau = k * mean_lum;
-        // The whole map (k = inf) is analysed as it is, with no copy to split.
+        // The whole map (k = inf) is analysed as it is; else the remainder,
+        // read through the split (no copy of the map).
         const bool whole = std::isinf(k);
-        Image rest = whole ? Image{} : map;
-        std::vector<BrightPixel> bright = whole ? std::vector<BrightPixel>{} : split_bright(rest, tau);
+        const BrightSplit split = whole ? BrightSplit{} : split_bright(map, tau);
+        const std::vector<BrightPixel>& bright = split.bright;
         const bool last = k == 3.0 || bright.size() > max_bright;
-        // The whole map's analysis may be shared by every lobe (a_lm does not
-        // depend on the band it is computed to).
-        ShCoefficients sh[3];
+        // The whole map's analysis may be shared by every lobe (a_lm do not
+        // depend on the band they are computed to). Else the analysis is
+        // made as the ladder climbs: to band 64 first, then 4 times higher
+        // each time a rung needs more (most lobes stop far below their top).
         const bool shared = whole && whole_map && whole_map->lmax >= top;
-        for (int c = 0; c < 3; ++c) sh[c] = shared ? whole_map->sh[c] : analyse_cells(whole ? map : rest, c, top);
+        ShCoefficients own[3];
+        int analysed = -1;
+        auto coefficients = [&](int band) -> const ShCoefficients(&)[3] {
+            if (shared) return whole_map->sh;
+            if (analysed < band) {
+                analysed = std::min(top, std::max(band, analysed < 0 ? 64 : 4 * analysed));
+                for (int c = 0; c < 3; ++c)
+                    own[c] = whole ? analyse_cells(map, c, analysed)
+                                   : sh_analysis_streamed(map.width, map.height, ring_phi0(map.width), analysed, RingRule::Cells,
+                                                          remainder_reader(map, split, c));
+            }
+            return own;
+        };
         const std::vector<double> lambda(spectrum.begin(), spectrum.begin() + top + 1);
 
         std::vector<int> bands;
@@ -278,13 +326,13 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
         Image carried;  // the previous step's "next", when it is this step's band on this step's grid
         for (size_t i = 0; i < bands.size(); ++i) {
             const int h = grid_rows(bands[i], min_height, map.height);
-            Image at_band = carried.height == h ? std::move(carried) : apply_multipliers(sh, lambda, bands[i], 2 * h, h);
+            Image at_band = carried.height == h ? std::move(carried) : apply_multipliers(coefficients(bands[i]), lambda, bands[i], 2 * h, h);
             carried = Image{};
             if (i + 1 == bands.size()) {
                 out = std::move(at_band);
                 break;
             }
-            Image next = apply_multipliers(sh, lambda, bands[i + 1], 2 * h, h);
+            Image next = apply_multipliers(coefficients(bands[i + 1]), lambda, bands[i + 1], 2 * h, h);
             double worst = 0.0;
             for (size_t q = 0; q < at_band.rgb.size(); ++q) {
                 const double bound = std::abs(next.rgb[q]) + floor_scale * mean[q % 3];

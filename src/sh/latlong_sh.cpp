@@ -14,7 +14,7 @@ RingMap to_ring_map(const Image& image, int channel) {
     RingMap map;
     map.width = image.width;
     map.height = image.height;
-    map.phi0 = -kPi + kPi / image.width;
+    map.phi0 = ring_phi0(image.width);
     map.values.resize(image.pixels());
     for (int j = 0; j < image.height; ++j)
         for (int i = 0; i < image.width; ++i)
@@ -22,7 +22,28 @@ RingMap to_ring_map(const Image& image, int channel) {
     return map;
 }
 
-ShCoefficients analyse_channel(const Image& image, int channel, int lmax) { return sh_analysis(to_ring_map(image, channel), lmax); }
+RingReader image_ring_reader(const Image& image, int channel) {
+    return [&image, channel](int ring, double* values) {
+        const float* row = image.rgb.data() + 3 * static_cast<size_t>(ring) * image.width;
+        for (int i = 0; i < image.width; ++i) values[i] = row[3 * (image.width - 1 - i) + channel];
+    };
+}
+
+ShCoefficients analyse_channel(const Image& image, int channel, int lmax) {
+    return sh_analysis_streamed(image.width, image.height, ring_phi0(image.width), lmax, RingRule::Fejer, image_ring_reader(image, channel));
+}
+
+ShCoefficients analyse_channel_cells(const Image& image, int channel, int lmax) {
+    return sh_analysis_streamed(image.width, image.height, ring_phi0(image.width), lmax, RingRule::Cells, image_ring_reader(image, channel));
+}
+
+void synthesize_channel(const ShCoefficients& coefficients, int channel, Image& image) {
+    const int width = image.width;
+    sh_synthesis_streamed(coefficients, width, image.height, ring_phi0(width), [&image, channel, width](int ring, const double* values) {
+        float* row = image.rgb.data() + 3 * static_cast<size_t>(ring) * width;
+        for (int x = 0; x < width; ++x) row[3 * x + channel] = static_cast<float>(values[width - 1 - x]);
+    });
+}
 
 void copy_from_ring_map(const RingMap& map, int channel, Image& image) {
     const int width = image.width;
@@ -37,7 +58,7 @@ Image synthesize(const ShCoefficients (&rgb)[3], int width, int height, const st
     image.height = height;
     image.rgb.resize(image.pixels() * 3);
     for (int c = 0; c < 3; ++c) {
-        copy_from_ring_map(sh_synthesis(rgb[c], width, height, -kPi + kPi / width), c, image);
+        synthesize_channel(rgb[c], c, image);
         if (on_channel) on_channel(c);
     }
     return image;

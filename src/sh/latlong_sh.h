@@ -15,8 +15,16 @@ namespace fogmap {
 // longitude pi - 2 pi (x + 0.5) / W), so rings run right to left with
 // phi0 = -pi + pi / W.
 RingMap to_ring_map(const Image& image, int channel);
+inline double ring_phi0(int width) { return -3.14159265358979323846 + 3.14159265358979323846 / width; }
 
+// Ring j's values read straight from the image (no ring map is made).
+RingReader image_ring_reader(const Image& image, int channel);
+// The image's channel through sh_analysis's quadrature, and through
+// sh_analysis_cells's pixel-constant reading; both streamed.
 ShCoefficients analyse_channel(const Image& image, int channel, int lmax);
+ShCoefficients analyse_channel_cells(const Image& image, int channel, int lmax);
+// Synthesis straight into channel `channel` of `image` (its size).
+void synthesize_channel(const ShCoefficients& coefficients, int channel, Image& image);
 // on_channel(c), if given, is called as each channel is done (progress).
 Image synthesize(const ShCoefficients (&rgb)[3], int width, int height, const std::function<void(int)>& on_channel = {});
 // Writes a ring map (to_ring_map's frame) into channel `channel` of `image`

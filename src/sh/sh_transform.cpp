@@ -4,6 +4,10 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/parallel.h"
+
+#include <fftw3.h>
+#include <optional>
 
 extern "C" {
 #include <libsharp/sharp.h>
@@ -14,15 +18,7 @@ extern "C" {
 namespace fogmap {
 namespace {
 
-// Owners of libsharp's C descriptors.
-struct Geometry {
-    sharp_geom_info* info = nullptr;
-    Geometry(int height, int width, double phi0) { sharp_make_fejer1_geom_info(height, width, phi0, 1, width, &info); }
-    ~Geometry() { sharp_destroy_geom_info(info); }
-    Geometry(const Geometry&) = delete;
-    Geometry& operator=(const Geometry&) = delete;
-};
-
+// Owner of libsharp's alm descriptor.
 struct AlmLayout {
     sharp_alm_info* info = nullptr;
     explicit AlmLayout(int lmax) { sharp_make_triangular_alm_info(lmax, lmax, 1, &info); }
@@ -48,54 +44,197 @@ std::vector<double> ring_weights(int height, int width) {
     return w;
 }
 
-ShCoefficients sh_analysis(const RingMap& map, int lmax) {
-    if (map.width < 1 || map.height < 1 || map.values.size() != static_cast<size_t>(map.width) * map.height)
-        throw_invalid("SH analysis: map size mismatch");
+namespace {
+
+// Rows of a chunk: north rows [first, last) and their mirrors, so that every
+// ring of a chunk has its partner in it.
+std::vector<int> chunk_rows(int height, int first, int last) {
+    std::vector<int> rows;
+    for (int j = first; j < last; ++j) {
+        rows.push_back(j);
+        if (height - 1 - j != j) rows.push_back(height - 1 - j);
+    }
+    return rows;
+}
+
+// North rows per chunk: about 2^22 doubles (32 MB) of ring values, and at
+// least one pair.
+int chunk_pairs(int ring_width) { return std::max(1, (1 << 22) / (2 * std::max(ring_width, 1))); }
+
+// The narrowest ring that holds the Fourier terms m <= lmax of a ring of
+// `width` without aliasing (W' >= 2 lmax + 2, a power of two), or `width`.
+int reduced_width(int width, int lmax) {
+    int w = 8;
+    while (w < 2 * lmax + 2) w *= 2;
+    return w < width ? w : width;
+}
+
+// Per-pixel weights of Fejer's first rule as libsharp makes them (ring j at
+// colatitude (j + 1/2) pi / H, `width` pixels): O(H log H), where
+// ring_weights' direct sum is O(H^2).
+std::vector<double> fejer_weights(int height, int width) {
+    sharp_geom_info* info = nullptr;
+    sharp_make_fejer1_geom_info(height, width, 0.0, 1, 1, &info);  // ring j at offset j
+    std::vector<double> w(height);
+    for (int p = 0; p < info->npairs; ++p) {
+        const sharp_ringpair& pair = info->pair[p];
+        w[pair.r1.ofs] = pair.r1.weight;
+        if (pair.r2.nph > 0) w[pair.r2.ofs] = pair.r2.weight;
+    }
+    sharp_destroy_geom_info(info);
+    return w;
+}
+
+// One ring of `width` to `reduced` samples with the same Fourier terms up to
+// lmax, scaled by reduced / width (so that a per-pixel weight of 2 pi / reduced
+// gives the same sums as 2 pi / width did): FFT, keep, inverse FFT.
+class RingReducer {
+public:
+    RingReducer(int width, int reduced, int lmax) : width_(width), reduced_(reduced), lmax_(lmax) {
+        double* a = fftw_alloc_real(std::max(width, reduced));
+        fftw_complex* b = fftw_alloc_complex(width / 2 + 1);
+        forward_ = fftw_plan_dft_r2c_1d(width, a, b, FFTW_ESTIMATE);
+        backward_ = fftw_plan_dft_c2r_1d(reduced, b, a, FFTW_ESTIMATE);
+        fftw_free(a);
+        fftw_free(b);
+    }
+    ~RingReducer() {
+        fftw_destroy_plan(forward_);
+        fftw_destroy_plan(backward_);
+    }
+    RingReducer(const RingReducer&) = delete;
+    RingReducer& operator=(const RingReducer&) = delete;
+
+    // values: `width` in, the first `reduced` out. Safe from several threads.
+    void reduce(double* values) const {
+        double* real = fftw_alloc_real(std::max(width_, reduced_));
+        fftw_complex* spec = fftw_alloc_complex(width_ / 2 + 1);
+        std::copy(values, values + width_, real);
+        fftw_execute_dft_r2c(forward_, real, spec);
+        const double scale = 1.0 / width_;  // FFTW's inverse is unnormalised: 1 / W' and W' / W
+        for (int m = 0; m <= reduced_ / 2; ++m) {
+            const double keep = m <= lmax_ ? scale : 0.0;
+            spec[m][0] *= keep;
+            spec[m][1] *= keep;
+        }
+        fftw_execute_dft_c2r(backward_, spec, real);
+        std::copy(real, real + reduced_, values);
+        fftw_free(real);
+        fftw_free(spec);
+    }
+
+private:
+    int width_, reduced_, lmax_;
+    fftw_plan forward_ = nullptr, backward_ = nullptr;
+};
+
+}  // namespace
+
+ShCoefficients sh_analysis_streamed(int width, int height, double phi0, int lmax, RingRule rule, const RingReader& read) {
+    if (width < 1 || height < 1) throw_invalid("SH analysis: empty map");
     if (lmax < 0) throw_invalid("SH analysis: lmax must be >= 0");
     ShCoefficients out;
     out.lmax = lmax;
     out.alm.assign(ShCoefficients::count(lmax), {0.0, 0.0});
-    Geometry geometry(map.height, map.width, map.phi0);
     AlmLayout layout(lmax);
-    void* alm_ptr = out.alm.data();
-    const void* map_ptr = map.values.data();
-    sharp_execute(SHARP_MAP2ALM, 0, &alm_ptr, const_cast<void**>(&map_ptr), geometry.info, layout.info, SHARP_DP, nullptr, nullptr);
+    const int reduced = reduced_width(width, lmax);
+    std::optional<RingReducer> reducer;
+    if (reduced < width) reducer.emplace(width, reduced, lmax);
+    const std::vector<double> fejer = rule == RingRule::Fejer ? fejer_weights(height, reduced) : std::vector<double>{};
+    const int north = (height + 1) / 2, pairs = chunk_pairs(width);
+    std::vector<double> values;
+    for (int first = 0; first < north; first += pairs) {
+        const std::vector<int> rows = chunk_rows(height, first, std::min(north, first + pairs));
+        const int n = static_cast<int>(rows.size());
+        // Read at full width; a reduced ring keeps its first `reduced` values.
+        values.resize(static_cast<size_t>(n) * width);
+        parallel_for(n, [&](int i) {
+            double* ring = values.data() + static_cast<size_t>(i) * width;
+            read(rows[i], ring);
+            if (reducer) reducer->reduce(ring);
+        });
+        // Ring geometry: one node per row (Fejer), or the two Gauss nodes in
+        // cos(theta) of the row's band, both reading the row (cells).
+        const int per_row = rule == RingRule::Cells ? 2 : 1;
+        std::vector<int> nph(n * per_row, reduced), stride(n * per_row, 1);
+        std::vector<ptrdiff_t> ofs(n * per_row);
+        std::vector<double> phi(n * per_row, phi0), theta(n * per_row), weight(n * per_row);
+        for (int i = 0; i < n; ++i) {
+            const int j = rows[i];
+            for (int k = 0; k < per_row; ++k) {
+                const int r = per_row * i + k;
+                ofs[r] = static_cast<ptrdiff_t>(i) * width;
+                if (rule == RingRule::Fejer) {
+                    theta[r] = (j + 0.5) * M_PI / height;
+                    weight[r] = fejer[j];
+                } else {
+                    const double u0 = std::cos((j + 1.0) * M_PI / height), u1 = std::cos(j * M_PI / height);
+                    const double mid = 0.5 * (u0 + u1), half = 0.5 * (u1 - u0);
+                    theta[r] = std::acos(mid + (k ? 1.0 : -1.0) * half / std::sqrt(3.0));
+                    weight[r] = half * 2.0 * M_PI / reduced;
+                }
+            }
+        }
+        sharp_geom_info* geometry = nullptr;
+        sharp_make_geom_info(n * per_row, nph.data(), ofs.data(), stride.data(), phi.data(), theta.data(), weight.data(), &geometry);
+        void* alm_ptr = out.alm.data();
+        void* map_ptr = values.data();
+        sharp_execute(SHARP_MAP2ALM, 0, &alm_ptr, &map_ptr, geometry, layout.info, SHARP_DP | SHARP_ADD, nullptr, nullptr);
+        sharp_destroy_geom_info(geometry);
+    }
+    if (rule == RingRule::Cells) {
+        // The azimuthal box: the mean of e^{-i m phi} over a pixel is sinc(m pi / W).
+        for (int m = 1; m <= lmax; ++m) {
+            const double x = m * M_PI / width, sinc = std::sin(x) / x;
+            for (int l = m; l <= lmax; ++l) out.at(l, m) *= sinc;
+        }
+    }
     return out;
 }
 
-ShCoefficients sh_analysis_cells(const RingMap& map, int lmax) {
+void sh_synthesis_streamed(const ShCoefficients& coefficients, int width, int height, double phi0, const RingWriter& write) {
+    if (width < 1 || height < 1) throw_invalid("SH synthesis: empty map");
+    AlmLayout layout(coefficients.lmax);
+    const int north = (height + 1) / 2, pairs = chunk_pairs(width);
+    std::vector<double> values;
+    for (int first = 0; first < north; first += pairs) {
+        const std::vector<int> rows = chunk_rows(height, first, std::min(north, first + pairs));
+        const int n = static_cast<int>(rows.size());
+        values.assign(static_cast<size_t>(n) * width, 0.0);
+        std::vector<int> nph(n, width), stride(n, 1);
+        std::vector<ptrdiff_t> ofs(n);
+        std::vector<double> phi(n, phi0), theta(n), weight(n, 1.0);
+        for (int i = 0; i < n; ++i) {
+            ofs[i] = static_cast<ptrdiff_t>(i) * width;
+            theta[i] = (rows[i] + 0.5) * M_PI / height;
+        }
+        sharp_geom_info* geometry = nullptr;
+        sharp_make_geom_info(n, nph.data(), ofs.data(), stride.data(), phi.data(), theta.data(), weight.data(), &geometry);
+        const void* alm_ptr = coefficients.alm.data();
+        void* map_ptr = values.data();
+        sharp_execute(SHARP_ALM2MAP, 0, const_cast<void**>(&alm_ptr), &map_ptr, geometry, layout.info, SHARP_DP, nullptr, nullptr);
+        sharp_destroy_geom_info(geometry);
+        parallel_for(n, [&](int i) { write(rows[i], values.data() + static_cast<size_t>(i) * width); });
+    }
+}
+
+namespace {
+RingReader ring_map_reader(const RingMap& map) {
     if (map.width < 1 || map.height < 1 || map.values.size() != static_cast<size_t>(map.width) * map.height)
         throw_invalid("SH analysis: map size mismatch");
-    const int rings = 2 * map.height;
-    std::vector<int> nph(rings, map.width), stride(rings, 1);
-    std::vector<ptrdiff_t> ofs(rings);
-    std::vector<double> phi0(rings, map.phi0), theta(rings), weight(rings);
-    for (int j = 0; j < map.height; ++j) {
-        const double u0 = std::cos((j + 1.0) * M_PI / map.height), u1 = std::cos(j * M_PI / map.height);
-        const double mid = 0.5 * (u0 + u1), half = 0.5 * (u1 - u0);
-        for (int k = 0; k < 2; ++k) {
-            const int r = 2 * j + k;
-            ofs[r] = static_cast<ptrdiff_t>(j) * map.width;  // both nodes read row j
-            theta[r] = std::acos(mid + (k ? 1.0 : -1.0) * half / std::sqrt(3.0));
-            weight[r] = half * 2.0 * M_PI / map.width;
-        }
-    }
-    sharp_geom_info* geometry = nullptr;
-    sharp_make_geom_info(rings, nph.data(), ofs.data(), stride.data(), phi0.data(), theta.data(), weight.data(), &geometry);
-    ShCoefficients out;
-    out.lmax = lmax;
-    out.alm.assign(ShCoefficients::count(lmax), {0.0, 0.0});
-    AlmLayout layout(lmax);
-    void* alm_ptr = out.alm.data();
-    const void* map_ptr = map.values.data();
-    sharp_execute(SHARP_MAP2ALM, 0, &alm_ptr, const_cast<void**>(&map_ptr), geometry, layout.info, SHARP_DP, nullptr, nullptr);
-    sharp_destroy_geom_info(geometry);
-    // The azimuthal box: the mean of e^{-i m phi} over a pixel is sinc(m pi / W).
-    for (int m = 1; m <= lmax; ++m) {
-        const double x = m * M_PI / map.width, sinc = std::sin(x) / x;
-        for (int l = m; l <= lmax; ++l) out.at(l, m) *= sinc;
-    }
-    return out;
+    return [&map](int ring, double* values) {
+        const double* row = map.values.data() + static_cast<size_t>(ring) * map.width;
+        std::copy(row, row + map.width, values);
+    };
+}
+}  // namespace
+
+ShCoefficients sh_analysis(const RingMap& map, int lmax) {
+    return sh_analysis_streamed(map.width, map.height, map.phi0, lmax, RingRule::Fejer, ring_map_reader(map));
+}
+
+ShCoefficients sh_analysis_cells(const RingMap& map, int lmax) {
+    return sh_analysis_streamed(map.width, map.height, map.phi0, lmax, RingRule::Cells, ring_map_reader(map));
 }
 
 RingMap sh_synthesis(const ShCoefficients& coefficients, int width, int height, double phi0) {
@@ -104,11 +243,9 @@ RingMap sh_synthesis(const ShCoefficients& coefficients, int width, int height, 
     map.height = height;
     map.phi0 = phi0;
     map.values.assign(static_cast<size_t>(width) * height, 0.0);
-    Geometry geometry(height, width, phi0);
-    AlmLayout layout(coefficients.lmax);
-    const void* alm_ptr = coefficients.alm.data();
-    void* map_ptr = map.values.data();
-    sharp_execute(SHARP_ALM2MAP, 0, const_cast<void**>(&alm_ptr), &map_ptr, geometry.info, layout.info, SHARP_DP, nullptr, nullptr);
+    sh_synthesis_streamed(coefficients, width, height, phi0, [&](int ring, const double* values) {
+        std::copy(values, values + width, map.values.data() + static_cast<size_t>(ring) * width);
+    });
     return map;
 }
 

@@ -2,6 +2,7 @@
 // that knows libsharp; another engine can replace it behind this interface.
 #pragma once
 #include <complex>
+#include <functional>
 #include <vector>
 
 namespace fogmap {
@@ -32,6 +33,23 @@ int max_exact_band(int height);  // (H - 1) / 2
 // The quadrature weight libsharp's analysis gives each pixel of ring j
 // (Fejer's first rule times 2 pi / W): a_lm = sum_j,i weight_j f_ji Y*_lm.
 std::vector<double> ring_weights(int height, int width);
+
+// Streamed transforms: the map is read or written a chunk of rings at a
+// time (north-south mirror pairs, so libsharp keeps its symmetry), and no
+// whole double copy of it is held: one channel of 16384x8192 would be 1.07 GB.
+// A reader writes ring j's `width` values, in azimuth order
+// phi0 + 2 pi i / width; a writer receives them. Readers and writers are
+// called from several threads at once, each call for its own ring.
+using RingReader = std::function<void(int ring, double* values)>;
+using RingWriter = std::function<void(int ring, const double* values)>;
+enum class RingRule {
+    Fejer,  // sh_analysis's quadrature: one node per ring, Fejer's first rule
+    Cells,  // sh_analysis_cells's: the map constant over each pixel
+};
+// Below the ring's own band, each ring is first reduced to its Fourier
+// terms m <= lmax (one FFT), so a low band costs no full-width transform.
+ShCoefficients sh_analysis_streamed(int width, int height, double phi0, int lmax, RingRule rule, const RingReader& read);
+void sh_synthesis_streamed(const ShCoefficients& coefficients, int width, int height, double phi0, const RingWriter& write);
 
 ShCoefficients sh_analysis(const RingMap& map, int lmax);
 // The map taken as constant over each pixel (ring j spans colatitude
