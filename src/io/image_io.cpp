@@ -173,17 +173,23 @@ Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& i
         fail(Error::Kind::BadInput, path + ": is " + size + "; reading it needs " + gigabytes(needed) + " of memory and " + gigabytes(free) + " is available");
     const std::array<int, 3> pick = colour_channels(path, spec, info);
     const int channels = spec.nchannels;
-    std::vector<float> raw(pixels * channels);
-    if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data()))
-        fail(Error::Kind::UnreadableInput, path + ": cannot decode: " + in->geterror());
-    in->close();
-
     Image image;
     image.width = spec.width;
     image.height = spec.height;
     image.rgb.resize(image.pixels() * 3);
-    for (size_t p = 0; p < image.pixels(); ++p)
-        for (int c = 0; c < 3; ++c) image.rgb[3 * p + c] = raw[p * channels + pick[c]];
+    if (pick == std::array<int, 3>{0, 1, 2}) {
+        // RGB are the file's first three channels: decoded straight into the
+        // image (at 16384x8192 a staging copy would be another 1.6 GB or more).
+        if (!in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, image.rgb.data()))
+            fail(Error::Kind::UnreadableInput, path + ": cannot decode: " + in->geterror());
+    } else {
+        std::vector<float> raw(pixels * channels);
+        if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data()))
+            fail(Error::Kind::UnreadableInput, path + ": cannot decode: " + in->geterror());
+        for (size_t p = 0; p < image.pixels(); ++p)
+            for (int c = 0; c < 3; ++c) image.rgb[3 * p + c] = raw[p * channels + pick[c]];
+    }
+    in->close();
 
     // Colour: --colorspace, else the file's own, else by bit depth.
     OCIO::ConstConfigRcPtr config = load_config(color, info.config);

@@ -61,6 +61,18 @@ std::vector<int> chunk_rows(int height, int first, int last) {
 // least one pair.
 int chunk_pairs(int ring_width) { return std::max(1, (1 << 22) / (2 * std::max(ring_width, 1))); }
 
+// One libsharp call over a chunk's rings, in one internal chunk: libsharp
+// splits a job of fewer than chunksize_min pairs into pieces of that many and
+// prepares its Legendre recursion anew for each (per m, O(lmax)), which at
+// 8192x4096 took 4% of the airlight's time. Our chunks already bound the
+// memory its phase buffers take; its default (100) is restored after.
+void execute_chunk(sharp_jobtype type, void* alm, void* map, const sharp_geom_info* geometry, const sharp_alm_info* layout, int flags, int rings) {
+    constexpr int kLibsharpChunksizeMin = 100;
+    sharp_set_chunksize_min(std::max(kLibsharpChunksizeMin, rings));
+    sharp_execute(type, 0, alm, map, geometry, layout, flags, nullptr, nullptr);
+    sharp_set_chunksize_min(kLibsharpChunksizeMin);
+}
+
 // The narrowest ring that holds the Fourier terms m <= lmax of a ring of
 // `width` without aliasing (W' >= 2 lmax + 2, a power of two), or `width`.
 int reduced_width(int width, int lmax) {
@@ -179,7 +191,7 @@ ShCoefficients sh_analysis_streamed(int width, int height, double phi0, int lmax
         sharp_make_geom_info(n * per_row, nph.data(), ofs.data(), stride.data(), phi.data(), theta.data(), weight.data(), &geometry);
         void* alm_ptr = out.alm.data();
         void* map_ptr = values.data();
-        sharp_execute(SHARP_MAP2ALM, 0, &alm_ptr, &map_ptr, geometry, layout.info, SHARP_DP | SHARP_ADD, nullptr, nullptr);
+        execute_chunk(SHARP_MAP2ALM, &alm_ptr, &map_ptr, geometry, layout.info, SHARP_DP | SHARP_ADD, n * per_row);
         sharp_destroy_geom_info(geometry);
     }
     if (rule == RingRule::Cells) {
@@ -212,7 +224,7 @@ void sh_synthesis_streamed(const ShCoefficients& coefficients, int width, int he
         sharp_make_geom_info(n, nph.data(), ofs.data(), stride.data(), phi.data(), theta.data(), weight.data(), &geometry);
         const void* alm_ptr = coefficients.alm.data();
         void* map_ptr = values.data();
-        sharp_execute(SHARP_ALM2MAP, 0, const_cast<void**>(&alm_ptr), &map_ptr, geometry, layout.info, SHARP_DP, nullptr, nullptr);
+        execute_chunk(SHARP_ALM2MAP, const_cast<void**>(&alm_ptr), &map_ptr, geometry, layout.info, SHARP_DP, n);
         sharp_destroy_geom_info(geometry);
         parallel_for(n, [&](int i) { write(rows[i], values.data() + static_cast<size_t>(i) * width); });
     }
