@@ -349,10 +349,10 @@ void bench_convolve_scale(const std::string& exe, const Image& base, const std::
             int status = 0;
             rusage usage{};
             wait4(pid, &status, 0, &usage);
-            const double rss_gb = usage.ru_maxrss / 1048576.0;  // ru_maxrss is in KiB
+            const double rss_gb = usage.ru_maxrss / 1048576.0;  // ru_maxrss is in KiB: GiB
             BenchRow row{"scaled", std::string("convolve ") + method + " (whole run)", std::to_string(w) + "x" + std::to_string(h), 0, 0, 0, 0, 0.0, ""};
             if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-                row.note = "failed (exit " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + "), peak RSS " + fmt(rss_gb) + " GB";
+                row.note = "failed (exit " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + "), peak RSS " + fmt(rss_gb) + " GiB";
             } else {
                 std::ifstream f(fs::path(out) / "report.json");
                 const auto report = nlohmann::json::parse(f);
@@ -361,7 +361,7 @@ void bench_convolve_scale(const std::string& exe, const Image& base, const std::
                 row.seconds = total;
                 row.baseline_ratio = (total - io) / io;
                 row.note = "compute " + fmt(total - io) + " s, read + write " + fmt(io) + " s, compute/io " + fmt((total - io) / io) + ", peak RSS " +
-                           fmt(rss_gb) + " GB";
+                           fmt(rss_gb) + " GiB";
             }
             rows.push_back(row);
             std::error_code ec;
