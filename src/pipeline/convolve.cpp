@@ -278,7 +278,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     t = Clock::now();
     const double attenuation = std::exp(-o.tsv);  // eq. 27
     const ZonalKernel psf = o.psf == PsfModel::Exact ? psf_kernel(o.tsv) : psf_factored_kernel(o.tsv);  // eq. 20 or 22
-    const std::vector<double> npsf_lambda = npsf_kernel().multipliers(analysis_lmax);
+    const std::vector<double> npsf_lambda = zonal_npsf(analysis_lmax);  // the multipliers alone: no table of the kernel
     const std::vector<double> psf_lambda = psf.multipliers(analysis_lmax);
     std::vector<double> fogged_lambda(psf_lambda);  // attenuated + airlight in SH (eq. 26)
     for (double& v : fogged_lambda) v += attenuation;
