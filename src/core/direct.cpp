@@ -10,7 +10,7 @@
 #include "core/parallel.h"
 #include "core/quadrature.h"
 
-#include <fftw3.h>
+#include "core/fft.h"
 
 namespace fogmap {
 namespace {
@@ -333,40 +333,6 @@ namespace {
 // 0.89, 0.85, 1.31 and 2.8 s.
 constexpr size_t kFftTaps = 12;
 
-// FFTW plans and buffers of one row length. Plans are made once, before the
-// parallel loops (FFTW's planner is not thread-safe); fftw_execute_dft_* on
-// other arrays of the same alignment (all come from fftw_malloc) is.
-struct RowFft {
-    int n = 0, bins = 0;
-    fftw_plan forward = nullptr, backward = nullptr;
-    explicit RowFft(int width) : n(width), bins(width / 2 + 1) {
-        double* real = fftw_alloc_real(n);
-        fftw_complex* spec = fftw_alloc_complex(bins);
-        forward = fftw_plan_dft_r2c_1d(n, real, spec, FFTW_ESTIMATE);
-        backward = fftw_plan_dft_c2r_1d(n, spec, real, FFTW_ESTIMATE);
-        fftw_free(real);
-        fftw_free(spec);
-    }
-    ~RowFft() {
-        fftw_destroy_plan(forward);
-        fftw_destroy_plan(backward);
-    }
-    RowFft(const RowFft&) = delete;
-    RowFft& operator=(const RowFft&) = delete;
-};
-
-struct FftBuffer {
-    double* real;
-    fftw_complex* spec;
-    explicit FftBuffer(const RowFft& f) : real(fftw_alloc_real(f.n)), spec(fftw_alloc_complex(f.bins)) {}
-    ~FftBuffer() {
-        fftw_free(real);
-        fftw_free(spec);
-    }
-    FftBuffer(const FftBuffer&) = delete;
-    FftBuffer& operator=(const FftBuffer&) = delete;
-};
-
 // The inner loops of the stencil, compiled also for AVX2 and picked at run
 // time: the same operations in wider registers (no FMA), so every clone
 // rounds alike and the results do not depend on the CPU's vector width.
@@ -414,7 +380,7 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
             i = j;
         }
     };
-    const RowFft fft(w);
+    const RealFft fft(w);
     const size_t stride = 3 * static_cast<size_t>(w);
 
     // North rows in runs of consecutive rows, each with its mirror h-1-y,

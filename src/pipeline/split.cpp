@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <numeric>
 
 #include "core/direct.h"
 #include "core/latlong.h"
@@ -33,11 +34,6 @@ std::vector<double> flat_top(int lmax) {
     return w;
 }
 
-// SH analysis of one channel of the pixel-constant map (the truth's own
-// reading of the input): a_lm = sum_p f_p integral_p Y*_lm d omega, so the SH
-// pass applies sum_p f_p integral_p K_L(angle) d omega (docs/design.md section 8).
-ShCoefficients analyse_cells(const Image& image, int channel, int lmax) { return analyse_channel_cells(image, channel, lmax); }
-
 Image apply_multipliers(const ShCoefficients (&sh)[3], const std::vector<double>& lambda, int lmax, int width, int height) {
     ShCoefficients out[3];
     for (int c = 0; c < 3; ++c) out[c] = sh_multiply(sh[c], lambda, lmax);
@@ -64,10 +60,9 @@ struct BrightSplit {
 // itself), so the remainder has no peak and no hole.
 BrightSplit split_bright(const Image& map, double tau) {
     const int w = map.width, h = map.height;
-    std::vector<size_t> pending;  // ascending: found in scan order
+    std::vector<size_t> candidates;  // ascending: found in scan order
     for (size_t p = 0; p < map.pixels(); ++p)
-        if (luminance(map.rgb[3 * p], map.rgb[3 * p + 1], map.rgb[3 * p + 2]) > tau) pending.push_back(p);
-    const std::vector<size_t> candidates = pending;
+        if (luminance(map.rgb[3 * p], map.rgb[3 * p + 1], map.rgb[3 * p + 2]) > tau) candidates.push_back(p);
     // Each candidate's current value (its original until it is filled) and
     // whether it is known yet; any other pixel is the map's and known.
     std::vector<float> value(3 * candidates.size());
@@ -78,8 +73,8 @@ BrightSplit split_bright(const Image& map, double tau) {
         const auto it = std::lower_bound(candidates.begin(), candidates.end(), p);
         return it != candidates.end() && *it == p ? static_cast<long>(it - candidates.begin()) : -1;
     };
-    std::vector<long> pending_slot(pending.size());
-    for (size_t i = 0; i < pending.size(); ++i) pending_slot[i] = static_cast<long>(i);
+    std::vector<long> pending_slot(candidates.size());  // the candidates not yet filled
+    std::iota(pending_slot.begin(), pending_slot.end(), 0L);
     while (!pending_slot.empty()) {
         std::vector<long> next, filled;
         std::vector<float> values;
@@ -166,7 +161,7 @@ int whole_map_band(const ZonalKernel& lobe, double tolerance, int cap) {
 MapAnalysis analyse_map(const Image& map, int lmax) {
     MapAnalysis a;
     a.lmax = lmax;
-    for (int c = 0; c < 3; ++c) a.sh[c] = analyse_cells(map, c, lmax);
+    for (int c = 0; c < 3; ++c) a.sh[c] = analyse_channel_cells(map, c, lmax);
     return a;
 }
 
@@ -233,9 +228,8 @@ AirlightResult AirlightSplitPlan::apply(const Image& input, const SplitProgress&
     // rings from and into the float images (no double copy of the map).
     Image far_image{input.width, input.height, std::vector<float>(input.rgb.size())};
     for (int c = 0; c < 3; ++c) {
-        ShCoefficients far = analyse_cells(input, c, lmax_);
-        for (int m = 0; m <= lmax_; ++m)
-            for (int l = m; l <= lmax_; ++l) far.at(l, m) *= lambda_[l];
+        ShCoefficients far = analyse_channel_cells(input, c, lmax_);
+        sh_multiply_in_place(far, lambda_);
         synthesize_channel(far, c, far_image);
         progress(0.2 + 0.1 * (c + 1));
     }
@@ -302,9 +296,8 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
             if (analysed < band) {
                 analysed = std::min(top, std::max(band, analysed < 0 ? 64 : 4 * analysed));
                 for (int c = 0; c < 3; ++c)
-                    own[c] = whole ? analyse_cells(map, c, analysed)
-                                   : sh_analysis_streamed(map.width, map.height, ring_phi0(map.width), analysed, RingRule::Cells,
-                                                          remainder_reader(map, split, c));
+                    own[c] = sh_analysis_streamed(map.width, map.height, ring_phi0(map.width), analysed, RingRule::Cells,
+                                                  whole ? image_ring_reader(map, c) : remainder_reader(map, split, c));
             }
             return own;
         };

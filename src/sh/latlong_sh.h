@@ -2,6 +2,7 @@
 // convolve and bench.
 #pragma once
 #include <functional>
+#include <numbers>
 #include <vector>
 
 #include "core/zonal.h"
@@ -15,12 +16,14 @@ namespace fogmap {
 // longitude pi - 2 pi (x + 0.5) / W), so rings run right to left with
 // phi0 = -pi + pi / W.
 RingMap to_ring_map(const Image& image, int channel);
-inline double ring_phi0(int width) { return -3.14159265358979323846 + 3.14159265358979323846 / width; }
+inline double ring_phi0(int width) { return -std::numbers::pi + std::numbers::pi / width; }
 
 // Ring j's values read straight from the image (no ring map is made).
 RingReader image_ring_reader(const Image& image, int channel);
 // The image's channel through sh_analysis's quadrature, and through
-// sh_analysis_cells's pixel-constant reading; both streamed.
+// sh_analysis_cells's pixel-constant reading (the split method's truth:
+// a_lm = sum_p f_p integral_p Y*_lm d omega, so an SH pass applies
+// sum_p f_p integral_p K_L(angle) d omega; docs/design.md section 8); both streamed.
 ShCoefficients analyse_channel(const Image& image, int channel, int lmax);
 ShCoefficients analyse_channel_cells(const Image& image, int channel, int lmax);
 // Synthesis straight into channel `channel` of `image` (its size).

@@ -4,9 +4,9 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/fft.h"
 #include "core/parallel.h"
 
-#include <fftw3.h>
 #include <optional>
 
 extern "C" {
@@ -30,19 +30,6 @@ struct AlmLayout {
 }  // namespace
 
 int max_exact_band(int height) { return std::max(0, (height - 1) / 2); }
-
-std::vector<double> ring_weights(int height, int width) {
-    // Fejer's first rule on theta_j = (j + 1/2) pi / n:
-    // w_j = (2/n) [1 - 2 sum_{k=1}^{n/2} cos(2 k theta_j) / (4 k^2 - 1)].
-    std::vector<double> w(height);
-    for (int j = 0; j < height; ++j) {
-        const double theta = (j + 0.5) * M_PI / height;
-        double s = 0.0;
-        for (int k = 1; k <= height / 2; ++k) s += std::cos(2.0 * k * theta) / (4.0 * k * k - 1.0);
-        w[j] = 2.0 / height * (1.0 - 2.0 * s) * 2.0 * M_PI / width;
-    }
-    return w;
-}
 
 namespace {
 
@@ -81,12 +68,40 @@ int reduced_width(int width, int lmax) {
     return w < width ? w : width;
 }
 
-// Per-pixel weights of Fejer's first rule as libsharp makes them (ring j at
-// colatitude (j + 1/2) pi / H, `width` pixels): O(H log H), where
-// ring_weights' direct sum is O(H^2).
-std::vector<double> fejer_weights(int height, int width) {
+// One ring of `width` to `reduced` samples with the same Fourier terms up to
+// lmax, scaled by reduced / width (so that a per-pixel weight of 2 pi / reduced
+// gives the same sums as 2 pi / width did): FFT, keep, inverse FFT.
+class RingReducer {
+public:
+    RingReducer(int width, int reduced, int lmax) : fft_(width, reduced), lmax_(lmax) {}
+
+    // values: `width` in, the first `reduced` out. Safe from several threads.
+    void reduce(double* values) const {
+        FftBuffer buffer(fft_);
+        std::copy(values, values + fft_.n, buffer.real);
+        fftw_execute_dft_r2c(fft_.forward, buffer.real, buffer.spec);
+        const double scale = 1.0 / fft_.n;  // FFTW's inverse is unnormalised: 1 / W' and W' / W
+        for (int m = 0; m <= fft_.inverse_n / 2; ++m) {
+            const double keep = m <= lmax_ ? scale : 0.0;
+            buffer.spec[m][0] *= keep;
+            buffer.spec[m][1] *= keep;
+        }
+        fftw_execute_dft_c2r(fft_.backward, buffer.spec, buffer.real);
+        std::copy(buffer.real, buffer.real + fft_.inverse_n, values);
+    }
+
+private:
+    RealFft fft_;
+    int lmax_;
+};
+
+}  // namespace
+
+std::vector<double> ring_weights(int height, int width) {
+    // libsharp's own Fejer-1 geometry (ring j at offset j): O(H log H) where
+    // the rule's direct sum is O(H^2).
     sharp_geom_info* info = nullptr;
-    sharp_make_fejer1_geom_info(height, width, 0.0, 1, 1, &info);  // ring j at offset j
+    sharp_make_fejer1_geom_info(height, width, 0.0, 1, 1, &info);
     std::vector<double> w(height);
     for (int p = 0; p < info->npairs; ++p) {
         const sharp_ringpair& pair = info->pair[p];
@@ -96,51 +111,6 @@ std::vector<double> fejer_weights(int height, int width) {
     sharp_destroy_geom_info(info);
     return w;
 }
-
-// One ring of `width` to `reduced` samples with the same Fourier terms up to
-// lmax, scaled by reduced / width (so that a per-pixel weight of 2 pi / reduced
-// gives the same sums as 2 pi / width did): FFT, keep, inverse FFT.
-class RingReducer {
-public:
-    RingReducer(int width, int reduced, int lmax) : width_(width), reduced_(reduced), lmax_(lmax) {
-        double* a = fftw_alloc_real(std::max(width, reduced));
-        fftw_complex* b = fftw_alloc_complex(width / 2 + 1);
-        forward_ = fftw_plan_dft_r2c_1d(width, a, b, FFTW_ESTIMATE);
-        backward_ = fftw_plan_dft_c2r_1d(reduced, b, a, FFTW_ESTIMATE);
-        fftw_free(a);
-        fftw_free(b);
-    }
-    ~RingReducer() {
-        fftw_destroy_plan(forward_);
-        fftw_destroy_plan(backward_);
-    }
-    RingReducer(const RingReducer&) = delete;
-    RingReducer& operator=(const RingReducer&) = delete;
-
-    // values: `width` in, the first `reduced` out. Safe from several threads.
-    void reduce(double* values) const {
-        double* real = fftw_alloc_real(std::max(width_, reduced_));
-        fftw_complex* spec = fftw_alloc_complex(width_ / 2 + 1);
-        std::copy(values, values + width_, real);
-        fftw_execute_dft_r2c(forward_, real, spec);
-        const double scale = 1.0 / width_;  // FFTW's inverse is unnormalised: 1 / W' and W' / W
-        for (int m = 0; m <= reduced_ / 2; ++m) {
-            const double keep = m <= lmax_ ? scale : 0.0;
-            spec[m][0] *= keep;
-            spec[m][1] *= keep;
-        }
-        fftw_execute_dft_c2r(backward_, spec, real);
-        std::copy(real, real + reduced_, values);
-        fftw_free(real);
-        fftw_free(spec);
-    }
-
-private:
-    int width_, reduced_, lmax_;
-    fftw_plan forward_ = nullptr, backward_ = nullptr;
-};
-
-}  // namespace
 
 ShCoefficients sh_analysis_streamed(int width, int height, double phi0, int lmax, RingRule rule, const RingReader& read) {
     if (width < 1 || height < 1) throw_invalid("SH analysis: empty map");
@@ -152,7 +122,7 @@ ShCoefficients sh_analysis_streamed(int width, int height, double phi0, int lmax
     const int reduced = reduced_width(width, lmax);
     std::optional<RingReducer> reducer;
     if (reduced < width) reducer.emplace(width, reduced, lmax);
-    const std::vector<double> fejer = rule == RingRule::Fejer ? fejer_weights(height, reduced) : std::vector<double>{};
+    const std::vector<double> fejer = rule == RingRule::Fejer ? ring_weights(height, reduced) : std::vector<double>{};
     const int north = (height + 1) / 2, pairs = chunk_pairs(width);
     std::vector<double> values;
     for (int first = 0; first < north; first += pairs) {
@@ -269,6 +239,13 @@ ShCoefficients sh_multiply(const ShCoefficients& in, const std::vector<double>& 
     for (int m = 0; m <= lmax; ++m)
         for (int l = m; l <= lmax; ++l) out.at(l, m) = multiplier[l] * in.at(l, m);
     return out;
+}
+
+void sh_multiply_in_place(ShCoefficients& coefficients, const std::vector<double>& multiplier) {
+    const int lmax = coefficients.lmax;
+    if (static_cast<int>(multiplier.size()) <= lmax) throw_invalid("SH multiply: fewer multipliers than bands");
+    for (int m = 0; m <= lmax; ++m)
+        for (int l = m; l <= lmax; ++l) coefficients.at(l, m) *= multiplier[l];
 }
 
 std::vector<double> real_sh(const ShCoefficients& c, int bands) {

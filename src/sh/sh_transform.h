@@ -61,6 +61,8 @@ ShCoefficients sh_analysis_cells(const RingMap& map, int lmax);
 RingMap sh_synthesis(const ShCoefficients& coefficients, int width, int height, double phi0);
 // out_lm = multiplier[l] * in_lm (a zonal filter, by Funk-Hecke).
 ShCoefficients sh_multiply(const ShCoefficients& in, const std::vector<double>& multiplier, int lmax_out);
+// The same in place, at the coefficients' own band (no second set is held).
+void sh_multiply_in_place(ShCoefficients& coefficients, const std::vector<double>& multiplier);
 
 // Real graphics SH (no Condon-Shortley phase, Y_1,-1 ~ y, Y_10 ~ z, Y_11 ~ x
 // of the SH frame), ordered l = 0.., m = -l..l:
