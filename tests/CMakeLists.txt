@@ -110,3 +110,8 @@ gtest_discover_tests(fogmap_prt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60
 add_executable(fogmap_brdf_tests test_brdf.cpp)
 target_link_libraries(fogmap_brdf_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main)
 gtest_discover_tests(fogmap_brdf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The executables' allocation functions (large blocks on huge pages).
+add_executable(fogmap_large_pages_tests test_large_pages.cpp ${PROJECT_SOURCE_DIR}/cli/large_pages.cpp)
+target_link_libraries(fogmap_large_pages_tests PRIVATE fogmap_warnings GTest::gtest GTest::gtest_main)
+gtest_discover_tests(fogmap_large_pages_tests DISCOVERY_TIMEOUT 60)
