@@ -15,6 +15,7 @@
 // not replaced: the library's own pair them with free().
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -39,7 +40,9 @@ void* allocate(size_t size) noexcept {
         if (base != MAP_FAILED) {
             const uintptr_t start = reinterpret_cast<uintptr_t>(base);
             const uintptr_t data = (start + sizeof(Header) + kHugePage - 1) & ~(kHugePage - 1);
-            madvise(reinterpret_cast<void*>(data), (size + kHugePage - 1) & ~(kHugePage - 1), MADV_HUGEPAGE);  // advice only: a refusal is harmless
+            // Advice only: a kernel without huge pages refuses it, harmlessly.
+            const size_t advised = std::min((size + kHugePage - 1) & ~(kHugePage - 1), start + mapped - data);
+            madvise(reinterpret_cast<void*>(data), advised, MADV_HUGEPAGE);
             auto* header = reinterpret_cast<Header*>(data - sizeof(Header));
             header->mapped = mapped;
             header->offset = data - start;
