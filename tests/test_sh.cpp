@@ -3,6 +3,7 @@
 // closed forms.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -82,6 +83,42 @@ TEST(ShStreamed, ReducedCellsAnalysisKeepsItsBands) {
     for (int m = 0; m <= 12; ++m)
         for (int l = m; l <= 12; ++l) worst = std::max(worst, std::abs(low.at(l, m) - high.at(l, m)));
     EXPECT_LE(worst, 1e-13 * max_abs(low));
+}
+
+// The one-node pixel-constant reading (RingRule::CellsMidpoint: the midpoint
+// in theta with its curvature term, two nodes on the 64 rows nearest each
+// pole) against the exact pixel integrals. The reference repeats each row 8
+// times and reads the sub-rows with two Gauss nodes each: the integral over
+// a row is the sum over its sub-rows, and that rule's error, ~ (l dtheta / 8)^4
+// / 4320, is below 4e-7 at the top band here. The map: uniform noise with
+// two suns of 1e4 in one-node rows (130 and 311 of 512), the first next to
+// the polar rows. Measured: 1.9e-5 of the largest coefficient up to band 127
+// (the far field's flat part, L/2) and 2.0e-4 up to 255, where the
+// two-node rule gives 8.0e-6 and 1.4e-4; allowed 4e-5 and 4e-4. Without
+// the curvature term (the bare midpoint) the error is ~2.6 % at band 127.
+TEST(ShStreamed, MidpointCellsAnalysisIsThePixelIntegral) {
+    const int width = 1024, height = 512, lmax = 255, split = 8;
+    RingMap map = random_map(width, height, 5);
+    map.values[130 * width + 300] = 1e4;
+    map.values[(height - 1 - 200) * width + 800] = 1e4;
+    RingMap fine = map;
+    fine.height = split * height;
+    fine.values.resize(static_cast<size_t>(width) * fine.height);
+    for (int j = 0; j < fine.height; ++j)
+        std::copy_n(map.values.data() + static_cast<size_t>(j / split) * width, width, fine.values.data() + static_cast<size_t>(j) * width);
+    const ShCoefficients reference = sh_analysis_cells(fine, lmax);
+    const ShCoefficients two_node = sh_analysis_cells(map, lmax);
+    const ShCoefficients midpoint = sh_analysis_streamed(width, height, map.phi0, lmax, RingRule::CellsMidpoint, [&](int ring, double* values) {
+        std::copy_n(map.values.data() + static_cast<size_t>(ring) * width, width, values);
+    });
+    auto worst = [&](const ShCoefficients& c, int band) {
+        double w = 0.0;
+        for (int m = 0; m <= band; ++m)
+            for (int l = m; l <= band; ++l) w = std::max(w, std::abs(c.at(l, m) - reference.at(l, m)));
+        return w / max_abs(reference);
+    };
+    EXPECT_LE(worst(midpoint, lmax / 2), 4e-5) << "two nodes: " << worst(two_node, lmax / 2);
+    EXPECT_LE(worst(midpoint, lmax), 4e-4) << "two nodes: " << worst(two_node, lmax);
 }
 
 }  // namespace

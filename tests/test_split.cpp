@@ -19,6 +19,8 @@
 #include "core/latlong.h"
 #include "image_files.h"
 #include "pipeline/convolve.h"
+#include "pipeline/split.h"
+#include "sh/sh_transform.h"
 #include "reference.h"
 #include "scratch.h"
 
@@ -172,4 +174,44 @@ TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixel) {
         }
     }
     EXPECT_EQ(failures, 0);
+}
+
+// The 128x64 maps above have no row that the far field's analysis reads by
+// one node (RingRule::CellsMidpoint keeps two on the 128 rows nearest each
+// pole). At 1024x512 rows 128-383 take one: suns there, one just past the
+// polar rows, against the direct quadrature at the pixels around them
+// (both sides of the near disc's edge, 18 pixels out) and far from them.
+// Bound: X = 1e-3 of |truth| + 1e-3 mean(truth) at every chosen pixel.
+TEST(SplitAccuracy, AirlightWhereTheFarFieldReadsOneNodePerRow) {
+    const double X = 1e-3;
+    const int w = 1024, h = 512;
+    Image map{w, h, std::vector<float>(static_cast<size_t>(w) * h * 3)};
+    for (int y = 0; y < h; ++y) {
+        const double up = std::cos((y + 0.5) * kPi / h);  // sin latitude
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c) map.rgb[3 * (static_cast<size_t>(y) * w + x) + c] = static_cast<float>(up > 0 ? 0.3 + 0.7 * up : 0.02);
+    }
+    const std::vector<std::pair<int, int>> suns = {{300, 130}, {700, 250}};  // (x, y)
+    for (const auto& [x, y] : suns)
+        for (int c = 0; c < 3; ++c) map.rgb[3 * (static_cast<size_t>(y) * w + x) + c] = y == 130 ? 1e5f : 3e4f;
+    std::vector<std::pair<int, int>> pixels = {{0, 20}, {512, 256}, {100, 490}};
+    for (const auto& [x, y] : suns)
+        for (const auto& [dx, dy] : std::vector<std::pair<int, int>>{{0, 0}, {1, 0}, {0, 1}, {-1, -1}, {2, -2}, {0, 3}, {5, 0}, {0, -8}, {0, 17}, {0, 19}, {24, 0}, {0, -40}})
+            pixels.push_back({(x + dx + w) % w, y + dy});
+    for (double tsv : {0.5, 3.0}) {
+        const AirlightResult air = airlight_split(map, psf_kernel(tsv), max_exact_band(h));
+        const std::vector<std::array<double, 3>> truth = reference::direct_at_pixels(map, reference_psf(tsv), w, h, pixels);
+        double mean[3];
+        sphere_mean(air.image, mean);
+        double worst = 0.0;
+        for (size_t i = 0; i < pixels.size(); ++i)
+            for (int c = 0; c < 3; ++c) {
+                const double got = air.image.rgb[3 * (static_cast<size_t>(pixels[i].second) * w + pixels[i].first) + c];
+                const double e = std::abs(got - truth[i][c]) / (std::abs(truth[i][c]) + 1e-3 * mean[c]);
+                worst = std::max(worst, e);
+                EXPECT_LE(e, X) << "Tsv " << tsv << " pixel (" << pixels[i].first << ", " << pixels[i].second << ") channel " << c << ": " << got
+                                << " against " << truth[i][c];
+            }
+        std::printf("  Tsv %g: worst of %zu pixels %.2e of the bound's scale\n", tsv, pixels.size(), worst);
+    }
 }

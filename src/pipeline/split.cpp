@@ -228,7 +228,8 @@ AirlightResult AirlightSplitPlan::apply(const Image& input, const SplitProgress&
     // rings from and into the float images (no double copy of the map).
     Image far_image{input.width, input.height, std::vector<float>(input.rgb.size())};
     for (int c = 0; c < 3; ++c) {
-        ShCoefficients far = analyse_channel_cells(input, c, lmax_);
+        // One node per row (the far kernel is smooth over its 12-pixel scale; docs/design.md section 4).
+        ShCoefficients far = analyse_channel_cells(input, c, lmax_, RingRule::CellsMidpoint);
         sh_multiply_in_place(far, lambda_);
         synthesize_channel(far, c, far_image);
         progress(0.2 + 0.1 * (c + 1));

@@ -1,5 +1,6 @@
 #include "sh/latlong_sh.h"
 
+#include "core/error.h"
 #include "core/latlong.h"
 
 #include <cmath>
@@ -33,8 +34,9 @@ ShCoefficients analyse_channel(const Image& image, int channel, int lmax) {
     return sh_analysis_streamed(image.width, image.height, ring_phi0(image.width), lmax, RingRule::Fejer, image_ring_reader(image, channel));
 }
 
-ShCoefficients analyse_channel_cells(const Image& image, int channel, int lmax) {
-    return sh_analysis_streamed(image.width, image.height, ring_phi0(image.width), lmax, RingRule::Cells, image_ring_reader(image, channel));
+ShCoefficients analyse_channel_cells(const Image& image, int channel, int lmax, RingRule rule) {
+    if (rule == RingRule::Fejer) throw_invalid("analyse_channel_cells: a cells rule is needed");
+    return sh_analysis_streamed(image.width, image.height, ring_phi0(image.width), lmax, rule, image_ring_reader(image, channel));
 }
 
 void synthesize_channel(const ShCoefficients& coefficients, int channel, Image& image) {

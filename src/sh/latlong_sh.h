@@ -25,7 +25,8 @@ RingReader image_ring_reader(const Image& image, int channel);
 // a_lm = sum_p f_p integral_p Y*_lm d omega, so an SH pass applies
 // sum_p f_p integral_p K_L(angle) d omega; docs/design.md section 8); both streamed.
 ShCoefficients analyse_channel(const Image& image, int channel, int lmax);
-ShCoefficients analyse_channel_cells(const Image& image, int channel, int lmax);
+// `rule` is RingRule::Cells or RingRule::CellsMidpoint.
+ShCoefficients analyse_channel_cells(const Image& image, int channel, int lmax, RingRule rule = RingRule::Cells);
 // Synthesis straight into channel `channel` of `image` (its size).
 void synthesize_channel(const ShCoefficients& coefficients, int channel, Image& image);
 // on_channel(c), if given, is called as each channel is done (progress).

@@ -70,19 +70,26 @@ int reduced_width(int width, int lmax) {
 
 // One ring of `width` to `reduced` samples with the same Fourier terms up to
 // lmax, scaled by reduced / width (so that a per-pixel weight of 2 pi / reduced
-// gives the same sums as 2 pi / width did): FFT, keep, inverse FFT.
+// gives the same sums as 2 pi / width did): FFT, keep, inverse FFT. With
+// `curvature` > 0, term m is also scaled by 1 + (m^2 / sin^2 theta - 1) eps:
+// the azimuthal part of the midpoint rule's curvature term (sh_analysis_streamed).
+// Beyond the turning point m = l sin(theta) the Legendre function is
+// evanescent and its product with any bounded factor negligible; the
+// azimuthal factor is capped there (l (l + 1) eps <= pi^2 / 96 ~ 0.1 at L = H/2).
+constexpr double kMaxAzimuthalTerm = 0.25;
+
 class RingReducer {
 public:
     RingReducer(int width, int reduced, int lmax) : fft_(width, reduced), lmax_(lmax) {}
 
     // values: `width` in, the first `reduced` out. Safe from several threads.
-    void reduce(double* values) const {
+    void reduce(double* values, double sin2_theta = 1.0, double eps = 0.0) const {
         FftBuffer buffer(fft_);
         std::copy(values, values + fft_.n, buffer.real);
         fftw_execute_dft_r2c(fft_.forward, buffer.real, buffer.spec);
         const double scale = 1.0 / fft_.n;  // FFTW's inverse is unnormalised: 1 / W' and W' / W
         for (int m = 0; m <= fft_.inverse_n / 2; ++m) {
-            const double keep = m <= lmax_ ? scale : 0.0;
+            const double keep = m <= lmax_ ? scale * std::exp(std::min((m * static_cast<double>(m) / sin2_theta - 1.0) * eps, kMaxAzimuthalTerm)) : 0.0;
             buffer.spec[m][0] *= keep;
             buffer.spec[m][1] *= keep;
         }
@@ -94,6 +101,12 @@ private:
     RealFft fft_;
     int lmax_;
 };
+
+// North rows nearest each pole that keep the two-node rule under
+// RingRule::CellsMidpoint: the midpoint expansion drops a term
+// (dtheta^3 / 24) cos(theta) dP/dtheta whose size against the row's integral
+// is ~ pi / (48 (j + 1/2)) at the top band, 2.6e-4 from row 128 on.
+constexpr int kPolarRows = 128;
 
 }  // namespace
 
@@ -120,51 +133,87 @@ ShCoefficients sh_analysis_streamed(int width, int height, double phi0, int lmax
     out.alm.assign(ShCoefficients::count(lmax), {0.0, 0.0});
     AlmLayout layout(lmax);
     const int reduced = reduced_width(width, lmax);
+    const bool midpoint = rule == RingRule::CellsMidpoint;
     std::optional<RingReducer> reducer;
-    if (reduced < width) reducer.emplace(width, reduced, lmax);
+    if (reduced < width || midpoint) reducer.emplace(width, reduced, lmax);
     const std::vector<double> fejer = rule == RingRule::Fejer ? ring_weights(height, reduced) : std::vector<double>{};
     const int north = (height + 1) / 2, pairs = chunk_pairs(width);
+    const double dtheta = M_PI / height, eps = dtheta * dtheta / 24.0;  // the midpoint rule's curvature term
     std::vector<double> values;
-    for (int first = 0; first < north; first += pairs) {
-        const std::vector<int> rows = chunk_rows(height, first, std::min(north, first + pairs));
-        const int n = static_cast<int>(rows.size());
-        // Read at full width; a reduced ring keeps its first `reduced` values.
-        values.resize(static_cast<size_t>(n) * width);
-        parallel_for(n, [&](int i) {
-            double* ring = values.data() + static_cast<size_t>(i) * width;
-            read(rows[i], ring);
-            if (reducer) reducer->reduce(ring);
-        });
-        // Ring geometry: one node per row (Fejer), or the two Gauss nodes in
-        // cos(theta) of the row's band, both reading the row (cells).
-        const int per_row = rule == RingRule::Cells ? 2 : 1;
-        std::vector<int> nph(n * per_row, reduced), stride(n * per_row, 1);
-        std::vector<ptrdiff_t> ofs(n * per_row);
-        std::vector<double> phi(n * per_row, phi0), theta(n * per_row), weight(n * per_row);
-        for (int i = 0; i < n; ++i) {
-            const int j = rows[i];
-            for (int k = 0; k < per_row; ++k) {
-                const int r = per_row * i + k;
-                ofs[r] = static_cast<ptrdiff_t>(i) * width;
-                if (rule == RingRule::Fejer) {
-                    theta[r] = (j + 0.5) * M_PI / height;
-                    weight[r] = fejer[j];
-                } else {
-                    const double u0 = std::cos((j + 1.0) * M_PI / height), u1 = std::cos(j * M_PI / height);
-                    const double mid = 0.5 * (u0 + u1), half = 0.5 * (u1 - u0);
-                    theta[r] = std::acos(mid + (k ? 1.0 : -1.0) * half / std::sqrt(3.0));
-                    weight[r] = half * 2.0 * M_PI / reduced;
+
+    // North rows [begin, end) and their mirrors, each row with `per_row`
+    // nodes (curved: one node carrying the midpoint rule's curvature term).
+    auto analyse_rows = [&](int begin, int end, int per_row, bool curved) {
+        for (int first = begin; first < end; first += pairs) {
+            const std::vector<int> rows = chunk_rows(height, first, std::min(end, first + pairs));
+            const int n = static_cast<int>(rows.size());
+            // Read at full width; a reduced ring keeps its first `reduced` values.
+            values.resize(static_cast<size_t>(n) * width);
+            parallel_for(n, [&](int i) {
+                double* ring = values.data() + static_cast<size_t>(i) * width;
+                read(rows[i], ring);
+                if (curved) {
+                    const double s = std::sin((rows[i] + 0.5) * dtheta);
+                    reducer->reduce(ring, s * s, eps);
+                } else if (reducer && reduced < width) {
+                    reducer->reduce(ring);
+                }
+            });
+            // Ring geometry: one node per row (Fejer, or the midpoint in theta),
+            // or the two Gauss nodes in cos(theta) of the row's band, both
+            // reading the row (cells).
+            std::vector<int> nph(n * per_row, reduced), stride(n * per_row, 1);
+            std::vector<ptrdiff_t> ofs(n * per_row);
+            std::vector<double> phi(n * per_row, phi0), theta(n * per_row), weight(n * per_row);
+            for (int i = 0; i < n; ++i) {
+                const int j = rows[i];
+                for (int k = 0; k < per_row; ++k) {
+                    const int r = per_row * i + k;
+                    ofs[r] = static_cast<ptrdiff_t>(i) * width;
+                    if (rule == RingRule::Fejer) {
+                        theta[r] = (j + 0.5) * dtheta;
+                        weight[r] = fejer[j];
+                    } else if (curved) {
+                        theta[r] = (j + 0.5) * dtheta;
+                        weight[r] = dtheta * std::sin(theta[r]) * 2.0 * M_PI / reduced;
+                    } else {
+                        const double u0 = std::cos((j + 1.0) * dtheta), u1 = std::cos(j * dtheta);
+                        const double mid = 0.5 * (u0 + u1), half = 0.5 * (u1 - u0);
+                        theta[r] = std::acos(mid + (k ? 1.0 : -1.0) * half / std::sqrt(3.0));
+                        weight[r] = half * 2.0 * M_PI / reduced;
+                    }
                 }
             }
+            sharp_geom_info* geometry = nullptr;
+            sharp_make_geom_info(n * per_row, nph.data(), ofs.data(), stride.data(), phi.data(), theta.data(), weight.data(), &geometry);
+            void* alm_ptr = out.alm.data();
+            void* map_ptr = values.data();
+            execute_chunk(SHARP_MAP2ALM, &alm_ptr, &map_ptr, geometry, layout.info, SHARP_DP | SHARP_ADD, n * per_row);
+            sharp_destroy_geom_info(geometry);
         }
-        sharp_geom_info* geometry = nullptr;
-        sharp_make_geom_info(n * per_row, nph.data(), ofs.data(), stride.data(), phi.data(), theta.data(), weight.data(), &geometry);
-        void* alm_ptr = out.alm.data();
-        void* map_ptr = values.data();
-        execute_chunk(SHARP_MAP2ALM, &alm_ptr, &map_ptr, geometry, layout.info, SHARP_DP | SHARP_ADD, n * per_row);
-        sharp_destroy_geom_info(geometry);
+    };
+    // The band's part of the curvature term, 1 - l (l + 1) eps, on every coefficient.
+    auto scale_by_band = [&](bool inverse) {
+        for (int m = 0; m <= lmax; ++m)
+            for (int l = m; l <= lmax; ++l) out.at(l, m) *= std::exp((inverse ? 1.0 : -1.0) * l * (l + 1.0) * eps);
+    };
+
+    if (rule == RingRule::Fejer) {
+        analyse_rows(0, north, 1, false);
+    } else if (!midpoint) {
+        analyse_rows(0, north, 2, false);
+    } else {
+        // Polar rows by two nodes; then the others by one, whose band factor
+        // must not touch the polar rows' share: divided out before, applied after.
+        const int polar = std::min(north, kPolarRows);
+        analyse_rows(0, polar, 2, false);
+        if (polar < north) {
+            scale_by_band(true);
+            analyse_rows(polar, north, 1, true);
+            scale_by_band(false);
+        }
     }
-    if (rule == RingRule::Cells) {
+    if (rule != RingRule::Fejer) {
         // The azimuthal box: the mean of e^{-i m phi} over a pixel is sinc(m pi / W).
         for (int m = 1; m <= lmax; ++m) {
             const double x = m * M_PI / width, sinc = std::sin(x) / x;

@@ -45,6 +45,10 @@ using RingWriter = std::function<void(int ring, const double* values)>;
 enum class RingRule {
     Fejer,  // sh_analysis's quadrature: one node per ring, Fejer's first rule
     Cells,  // sh_analysis_cells's: the map constant over each pixel
+    // The same integrals with one node per row where the rule allows: the
+    // midpoint in theta plus its curvature term (docs/design.md section 4);
+    // the 128 rows nearest each pole keep two nodes.
+    CellsMidpoint,
 };
 // Below the ring's own band, each ring is first reduced to its Fourier
 // terms m <= lmax (one FFT), so a low band costs no full-width transform.
