@@ -68,16 +68,17 @@ int reduced_width(int width, int lmax) {
     return w < width ? w : width;
 }
 
+// Cap on the exponent of the azimuthal curvature factor below. Beyond the
+// turning point m = l sin(theta) the Legendre function is evanescent and
+// its product with any bounded factor negligible; before it the exponent
+// is at most l (l + 1) eps <= pi^2 / 96 ~ 0.1 (L = H/2).
+constexpr double kMaxAzimuthalTerm = 0.25;
+
 // One ring of `width` to `reduced` samples with the same Fourier terms up to
 // lmax, scaled by reduced / width (so that a per-pixel weight of 2 pi / reduced
 // gives the same sums as 2 pi / width did): FFT, keep, inverse FFT. With
-// `curvature` > 0, term m is also scaled by 1 + (m^2 / sin^2 theta - 1) eps:
-// the azimuthal part of the midpoint rule's curvature term (sh_analysis_streamed).
-// Beyond the turning point m = l sin(theta) the Legendre function is
-// evanescent and its product with any bounded factor negligible; the
-// azimuthal factor is capped there (l (l + 1) eps <= pi^2 / 96 ~ 0.1 at L = H/2).
-constexpr double kMaxAzimuthalTerm = 0.25;
-
+// eps > 0, term m is also scaled by exp((m^2 / sin^2 theta - 1) eps): the
+// azimuthal part of the midpoint rule's curvature term (sh_analysis_streamed).
 class RingReducer {
 public:
     RingReducer(int width, int reduced, int lmax) : fft_(width, reduced), lmax_(lmax) {}
@@ -192,7 +193,7 @@ ShCoefficients sh_analysis_streamed(int width, int height, double phi0, int lmax
             sharp_destroy_geom_info(geometry);
         }
     };
-    // The band's part of the curvature term, 1 - l (l + 1) eps, on every coefficient.
+    // The band's part of the curvature term, exp(-l (l + 1) eps), on every coefficient.
     auto scale_by_band = [&](bool inverse) {
         for (int m = 0; m <= lmax; ++m)
             for (int l = m; l <= lmax; ++l) out.at(l, m) *= std::exp((inverse ? 1.0 : -1.0) * l * (l + 1.0) * eps);
