@@ -86,7 +86,7 @@ TEST(ShStreamed, ReducedCellsAnalysisKeepsItsBands) {
 }
 
 // The one-node pixel-constant reading (RingRule::CellsMidpoint: the midpoint
-// in theta with its curvature term, two nodes on the 64 rows nearest each
+// in theta with its curvature term, two nodes on the 128 rows nearest each
 // pole) against the exact pixel integrals. The reference repeats each row 8
 // times and reads the sub-rows with two Gauss nodes each: the integral over
 // a row is the sum over its sub-rows, and that rule's error, ~ (l dtheta / 8)^4

@@ -171,12 +171,9 @@ ShCoefficients sh_analysis_streamed(int width, int height, double phi0, int lmax
                 for (int k = 0; k < per_row; ++k) {
                     const int r = per_row * i + k;
                     ofs[r] = static_cast<ptrdiff_t>(i) * width;
-                    if (rule == RingRule::Fejer) {
+                    if (rule == RingRule::Fejer || curved) {
                         theta[r] = (j + 0.5) * dtheta;
-                        weight[r] = fejer[j];
-                    } else if (curved) {
-                        theta[r] = (j + 0.5) * dtheta;
-                        weight[r] = dtheta * std::sin(theta[r]) * 2.0 * M_PI / reduced;
+                        weight[r] = curved ? dtheta * std::sin(theta[r]) * 2.0 * M_PI / reduced : fejer[j];
                     } else {
                         const double u0 = std::cos((j + 1.0) * dtheta), u1 = std::cos(j * dtheta);
                         const double mid = 0.5 * (u0 + u1), half = 0.5 * (u1 - u0);
