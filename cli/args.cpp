@@ -54,7 +54,7 @@ double parse_number(const std::string& flag, const std::string& text) {
     errno = 0;
     char* end = nullptr;
     const double v = std::strtod(text.c_str(), &end);
-    if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE || std::isnan(v))
+    if (text.empty() || end != text.c_str() + text.size() || (errno == ERANGE && std::abs(v) >= 1.0) || std::isnan(v))  // underflow (5e-324) is a number
         throw_invalid(flag + ": expected a number, got '" + text + "'");
     return v;
 }

@@ -2,6 +2,7 @@
 // 6.5 with Sloan et al. 2002; src/prt/transfer.h).
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "exit_codes.h"
+#include "io/output_safety.h"
 #include "prt/mesh.h"
 #include "prt/transfer.h"
 
@@ -63,7 +65,10 @@ int run_transfer_command(const std::vector<std::string>& args) {
     apply_threads_option(a);
     const std::string input = a.positional()[0];
     if (fs::exists(*out) && fs::exists(input) && fs::equivalent(*out, input)) throw_invalid(*out + ": the input would be overwritten");
-    TriangleMesh mesh = load_mesh(input);
+    output_file_target(*out);  // a folder, device or FIFO is refused before the work, not after
+    std::vector<std::string> mesh_warnings;
+    TriangleMesh mesh = load_mesh(input, &mesh_warnings);
+    for (const std::string& w : mesh_warnings) std::fprintf(stderr, "fogmap transfer: warning: %s\n", w.c_str());
     if (a.has("ground")) {
         Vec3 lo, hi;
         mesh_bounds(mesh, lo, hi);
@@ -71,11 +76,23 @@ int run_transfer_command(const std::vector<std::string>& args) {
         mesh.append(ground_plane(0.5 * (lo.x + hi.x), 0.5 * (lo.z + hi.z), lo.y, 4 * extent, 64));
     }
     const bool quiet = a.has("quiet");
-    // Progress: a line rewritten on a terminal, else a line per tenth (logs).
+    // Progress: what the job is, up front; then a line rewritten on a
+    // terminal (at most 10 times a second), else a line per tenth (logs).
     const bool tty = isatty(STDERR_FILENO);
+    if (!quiet) {
+        const int rays = o.rays > 0 ? o.rays : rays_for_error(o.bands, o.error);
+        const double total = static_cast<double>(mesh.positions.size()) * rays * (o.bounces + 1);
+        std::fprintf(stderr, "fogmap transfer: %zu vertices x %d rays x %d pass%s = %.3g rays\n", mesh.positions.size(), rays, o.bounces + 1,
+                     o.bounces ? "es" : "", total);
+    }
     if (!quiet)
-        set_work_progress([tty, last = std::string(), tenth = -1](const char* what, double f) mutable {
-            if (tty) return void(std::fprintf(stderr, "\rfogmap transfer: %-16s %3d%%", what, static_cast<int>(std::lround(100 * f))));
+        set_work_progress([tty, last = std::string(), tenth = -1, shown = std::chrono::steady_clock::time_point()](const char* what, double f) mutable {
+            if (tty) {
+                const auto now = std::chrono::steady_clock::now();
+                if (f < 1.0 && now - shown < std::chrono::milliseconds(100)) return;
+                shown = now;
+                return void(std::fprintf(stderr, "\rfogmap transfer: %-16s %5.1f%%", what, 100 * f));
+            }
             const int t = static_cast<int>(10 * f);
             if (what != last) last = what, tenth = -1;
             if (t > tenth) tenth = t, std::fprintf(stderr, "fogmap transfer: %s %d%%\n", what, 10 * t);

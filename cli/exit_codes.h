@@ -1,5 +1,11 @@
 // Exit codes of every fogmap command (documented in man/fogmap.1).
 #pragma once
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <string>
+
 #include "core/error.h"
 
 namespace fogmap::cli {
@@ -21,5 +27,16 @@ inline int exit_code_for(Error::Kind kind) {
         case Error::Kind::OutputFailure: return kExitOutput;
     }
     return kExitInternal;
+}
+
+// Flushes std::cout and stdout; false (and a message naming `program`) if
+// anything written to standard output was lost (a full disk, /dev/full, a
+// closed pipe).
+inline bool flush_stdout(const std::string& program) {
+    std::cout.flush();
+    errno = 0;
+    const bool ok = std::cout.good() && std::fflush(stdout) == 0 && !std::ferror(stdout);
+    if (!ok) std::cerr << program << ": cannot write to standard output" << (errno ? std::string(": ") + std::strerror(errno) : std::string()) << "\n";
+    return ok;
 }
 }  // namespace fogmap::cli

@@ -1,5 +1,6 @@
 // fogmap: fog, mist and haze for image-based lighting (Sun et al. 2005).
 #include <iostream>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -39,19 +40,30 @@ int main(int argc, char** argv) {
     }
     const std::string command = args[0];
     args.erase(args.begin());
+    int code = fogmap::cli::kExitInternal;
     try {
-        if (command == "kernel") return fogmap::cli::run_kernel(args);
-        if (command == "convolve") return fogmap::cli::run_convolve_command(args);
-        if (command == "bench") return fogmap::cli::run_bench_command(args);
-        if (command == "brdf") return fogmap::cli::run_brdf_command(args);
-        if (command == "transfer") return fogmap::cli::run_transfer_command(args);
-        std::cerr << "fogmap: unknown command '" << command << "' (see fogmap --help)\n";
-        return fogmap::cli::kExitUsage;
+        if (command == "kernel") code = fogmap::cli::run_kernel(args);
+        else if (command == "convolve") code = fogmap::cli::run_convolve_command(args);
+        else if (command == "bench") code = fogmap::cli::run_bench_command(args);
+        else if (command == "brdf") code = fogmap::cli::run_brdf_command(args);
+        else if (command == "transfer") code = fogmap::cli::run_transfer_command(args);
+        else {
+            std::cerr << "fogmap: unknown command '" << command << "' (see fogmap --help)\n";
+            return fogmap::cli::kExitUsage;
+        }
     } catch (const fogmap::Error& e) {
         std::cerr << "fogmap " << command << ": " << e.what() << "\n";
-        return fogmap::cli::exit_code_for(e.kind());
+        code = fogmap::cli::exit_code_for(e.kind());
+    } catch (const std::bad_alloc&) {
+        // The headers were checked against the memory available; this is what is left.
+        std::cerr << "fogmap " << command << ": out of memory: the input or the options ask for more memory than this machine can give"
+                  << " (try a smaller map, fewer outputs, or a lower band, width or ray count)\n";
+        code = fogmap::cli::kExitBadInput;
     } catch (const std::exception& e) {
         std::cerr << "fogmap " << command << ": internal error: " << e.what() << "\n";
-        return fogmap::cli::kExitInternal;
+        code = fogmap::cli::kExitInternal;
     }
+    // What went to stdout (kernel's JSON, bench's tables) must have arrived whole.
+    if (!fogmap::cli::flush_stdout("fogmap " + command) && code == fogmap::cli::kExitOk) code = fogmap::cli::kExitOutput;
+    return code;
 }

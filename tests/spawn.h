@@ -25,11 +25,16 @@ struct Spawn {
     int signal = 0;             // sent after `delay_ms`, 0: none
     int delay_ms = 0;
     std::function<bool()> ready = {};  // if set, the delay starts once it holds (polled; 30 s at most)
+    std::vector<int> ignored = {};     // signals set to SIG_IGN before exec, as nohup or a shell's background job does
+    std::string stdout_path = "/dev/null";
+    long address_space_limit = -1;  // bytes (RLIMIT_AS), -1: none; a runaway allocation then fails instead of swamping the machine
+    int timeout_ms = 0;             // SIGKILL after this long (the outcome then says timed_out), 0: none
 };
 
 struct Outcome {
     int exit_code = -1;  // 128 + n for death by signal n, as a shell reports it
     std::string stderr_text;
+    bool timed_out = false;
 };
 
 inline Outcome spawn(const std::string& exe, const std::vector<std::string>& args, const Spawn& how = {}) {
@@ -38,8 +43,13 @@ inline Outcome spawn(const std::string& exe, const std::vector<std::string>& arg
     const pid_t pid = fork();
     if (pid == 0) {
         dup2(log, STDERR_FILENO);
-        const int null = open("/dev/null", O_WRONLY);
+        const int null = open(how.stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
         dup2(null, STDOUT_FILENO);
+        for (int sig : how.ignored) signal(sig, SIG_IGN);
+        if (how.address_space_limit >= 0) {
+            const rlimit limit{static_cast<rlim_t>(how.address_space_limit), static_cast<rlim_t>(how.address_space_limit)};
+            setrlimit(RLIMIT_AS, &limit);
+        }
         if (how.file_size_limit >= 0) {
             const rlimit limit{static_cast<rlim_t>(how.file_size_limit), static_cast<rlim_t>(how.file_size_limit)};
             setrlimit(RLIMIT_FSIZE, &limit);
@@ -57,8 +67,21 @@ inline Outcome spawn(const std::string& exe, const std::vector<std::string>& arg
         kill(pid, how.signal);
     }
     int status = 0;
-    waitpid(pid, &status, 0);
     Outcome out;
+    if (how.timeout_ms > 0) {
+        const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(how.timeout_ms);
+        while (waitpid(pid, &status, WNOHANG) == 0) {
+            if (std::chrono::steady_clock::now() > end) {
+                kill(pid, SIGKILL);
+                waitpid(pid, &status, 0);
+                out.timed_out = true;
+                break;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+    } else {
+        waitpid(pid, &status, 0);
+    }
     out.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     std::ifstream f(log_template);
     std::stringstream ss;

@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "core/airlight.h"
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/special_f.h"
 #include "reference.h"
@@ -148,5 +149,49 @@ TEST(Airlight, FiniteDistanceIdentityHolds) {
             const double rhs = airlight_reference({gamma, dsv, kInf, beta}) -
                                std::exp(-beta * dvp) * airlight_reference({p.gamma_p, p.dsp, kInf, beta});
             EXPECT_NEAR(lhs / rhs, 1.0, 1e-10) << gamma << " " << dvp;
+        }
+}
+
+// Tsv -> 0 (k = 2 Tsv sin(gamma/2) below 1e-12), where J comes from its
+// small-k expansion instead of bisection (which never ended at Tsv 1e-150).
+// Reference: the deficit D = umax - J = integral_{w0}^{c} (1 - exp(-k g(w))) dw,
+// g(w) = sin c cot w - cos c, by the trapezoid rule in t = ln w on 400k
+// nodes (exact below w = 1e-40, where the integrand is 1 - e^(-huge) = 1).
+// D is ~1e-11 against J ~ 1, so umax - J keeps ~5 digits of it: 1e-4.
+TEST(Airlight, SmallThicknessExpansionMatchesQuadratureOfTheDeficit) {
+    for (double gamma : {1e-6, 0.3, 2.0, 3.1})
+        for (double k : {1e-13, 1e-40, 1e-200})
+            for (double w0_over_a : {0.0, 1e-3, 3.0, 1e7, -1.0}) {  // Tvp = inf, the tail's two regimes, the linear one; -1: w0 = 0.05
+                const double c = 0.5 * supplement(gamma), sin_c = std::sin(c), cos_c = std::cos(c);  // the library's c, to the last bit
+                const double w0 = w0_over_a < 0 ? 0.05 : w0_over_a * k * sin_c;
+                if (w0 >= c) continue;
+                const double tsv = k / (2.0 * std::cos(c));
+                const double umax = c - w0;
+                const double j = airlight_integral(tsv, gamma, w0 == 0.0 ? kInf : umax);
+                const double lo = std::max(w0, 1e-40 * k / 1e-13), t0 = std::log(lo), t1 = std::log(c);
+                const int n = 400000;
+                double d = lo - w0;  // (0, lo]: integrand 1
+                for (int i = 0; i <= n; ++i) {
+                    const double t = t0 + (t1 - t0) * i / n, w = std::exp(t);
+                    const double f = -std::expm1(-k * (sin_c / std::tan(w) - cos_c)) * w;
+                    d += (i == 0 || i == n ? 0.5 : 1.0) * f * (t1 - t0) / n;
+                }
+                const double deficit = umax - j;
+                EXPECT_TRUE(std::isfinite(j) && j > 0) << gamma << " " << k << " " << w0;
+                EXPECT_NEAR(deficit, d, 1e-4 * d + 4.0 * std::numeric_limits<double>::epsilon() * c) << gamma << " " << k << " " << w0;
+            }
+}
+
+// Across k = 1e-12 the expansion meets the quadrature: J changes by no more
+// than dJ/dk (about -ln k = 28) times the step, plus rounding.
+TEST(Airlight, SmallThicknessExpansionIsContinuousWithQuadrature) {
+    for (double gamma : {1e-6, 1.0, 3.0})
+        for (double w_frac : {0.0, 1e-3, 0.5}) {
+            const double c = 0.5 * (kPi - gamma);
+            const double umax = w_frac == 0.0 ? kInf : c * (1.0 - w_frac);
+            const double below = 0.999e-12, above = 1.001e-12;
+            const double j_below = airlight_integral(below / (2.0 * std::cos(c)), gamma, umax);
+            const double j_above = airlight_integral(above / (2.0 * std::cos(c)), gamma, umax);
+            EXPECT_NEAR(j_below, j_above, 30.0 * (above - below) + 1e-15 * c) << gamma << " " << w_frac;
         }
 }

@@ -98,6 +98,23 @@ TEST(Zonal, HighBandAsymptote) {
     for (double v : lambda) EXPECT_TRUE(std::isfinite(v));
 }
 
+// Tsv -> 0: PSF sin(gamma) -> Tsv (pi - gamma) / (4 pi) (J -> c), so
+// Lambda_l / Tsv -> (1/2) integral_0^pi (pi - gamma) P_l(cos gamma) dgamma:
+// pi^2/4, 1, pi^2/16 for l = 0, 1, 2 (by parts). At 1e-150 and 1e-300 the
+// kernel must be made at all (bisection never ended there) and meet them.
+TEST(Zonal, VanishingThicknessLimit) {
+    for (double tsv : {1e-150, 1e-300}) {
+        const auto lambda = zonal_psf_exact(tsv, 2);
+        EXPECT_NEAR(lambda[0] / tsv, kPi * kPi / 4, 1e-9) << tsv;
+        EXPECT_NEAR(lambda[1] / tsv, 1.0, 1e-9) << tsv;
+        EXPECT_NEAR(lambda[2] / tsv, kPi * kPi / 16, 1e-9) << tsv;
+        for (double g : {1e-8, 0.5, 3.0}) {
+            const double expected = tsv * (kPi - g) / (4 * kPi) / std::sin(g);
+            EXPECT_NEAR(psf_exact(g, tsv) / expected, 1.0, 1e-9) << tsv << " " << g;
+        }
+    }
+}
+
 // Clamped cosine against the closed form of Ramamoorthi-Hanrahan 2001
 // (docs/design.md section 1), with lgamma for the factorials, and against brute force.
 TEST(Zonal, ClampedCosineClosedForm) {

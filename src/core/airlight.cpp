@@ -55,12 +55,42 @@ double integrate_pieces(const F& f, std::vector<double> breaks) {
 
 }  // namespace
 
+namespace {
+
+// J for k below 1e-12, where bisection would chase features of width k
+// (Tsv -> 0: kernel --tsv 1e-150 never ended). With w = c - u the integrand
+// is exp(-k g(w)), g(w) = sin c cot w - cos c, and J = umax - D with
+//     D = integral_{w0}^{c} (1 - exp(-k g(w))) dw,   w0 = c - umax.
+// - w0 = 0 (Tvp = inf): g ~ a/w near 0 (a = k sin c) gives
+//   D = k [sin c (1 - gamma_E - ln k) - c cos c] + O(k^2 ln^2 k)
+//   (integral_0^c (1 - e^(-a/w)) dw = a (1 - gamma_E + ln(c/a)) + O(a^2/c),
+//   plus k times the regular part sin c (cot w - 1/w) - cos c);
+// - k g(w0) <= 1e-6: 1 - e^-x = x + O(x^2), so
+//   D = k [sin c ln(sin c / sin w0) - umax cos c] to a relative 1e-18;
+// - else w0 < 1e-6: J = J(inf) - integral_0^{w0} e^(-a/w) dw, and that
+//   integral is w0 e^(-a/w0) - a E1(a/w0).
+// Checked against the quadrature at k = 1e-7..1e-11 (tests/test_airlight.cpp).
+double airlight_integral_small_k(double k, double c, double umax) {
+    constexpr double kEulerGamma = 0.57721566490153286;
+    const double sin_c = std::sin(c), cos_c = std::cos(c);
+    const double j_infinite = c - k * (sin_c * (1.0 - kEulerGamma - std::log(k)) - c * cos_c);
+    if (umax >= c) return j_infinite;
+    const double w0 = c - umax, a = k * sin_c;
+    if (a / w0 <= 1e-6) return umax - k * (sin_c * std::log(sin_c / std::sin(w0)) - umax * cos_c);
+    const double x = a / w0;
+    const double tail = w0 * std::exp(-x) + a * std::expint(-x);  // E1(x) = -Ei(-x)
+    return std::max(0.0, j_infinite - tail);
+}
+
+}  // namespace
+
 double airlight_integral(double tsv, double gamma, double umax) {
     const double c = 0.5 * supplement(gamma);
     umax = std::min(umax, c);
     if (!(umax > 0.0)) return 0.0;
     const double k = 2.0 * tsv * std::cos(c);  // 2 T sin(gamma/2)
     if (k == 0.0) return umax;
+    if (k < 1e-12) return airlight_integral_small_k(k, c, umax);
     // Very large k: the integrand is exp(-k u / sin c) (1 + O(u)) and J = sin(c) / k
     // to a relative O(1/k) (Laplace), below 1e-12 here; quadrature would chase a
     // feature of width 1/k (and never end for k ~ 1e150).

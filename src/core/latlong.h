@@ -17,6 +17,7 @@ struct Vec3 {
     double x, y, z;
 };
 inline double dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline Vec3 cross(const Vec3& a, const Vec3& b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 // The angle between unit vectors, accurate near 0 and pi (atan2 of |a x b| and a.b).
 double angle_between(const Vec3& a, const Vec3& b);
 

@@ -20,6 +20,7 @@
 #include <cstring>
 #include <cerrno>
 #include <filesystem>
+#include <map>
 #include <memory>
 
 #include "core/error.h"
@@ -119,6 +120,18 @@ std::array<int, 3> colour_channels(const std::string& path, const OIIO::ImageSpe
     for (int c = 0; c < spec.nchannels; ++c) names += (c ? "," : "") + std::string(spec.channel_name(c));
     const int r = find("R"), g = find("G"), b = find("B"), y = find("Y");
     const bool alpha = spec.alpha_channel >= 0 || find("A") >= 0;
+    // Named channels beyond R,G,B,Y and A (X,Y,Z; R,G,B,Z; depth, normals)
+    // mean another kind of image: read as colour they would be silently wrong.
+    if (r >= 0 || g >= 0 || b >= 0 || y >= 0) {
+        std::string other;
+        for (int c = 0; c < spec.nchannels; ++c) {
+            const std::string n = spec.channel_name(c);
+            if (n != "R" && n != "G" && n != "B" && n != "Y" && n != "A" && c != spec.alpha_channel) other += (other.empty() ? "" : ",") + n;
+        }
+        if (!other.empty())
+            fail(Error::Kind::BadInput, path + ": has channels " + names + "; fogmap reads R,G,B or Y (alpha ignored), and " + other +
+                                            " are not colour channels it knows (convert XYZ to RGB, or drop depth and other layers first)");
+    }
     std::array<int, 3> pick;
     if (r >= 0 && g >= 0 && b >= 0) pick = {r, g, b};
     else if (y >= 0) pick = {y, y, y};
@@ -127,6 +140,35 @@ std::array<int, 3> colour_channels(const std::string& path, const OIIO::ImageSpe
     else fail(Error::Kind::BadInput, path + ": has channels " + names + "; fogmap needs R,G,B, or Y (or one channel) for a grey map");
     if (alpha) info.warnings.push_back(path + ": its alpha channel is ignored (an environment map has no coverage)");
     return pick;
+}
+
+// The fewest bytes a file of this header can hold, from the codec's largest
+// compression ratio (a constant image, measured with OpenImageIO 2.4 at
+// 4096x2048: rle 63, zip 978, zips 564, pxr24 1283, piz 404, b44a 11, png
+// 1024; each bound below has a margin over that) and, for OpenEXR, the
+// offset table and chunk headers every line block or tile has. 0 where no
+// bound is known (DWA, JPEG, TIFF). A shorter file is truncated: decoding it
+// would take the whole header's memory and time before failing.
+double minimum_file_bytes(const OIIO::ImageSpec& spec, const std::string& format) {
+    const double raw = static_cast<double>(spec.width) * spec.height * spec.pixel_bytes(true);
+    if (format == "openexr") {
+        std::string compression = spec.get_string_attribute("compression", "none");
+        compression = compression.substr(0, compression.find(':'));
+        static const std::map<std::string, std::pair<int, double>> codecs = {  // lines per block, largest ratio
+            {"none", {1, 1.0}},   {"rle", {1, 128.0}},   {"zips", {1, 1100.0}}, {"zip", {16, 1100.0}}, {"pxr24", {16, 1400.0}},
+            {"piz", {32, 4096.0}}, {"b44", {32, 32.0}}, {"b44a", {32, 32.0}},  {"dwaa", {32, 0.0}},   {"dwab", {256, 0.0}}};
+        const auto it = codecs.find(compression);
+        const int lines = it == codecs.end() ? 256 : it->second.first;
+        const double ratio = it == codecs.end() ? 0.0 : it->second.second;
+        const bool tiled = spec.tile_width > 0 && spec.tile_height > 0;
+        const double chunks = tiled ? std::ceil(static_cast<double>(spec.width) / spec.tile_width) * std::ceil(static_cast<double>(spec.height) / spec.tile_height)
+                                    : std::ceil(static_cast<double>(spec.height) / lines);
+        return chunks * (8.0 + (tiled ? 20.0 : 8.0)) + (ratio > 0 ? raw / ratio : 0.0);
+    }
+    if (format == "hdr")  // Radiance RLE: a 4-byte row header, then 4 components in runs of at most 127 (2 bytes each)
+        return spec.width >= 8 && spec.width <= 32767 ? spec.height * (4.0 + 8.0 * std::ceil(spec.width / 127.0)) : 4.0 * spec.width * spec.height;
+    if (format == "png") return raw / 1100.0;  // deflate's largest ratio is 1032
+    return 0.0;
 }
 
 }  // namespace
@@ -171,6 +213,11 @@ Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& i
     const double needed = static_cast<double>(pixels) * (4.0 * spec.nchannels + 12.0);
     if (const size_t free = available_memory(); free > 0 && needed > static_cast<double>(free))
         fail(Error::Kind::BadInput, path + ": is " + size + "; reading it needs " + gigabytes(needed) + " of memory and " + gigabytes(free) + " is available");
+    if (const double least = minimum_file_bytes(spec, info.format), bytes = static_cast<double>(fs::file_size(path, ec)); !ec && bytes < least) {
+        const std::string compression = info.format == "openexr" ? " " + std::string(spec.get_string_attribute("compression", "none")) + "-compressed" : "";
+        fail(Error::Kind::UnreadableInput, path + ": its header says " + size + compression + ", which takes at least " + std::to_string(static_cast<long long>(least)) +
+                                               " bytes, but the file has " + std::to_string(static_cast<long long>(bytes)) + ": it is truncated or damaged");
+    }
     const std::array<int, 3> pick = colour_channels(path, spec, info);
     const int channels = spec.nchannels;
     Image image;
@@ -248,7 +295,7 @@ namespace {
 // renamed into place when complete.
 void write_exr_atomically(const std::string& path, Imf::Header& header, const Metadata& metadata, int height,
                           const std::function<void(Imf::FrameBuffer&)>& add_slices) {
-    const fs::path target(path);
+    const fs::path target = output_file_target(path);
     const fs::path temp = target.parent_path() / ("." + target.stem().string() + ".tmp-" + std::to_string(getpid()) + ".exr");
     for (const auto& [k, v] : metadata.strings) header.insert(k, Imf::StringAttribute(v));
     for (const auto& [k, v] : metadata.floats) header.insert(k, Imf::FloatAttribute(v));
@@ -319,7 +366,7 @@ void write_exr_channels(const std::string& path, int width, int height, int chan
 }
 
 void write_file(const std::string& path, const void* data, size_t size) {
-    const fs::path target(path);
+    const fs::path target = output_file_target(path);
     const fs::path temp = target.parent_path() / ("." + target.filename().string() + ".tmp-" + std::to_string(getpid()));
     std::error_code ec;
     FILE* f = std::fopen(temp.c_str(), "wb");

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <mutex>
@@ -35,8 +36,9 @@ void sync_path(const fs::path& path, int flags) {
 }
 
 struct Interrupts {
-    std::mutex mutex;
-    std::multiset<fs::path> paths;
+    // Recursive: a commit holding DeferInterrupts may register or drop paths.
+    std::recursive_mutex mutex;
+    std::multiset<std::pair<fs::path, bool>> paths;  // (path, is a partial output)
     std::string program = "fogmap";
 };
 Interrupts& interrupts() {
@@ -52,6 +54,23 @@ void prepare_output_folder(const fs::path& folder) {
     if (!fs::is_directory(folder))
         throw Error(Error::Kind::OutputFailure, folder.string() + ": cannot create the output folder: " + (ec ? ec.message() : "a file of that name exists"));
     if (::access(folder.c_str(), W_OK) != 0) fail_os(folder.string() + ": cannot write to the output folder");
+}
+
+fs::path output_file_target(const fs::path& path) {
+    std::error_code ec;
+    fs::path target = path;
+    const fs::file_status link = fs::symlink_status(path, ec);
+    if (fs::is_symlink(link)) {
+        // Write through the link: its final target is replaced, the link stays.
+        target = fs::weakly_canonical(path, ec);
+        if (ec) throw Error(Error::Kind::OutputFailure, path.string() + ": is a symbolic link that cannot be followed: " + ec.message());
+    }
+    const fs::file_status st = fs::status(target, ec);
+    if (!fs::exists(st)) return target;
+    if (fs::is_directory(st)) throw Error(Error::Kind::OutputFailure, path.string() + ": is a folder; give a file name");
+    if (!fs::is_regular_file(st))
+        throw Error(Error::Kind::OutputFailure, path.string() + ": is not a regular file (a device, FIFO or socket); fogmap never replaces one");
+    return target;
 }
 
 void sync_file(const fs::path& path) { sync_path(path, O_RDONLY); }
@@ -84,7 +103,7 @@ FolderLock::FolderLock(const fs::path& folder) : path_(folder / ".fogmap.lock") 
         throw Error(Error::Kind::OutputFailure, folder.string() + ": another fogmap run" + (n > 0 ? " (pid " + std::string(holder) + ")" : std::string()) +
                                                     " is writing into this folder; wait for it or choose another output folder");
     }
-    remove_on_interrupt_ = std::make_unique<RemoveOnInterrupt>(path_);
+    remove_on_interrupt_ = std::make_unique<RemoveOnInterrupt>(path_, false);
     const std::string pid = std::to_string(::getpid());
     if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
         // The pid is only a courtesy for the message of a second run.
@@ -116,11 +135,14 @@ int remove_stale_partials(const fs::path& folder, const std::string& prefix) {
 
 void install_interrupt_cleanup(const std::string& program) {
     interrupts().program = program;
+    std::signal(SIGXFSZ, SIG_IGN);
     sigset_t set;
     sigemptyset(&set);
-    sigaddset(&set, SIGINT);
-    sigaddset(&set, SIGTERM);
-    sigaddset(&set, SIGHUP);
+    for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+        struct sigaction inherited {};
+        if (sigaction(sig, nullptr, &inherited) == 0 && inherited.sa_handler == SIG_IGN) continue;  // nohup, or a background job's SIGINT
+        sigaddset(&set, sig);
+    }
     // Blocked here, so in every thread started from now on; only the watcher takes them.
     pthread_sigmask(SIG_BLOCK, &set, nullptr);
     std::thread([set] {
@@ -128,27 +150,34 @@ void install_interrupt_cleanup(const std::string& program) {
         while (sigwait(&set, &sig) != 0) {
         }
         Interrupts& state = interrupts();
-        std::lock_guard<std::mutex> lock(state.mutex);
-        for (const fs::path& p : state.paths) {
+        std::lock_guard<std::recursive_mutex> lock(state.mutex);  // waits out a commit in progress
+        bool removed_partial = false;
+        for (const auto& [p, partial] : state.paths) {
             std::error_code ec;
+            const bool had_content = fs::exists(fs::symlink_status(p, ec)) && !(fs::is_directory(p, ec) && fs::is_empty(p, ec));
             fs::remove_all(p, ec);
+            removed_partial |= partial && had_content;
         }
-        const std::string message = state.program + ": interrupted (" + strsignal(sig) + "); partial outputs removed\n";
+        const std::string message = state.program + ": interrupted (" + strsignal(sig) + "); " +
+                                    (removed_partial ? "partial outputs removed, earlier outputs left as they were" : "no partial output was left") + "\n";
         if (::write(STDERR_FILENO, message.data(), message.size()) < 0) {
         }
         ::_exit(128 + sig);
     }).detach();
 }
 
-RemoveOnInterrupt::RemoveOnInterrupt(fs::path path) : path_(std::move(path)) {
-    std::lock_guard<std::mutex> lock(interrupts().mutex);
-    interrupts().paths.insert(path_);
+RemoveOnInterrupt::RemoveOnInterrupt(fs::path path, bool partial_output) : path_(std::move(path)), partial_output_(partial_output) {
+    std::lock_guard<std::recursive_mutex> lock(interrupts().mutex);
+    interrupts().paths.insert({path_, partial_output_});
 }
 
 RemoveOnInterrupt::~RemoveOnInterrupt() {
-    std::lock_guard<std::mutex> lock(interrupts().mutex);
-    auto it = interrupts().paths.find(path_);
+    std::lock_guard<std::recursive_mutex> lock(interrupts().mutex);
+    auto it = interrupts().paths.find({path_, partial_output_});
     if (it != interrupts().paths.end()) interrupts().paths.erase(it);
 }
+
+DeferInterrupts::DeferInterrupts() { interrupts().mutex.lock(); }
+DeferInterrupts::~DeferInterrupts() { interrupts().mutex.unlock(); }
 
 }  // namespace fogmap

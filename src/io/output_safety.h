@@ -24,6 +24,13 @@ void prepare_output_folder(const std::filesystem::path& folder);
 void sync_file(const std::filesystem::path& path);
 void sync_folder(const std::filesystem::path& path);
 
+// The file a write to `path` must replace: `path` itself, or, where it is a
+// symbolic link, the file it points to (the link is kept, never swapped for a
+// file). Throws Error(OutputFailure) naming `path` where that is a folder, a
+// device, a FIFO or a socket: those are never replaced. Call it before the
+// work that makes the file too, so the refusal comes before the cost.
+std::filesystem::path output_file_target(const std::filesystem::path& path);
+
 // fsync(temp), rename(temp, target), fsync(target's folder). On failure the
 // temp file is removed and Error(OutputFailure) names the target.
 void move_into_place(const std::filesystem::path& temp, const std::filesystem::path& target);
@@ -32,13 +39,28 @@ void move_into_place(const std::filesystem::path& temp, const std::filesystem::p
 // object lives.
 class RemoveOnInterrupt {
 public:
-    explicit RemoveOnInterrupt(std::filesystem::path path);
+    // `partial_output` false for bookkeeping (a lock file): its removal is
+    // not reported as "partial outputs removed".
+    explicit RemoveOnInterrupt(std::filesystem::path path, bool partial_output = true);
     ~RemoveOnInterrupt();
     RemoveOnInterrupt(const RemoveOnInterrupt&) = delete;
     RemoveOnInterrupt& operator=(const RemoveOnInterrupt&) = delete;
 
 private:
     std::filesystem::path path_;
+    bool partial_output_;
+};
+
+// While one lives, an interruption waits: the watcher neither removes nor
+// exits until it is gone. A commit of an output set (renames into place)
+// holds one, so a signal lands before it (nothing changed) or after it (the
+// new set complete), never in the middle.
+class DeferInterrupts {
+public:
+    DeferInterrupts();
+    ~DeferInterrupts();
+    DeferInterrupts(const DeferInterrupts&) = delete;
+    DeferInterrupts& operator=(const DeferInterrupts&) = delete;
 };
 
 // An exclusive advisory lock (flock) on `folder`/.fogmap.lock for the life of
@@ -64,8 +86,11 @@ int remove_stale_partials(const std::filesystem::path& folder, const std::string
 
 // Call first thing in main, before any thread starts: SIGINT, SIGTERM and
 // SIGHUP are then taken by one watcher thread, which removes every
-// registered path and exits with 128 + the signal. `program` prefixes its
-// message.
+// registered path and exits with 128 + the signal. A signal that was
+// ignored when the process started (nohup, a shell's background job) stays
+// ignored. SIGXFSZ is ignored, so a file-size limit fails the write (EFBIG,
+// exit 5 as a full disk does) instead of killing the run. `program`
+// prefixes its message.
 void install_interrupt_cleanup(const std::string& program);
 
 }  // namespace fogmap

@@ -168,7 +168,11 @@ public:
         }
         return files;
     }
+    // Moves the staged set into place and removes what an earlier run's set
+    // has that this one does not: a folder holds one set. A signal waits for
+    // it to finish (DeferInterrupts), so it never leaves a mixed folder.
     void commit() {
+        const DeferInterrupts defer;
         for (const std::string& file : files_) {
             const fs::path target = folder_ / file;
             std::error_code ec;
@@ -177,11 +181,34 @@ public:
             if (ec) throw Error(Error::Kind::OutputFailure, target.string() + ": cannot move into place: " + ec.message());
             if (target.parent_path() != folder_) sync_folder(target.parent_path());
         }
+        remove_previous_set();
         sync_folder(folder_);
         files_.clear();
     }
 
 private:
+    // Names only fogmap's convolve writes at the top of an output folder; the
+    // basis/ and runtime/ subfolders hold nothing else.
+    static bool is_set_file(const std::string& name) {
+        static const std::set<std::string> fixed = {"attenuated.exr", "airlight.exr", "fogged.exr", "irradiance.exr", "runtime.json", "sh.json", "report.json"};
+        const bool specular = name.rfind("specular_s", 0) == 0 && name.size() > 14 && name.compare(name.size() - 4, 4, ".exr") == 0;
+        return fixed.count(name) || specular;
+    }
+    void remove_previous_set() const {
+        const std::set<std::string> made(files_.begin(), files_.end());
+        std::error_code ec;
+        for (fs::directory_iterator it(folder_, ec), end; !ec && it != end; it.increment(ec)) {
+            const std::string name = it->path().filename().string();
+            std::error_code rm;
+            if (it->is_regular_file(rm) && is_set_file(name) && !made.count(name)) fs::remove(it->path(), rm);
+            if ((name == "basis" || name == "runtime") && it->is_directory(rm) && !it->is_symlink(rm)) {
+                for (fs::directory_iterator f(it->path(), rm), fend; !rm && f != fend; f.increment(rm))
+                    if (std::error_code e; f->is_regular_file(e) && !made.count(name + "/" + f->path().filename().string())) fs::remove(f->path(), e);
+                if (fs::is_empty(it->path(), rm)) fs::remove(it->path(), rm);
+            }
+        }
+    }
+
     static constexpr const char* kPartialPrefix = ".fogmap-partial-";
     FolderLock lock_;
     fs::path folder_, stage_;

@@ -6,6 +6,9 @@
 #include <assimp/Importer.hpp>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
 #include <numbers>
 
 #include "core/error.h"
@@ -19,12 +22,135 @@ void TriangleMesh::append(const TriangleMesh& other) {
     for (uint32_t i : other.indices) indices.push_back(base + i);
 }
 
-TriangleMesh load_mesh(const std::string& path) {
-    if (!std::filesystem::is_regular_file(path)) throw Error(Error::Kind::UnreadableInput, path + ": no such file");
+namespace {
+
+// Bytes of memory the system can give now (MemAvailable), 0 if unknown.
+double available_memory() {
+    std::ifstream f("/proc/meminfo");
+    std::string key;
+    double kb = 0;
+    while (f >> key >> kb)
+        if (key == "MemAvailable:") return kb * 1024;
+        else f.ignore(256, '\n');
+    return 0;
+}
+
+// What assimp holds for each claimed element before it can tell the file
+// is short: a vertex's position, normal and index bookkeeping, a face's
+// index array (measured: 2e9 of each in a 223-byte PLY took 23 GB and on).
+constexpr double kBytesPerVertex = 48, kBytesPerFace = 32;
+
+[[noreturn]] void claims_too_much(const std::string& path, const std::string& what) {
+    throw Error(Error::Kind::BadInput, path + ": its header claims " + what);
+}
+
+void check_claims(const std::string& path, double vertices, double faces, double least_bytes, double file_bytes) {
+    char buf[256];
+    if (least_bytes > file_bytes) {
+        std::snprintf(buf, sizeof buf, "%.0f vertices and %.0f faces, which take at least %.0f bytes, but the file has %.0f: it is truncated or damaged",
+                      vertices, faces, least_bytes, file_bytes);
+        claims_too_much(path, buf);
+    }
+    const double needed = vertices * kBytesPerVertex + faces * kBytesPerFace, free = available_memory();
+    if (free > 0 && needed > free) {
+        std::snprintf(buf, sizeof buf, "%.0f vertices and %.0f faces; loading them needs %.1f GB of memory and %.1f GB is available", vertices, faces,
+                      needed / 1e9, free / 1e9);
+        claims_too_much(path, buf);
+    }
+}
+
+// PLY: "element NAME COUNT" with its properties; binary elements have a
+// fixed least size (a list at least its count), ASCII ones at least two
+// characters a property (a digit and a separator).
+void check_ply_header(const std::string& path, std::ifstream& in, double file_bytes) {
+    static const std::map<std::string, int> sizes = {{"char", 1},  {"uchar", 1}, {"int8", 1},   {"uint8", 1},   {"short", 2},   {"ushort", 2},
+                                                     {"int16", 2}, {"uint16", 2}, {"int", 4},   {"uint", 4},    {"int32", 4},   {"uint32", 4},
+                                                     {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
+    std::string line;
+    bool ascii = true;
+    double least = 0, vertices = 0, faces = 0, count = 0, element_bytes = 0;
+    auto close_element = [&] { least += count * element_bytes; };
+    for (int lines = 0; std::getline(in, line) && lines < 100000; ++lines) {
+        std::istringstream words(line);
+        std::string key;
+        words >> key;
+        if (key == "format") {
+            std::string kind;
+            words >> kind;
+            ascii = kind == "ascii";
+        } else if (key == "element") {
+            close_element();
+            std::string name;
+            words >> name >> count;
+            if (!words || !(count >= 0)) claims_too_much(path, "an element without a count: " + line);
+            element_bytes = 0;
+            if (name == "vertex") vertices = count;
+            if (name == "face") faces = count;
+        } else if (key == "property") {
+            std::string type;
+            words >> type;
+            if (type == "list") words >> type;  // the count's type: a list holds at least its count
+            const auto it = sizes.find(type);
+            element_bytes += ascii ? 2 : (it == sizes.end() ? 1 : it->second);
+        } else if (key == "end_header") {
+            close_element();
+            const double header = static_cast<double>(in.tellg());
+            check_claims(path, vertices, faces, header + least, file_bytes);
+            return;
+        }
+    }
+}
+
+// OFF: "[C|N|ST...]OFF", then "vertices faces edges"; a vertex line is at
+// least "0 0 0\n" (6 bytes), a face line at least "3 0 0 0\n" (8 bytes).
+void check_off_header(const std::string& path, std::ifstream& in, double file_bytes) {
+    std::string line;
+    for (int lines = 0; std::getline(in, line) && lines < 1000; ++lines) {
+        const size_t off = line.find("OFF");
+        if (off != std::string::npos) line = line.substr(off + 3);
+        std::istringstream words(line);
+        double vertices = 0, faces = 0;
+        if (words >> vertices >> faces) {
+            if (!(vertices >= 0 && faces >= 0)) claims_too_much(path, "negative element counts");
+            check_claims(path, vertices, faces, static_cast<double>(in.tellg()) + 6 * vertices + 8 * faces, file_bytes);
+            return;
+        }
+    }
+}
+
+}  // namespace
+
+void check_mesh_header(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(Error::Kind::UnreadableInput, path + ": cannot open");
+    const double file_bytes = static_cast<double>(std::filesystem::file_size(path));
+    std::string first;
+    std::getline(in, first);
+    if (first.rfind("ply", 0) == 0) return check_ply_header(path, in, file_bytes);
+    std::string ext = std::filesystem::path(path).extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (ext == ".off" || first.find("OFF") != std::string::npos) {
+        in.seekg(0);
+        check_off_header(path, in, file_bytes);
+    }
+}
+
+TriangleMesh load_mesh(const std::string& path, std::vector<std::string>* warnings) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw Error(Error::Kind::UnreadableInput, path + ": no such file");
+    if (std::filesystem::is_directory(path, ec)) throw Error(Error::Kind::UnreadableInput, path + ": is a folder, not a mesh");
+    if (!std::filesystem::is_regular_file(path, ec))
+        throw Error(Error::Kind::UnreadableInput, path + ": is not a regular file (a pipe, device or socket); give a mesh file");
+    check_mesh_header(path);
     Assimp::Importer importer;
-    const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
-                                                       aiProcess_PreTransformVertices | aiProcess_SortByPType | aiProcess_FindDegenerates);
+    // Read as the file has it first, to know whether it gave normals; then
+    // the steps that need the unjoined vertices (normals), in assimp's order.
+    const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_PreTransformVertices | aiProcess_SortByPType);
     if (!scene || !scene->mRootNode) throw Error(Error::Kind::UnreadableInput, path + ": cannot read the mesh: " + importer.GetErrorString());
+    bool file_normals = true;  // every mesh came with its own
+    for (unsigned m = 0; m < scene->mNumMeshes; ++m) file_normals &= scene->mMeshes[m]->HasNormals();
+    scene = importer.ApplyPostProcessing(aiProcess_GenSmoothNormals | aiProcess_JoinIdenticalVertices | aiProcess_FindDegenerates);  // normals only where none
+    if (!scene) throw Error(Error::Kind::UnreadableInput, path + ": cannot make its normals: " + importer.GetErrorString());
     TriangleMesh mesh;
     for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
         const aiMesh* in = scene->mMeshes[m];
@@ -43,7 +169,50 @@ TriangleMesh load_mesh(const std::string& path) {
                 for (int k = 0; k < 3; ++k) mesh.indices.push_back(base + in->mFaces[f].mIndices[k]);
     }
     if (mesh.indices.empty()) throw Error(Error::Kind::BadInput, path + ": has no triangles");
+    // Inside out: the triangles wind clockwise seen from outside and the
+    // normals point in (both measured, so that a sheet or a mesh with
+    // inconsistent faces is left alone). Made normals follow the winding and
+    // are turned; a file's own are the user's, and only warned about.
+    const Orientation o = orientation(mesh);
+    if (!file_normals && o.winding < -0.5 && o.normals < 0) {
+        turn_inside_out(mesh);
+        if (warnings)
+            warnings->push_back(path + ": is inside out (its triangles wind clockwise seen from outside, so the normals made for it pointed inwards); "
+                                       "it was turned the right way out");
+    } else if (file_normals && o.normals < -0.5 && warnings) {
+        warnings->push_back(path + ": its normals point into the mesh; its transfer will be mostly zero (flip its normals in the file if that is not meant)");
+    }
     return mesh;
+}
+
+Orientation orientation(const TriangleMesh& mesh) {
+    Vec3 lo, hi;
+    mesh_bounds(mesh, lo, hi);
+    const Vec3 c{0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), 0.5 * (lo.z + hi.z)};
+    // Signed volume about the bounds' centre, (1/6) sum (p0 - c) . ((p1 - c) x (p2 - c)), over the sum of
+    // its terms' magnitudes: +1 for a closed counter-clockwise surface star-shaped about c, -1 inside out.
+    double signed_sum = 0, magnitude = 0;
+    for (size_t t = 0; t < mesh.triangles(); ++t) {
+        Vec3 p[3];
+        for (int k = 0; k < 3; ++k) {
+            const Vec3& q = mesh.positions[mesh.indices[3 * t + k]];
+            p[k] = {q.x - c.x, q.y - c.y, q.z - c.z};
+        }
+        const double v = dot(p[0], cross(p[1], p[2]));
+        signed_sum += v, magnitude += std::abs(v);
+    }
+    double normal_sum = 0, normal_magnitude = 0;
+    for (size_t v = 0; v < mesh.positions.size(); ++v) {
+        const Vec3 d{mesh.positions[v].x - c.x, mesh.positions[v].y - c.y, mesh.positions[v].z - c.z};
+        const double s = dot(mesh.normals[v], d);
+        normal_sum += s, normal_magnitude += std::abs(s);
+    }
+    return {magnitude > 0 ? signed_sum / magnitude : 0.0, normal_magnitude > 0 ? normal_sum / normal_magnitude : 0.0};
+}
+
+void turn_inside_out(TriangleMesh& mesh) {
+    for (size_t t = 0; t < mesh.triangles(); ++t) std::swap(mesh.indices[3 * t + 1], mesh.indices[3 * t + 2]);
+    for (Vec3& n : mesh.normals) n = {-n.x, -n.y, -n.z};
 }
 
 TriangleMesh ground_plane(double cx, double cz, double height, double size, int n) {

@@ -2,6 +2,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -31,7 +32,6 @@ int shadowed_rays_for_error(double error) {
     return count;
 }
 
-Vec3 cross(const Vec3& a, const Vec3& b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 Vec3 normalized(const Vec3& v) {
     const double l = std::sqrt(dot(v, v));
     return {v.x / l, v.y / l, v.z / l};
@@ -168,6 +168,12 @@ Transfer compute_transfer(const TriangleMesh& mesh, const TransferOptions& o) {
     mesh_bounds(mesh, lo, hi);
     const double eps = 1e-5 * std::sqrt(dot({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}, {hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}));
 
+    // Progress by vertices done over all passes, reported every ~1M rays
+    // (a fraction of a second), not per block: a block of 65536-ray
+    // vertices is minutes.
+    std::atomic<uint64_t> vertices_done{0};
+    const uint64_t vertices_total = static_cast<uint64_t>(nv) * (o.bounces + 1);
+    const uint64_t report_every = std::max<uint64_t>(1, (1u << 20) / static_cast<uint64_t>(out.rays));
     std::vector<double> direct(nv * k, 0.0), previous, total;
     // Pass 0: shadowed transfer; pass b: one more bounce of pass b - 1's.
     for (int pass = 0; pass <= o.bounces; ++pass) {
@@ -200,8 +206,9 @@ Transfer compute_transfer(const TriangleMesh& mesh, const TransferOptions& o) {
                     }
                 }
                 for (int j = 0; j < k; ++j) T[j] *= o.albedo / out.rays;
+                if (const uint64_t done = ++vertices_done; done % report_every == 0 || done == vertices_total)
+                    report_work_progress(pass == 0 ? "shadows" : "interreflections", static_cast<double>(done) / vertices_total);
             }
-            report_work_progress(pass == 0 ? "shadows" : "interreflections", (block + 1.0) / blocks);
         });
         total = pass == 0 ? current : total;
         if (pass > 0)
