@@ -21,6 +21,7 @@ const std::vector<OptionSpec>& bench_options() {
         {"quick", "", "small maps and settings, under a minute; exits 7 if a claim fails"},
         {"repeats", "N", "timing runs per measurement, median reported (default 5, 3 with --quick)"},
         {"no-bundled", "", "leave out the bundled sample map"},
+        {"tolerance", "X", "the per-pixel bound of the convolve and runtime sections' runs (default 1e-3, convolve's)"},
         {"sections", "LIST", "comma list of sh,io,point,psf,runtime,convolve,scale (default all; scale is left out of --quick)"},
         {"scale-widths", "LIST", "widths of the scale section's whole runs, of the first map resampled (default 2048,8192)"},
         {"quiet", "", "no progress on stderr", "q"},
@@ -61,6 +62,8 @@ int run_bench_command(const std::vector<std::string>& args) {
     o.repeats = a.integer("repeats").value_or(o.quick ? 3 : 5);
     if (o.repeats < 1 || o.repeats > 1000) throw_invalid("--repeats must lie in [1, 1000]");
     o.verbose = !a.has("quiet");
+    o.tolerance = a.number("tolerance").value_or(1e-3);
+    if (!(o.tolerance > 0 && o.tolerance < 1)) throw_invalid("--tolerance must lie in (0, 1)");
     for (const std::string& s : a.string_list("sections")) {
         if (!bench_sections().count(s)) throw_invalid("--sections: unknown section '" + s + "' (expected sh, io, point, psf, convolve, scale)");
         o.sections.insert(s);

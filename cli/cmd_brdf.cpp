@@ -102,6 +102,7 @@ bool generated(const std::string& text, TabulatedBrdf& out) {
         out = ggx_brdf(kd, f0, alpha);
     }
     if (!params.empty()) throw_invalid(text + ": unknown parameter '" + params.begin()->first + "'");
+    validate_brdf(out, text);  // kd=1e300 and the like: finite, but beyond what the slices can hold
     return true;
 }
 
@@ -137,6 +138,7 @@ int run_brdf_command(const std::vector<std::string>& args) {
     const bool is_generated = generated(input, brdf);
     if (!is_generated) brdf = read_brdf(input);
     const fs::path dir(*out_dir);
+    if (auto save = a.value("save-table")) output_file_target(*save);  // a folder, device or FIFO is refused before the work
     for (const fs::path& p : {dir / "slices.exr", dir / "brdf.json"})
         if (!is_generated && fs::exists(p) && fs::equivalent(p, input)) throw_invalid(input + ": the input would be overwritten by the output");
     prepare_output_folder(dir);
@@ -144,8 +146,12 @@ int run_brdf_command(const std::vector<std::string>& args) {
         set_work_progress([](const char* what, double f) { std::fprintf(stderr, "\rfogmap brdf: %-16s %3d%%", what, static_cast<int>(std::lround(100 * f))); });
 
     const BrdfSlices slices = brdf_slices(brdf, theta_o, width);
-    const std::string resolution = slice_resolution_warning(slices);
-    if (!resolution.empty()) std::fprintf(stderr, "fogmap brdf: warning: %s\n", resolution.c_str());
+    std::vector<std::string> warnings;
+    if (const std::string resolution = slice_resolution_warning(slices); !resolution.empty()) warnings.push_back(resolution);
+    if (brdf.unmeasured_bins)
+        warnings.push_back(input + ": " + std::to_string(brdf.unmeasured_bins) + " of " + std::to_string(TabulatedBrdf::kBins) +
+                           " bins are marked unmeasured (negative) and were read as 0");
+    for (const std::string& w : warnings) std::fprintf(stderr, "fogmap brdf: warning: %s\n", w.c_str());
     std::vector<BrdfSlices> effective;
     for (size_t i = 0; i < tsps.size(); ++i) {
         if (!quiet && !isatty(STDERR_FILENO)) std::fprintf(stderr, "fogmap brdf: Tsp %g (%zu of %zu)\n", tsps[i], i + 1, tsps.size());
@@ -180,8 +186,8 @@ int run_brdf_command(const std::vector<std::string>& args) {
         j["width"] = width;
         j["slices"] = "slices.exr";
         j["effective"] = files;
-        j["seconds"] = compute;
-        j["warnings"] = resolution.empty() ? nlohmann::ordered_json::array() : nlohmann::ordered_json::array({resolution});
+        j["unmeasured_bins"] = brdf.unmeasured_bins;
+        j["warnings"] = warnings;  // no timings here: identical runs write identical files
         write_text_file((dir / "brdf.json").string(), j.dump(1) + "\n");
         written.push_back(dir / "brdf.json");
     } catch (...) {
@@ -190,6 +196,13 @@ int run_brdf_command(const std::vector<std::string>& args) {
             fs::remove(p, ec);
         }
         throw;
+    }
+    // A folder holds one set: effective BRDFs of an earlier run at other Tsp go.
+    std::error_code ec;
+    for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        const bool effective = name.rfind("effective_t", 0) == 0 && it->path().extension() == ".exr";
+        if (std::error_code e; effective && it->is_regular_file(e) && std::find(written.begin(), written.end(), dir / name) == written.end()) fs::remove(it->path(), e);
     }
     if (!quiet)
         std::fprintf(stderr, "fogmap brdf: %s -> %s (%.2f s): slices.exr and %zu effective BRDFs, %d outgoing angles on %dx%d\n", input.c_str(), dir.c_str(),

@@ -182,6 +182,12 @@ int run_convolve_command(const std::vector<std::string>& args) {
         if (inputs.size() > 1 && !stems.insert(fs::path(in).stem().string()).second)
             throw_invalid("two inputs are both named '" + fs::path(in).stem().string() + "'; their output folders would collide");
 
+    // A batch checks every input's file and header before it writes any set,
+    // so a bad third input does not leave two sets made (each set is atomic;
+    // a fault found only in the pixels, such as NaN, still stops the batch there).
+    if (inputs.size() > 1)
+        for (const auto& in : inputs) check_image(in, o.max_pixels);
+
     for (const auto& in : inputs) {
         ConvolveOptions job = o;
         job.input = in;

@@ -36,7 +36,7 @@ gtest_discover_tests(fogmap_pipeline_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEO
 
 # Interruption, a full disk, concurrent and killed runs, through the real executable.
 add_executable(fogmap_hardening_tests test_hardening.cpp)
-target_link_libraries(fogmap_hardening_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
+target_link_libraries(fogmap_hardening_tests PRIVATE fogmap_prt fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
 target_compile_definitions(fogmap_hardening_tests PRIVATE FOGMAP_EXE="$<TARGET_FILE:fogmap>")
 add_dependencies(fogmap_hardening_tests fogmap)
 gtest_discover_tests(fogmap_hardening_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -29,6 +29,7 @@ struct Spawn {
     std::string stdout_path = "/dev/null";
     long address_space_limit = -1;  // bytes (RLIMIT_AS), -1: none; a runaway allocation then fails instead of swamping the machine
     int timeout_ms = 0;             // SIGKILL after this long (the outcome then says timed_out), 0: none
+    bool default_sigxfsz = false;  // with a limit: leave SIGXFSZ at its default (kills), as a shell with `ulimit -f` does
 };
 
 struct Outcome {
@@ -53,7 +54,7 @@ inline Outcome spawn(const std::string& exe, const std::vector<std::string>& arg
         if (how.file_size_limit >= 0) {
             const rlimit limit{static_cast<rlim_t>(how.file_size_limit), static_cast<rlim_t>(how.file_size_limit)};
             setrlimit(RLIMIT_FSIZE, &limit);
-            signal(SIGXFSZ, SIG_IGN);  // a write past the limit then fails with EFBIG, as on a full disk
+            if (!how.default_sigxfsz) signal(SIGXFSZ, SIG_IGN);  // a write past the limit then fails with EFBIG, as on a full disk
         }
         std::vector<char*> argv{const_cast<char*>(exe.c_str())};
         for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));

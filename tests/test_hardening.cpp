@@ -243,3 +243,363 @@ TEST(Hardening, ExtinguishingFogEndsWithItsLimit) {
     EXPECT_EQ(test::spawn(kFogmap, {"kernel", "--tsv", "1e154", "--lmax", "8"}).exit_code, 0);
     EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
 }
+
+// ---- Second round (each of these failed before its fix) ----
+
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <sys/sysmacros.h>
+
+#include "io/output_safety.h"
+#include "prt/mesh.h"
+#include "prt/transfer.h"
+
+namespace {
+
+std::string read_text(const fs::path& path) {
+    std::ifstream f(path);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+// A MERL .binary whose every bin holds `value`, except the first `marked`
+// bins of each channel, which hold -1 (MERL's "not measured").
+std::string write_merl(const fs::path& path, double value, size_t marked = 0) {
+    std::ofstream f(path, std::ios::binary);
+    const int32_t dims[3] = {90, 90, 180};
+    f.write(reinterpret_cast<const char*>(dims), sizeof dims);
+    const size_t bins = 90 * 90 * 180;
+    std::vector<double> channel(bins, value);
+    for (size_t i = 0; i < marked; ++i) channel[i] = -1.0;
+    for (int c = 0; c < 3; ++c) f.write(reinterpret_cast<const char*>(channel.data()), static_cast<std::streamsize>(bins * sizeof(double)));
+    return path.string();
+}
+
+}  // namespace
+
+// Tsv -> 0 has a closed form: kernel and convolve at Tsv 1e-150 end in
+// seconds (they ran for ever), with Lambda_0 = (pi^2 / 4) Tsv.
+TEST(Hardening, VanishingThicknessEnds) {
+    const fs::path dir = test::scratch_dir("tiny-tsv");
+    const fs::path json = dir / "kernel.json";
+    test::Spawn how;
+    how.timeout_ms = 60000;
+    how.stdout_path = json.string();
+    const test::Outcome k = test::spawn(kFogmap, {"kernel", "--tsv", "1e-150", "--lmax", "4"}, how);
+    ASSERT_FALSE(k.timed_out);
+    ASSERT_EQ(k.exit_code, 0) << k.stderr_text;
+    const auto lambda = nlohmann::json::parse(read_text(json)).at("lambda");
+    EXPECT_NEAR(lambda[0].get<double>() / 1e-150, 2.4674011002723395, 1e-9);
+    test::Spawn slow;
+    slow.timeout_ms = 60000;
+    const test::Outcome c = test::spawn(kFogmap, {"convolve", sky(dir, 64), "-o", (dir / "out").string(), "--tsv", "1e-150", "-q"}, slow);
+    EXPECT_FALSE(c.timed_out);
+    EXPECT_EQ(c.exit_code, 0) << c.stderr_text;
+}
+
+// An output path that names a FIFO, a device or a folder is refused (exit 5)
+// and left as it was; a symlink is written through and stays a symlink.
+TEST(Hardening, OutputsNeverReplaceSpecialFiles) {
+    const fs::path dir = test::scratch_dir("special");
+    const std::string mesh = "/usr/share/assimp/models/OFF/Cube.off";
+    ASSERT_TRUE(fs::exists(mesh));
+    const fs::path fifo = dir / "fifo.bin";
+    ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
+    // A character device of our own (the null device's numbers), where we may make one.
+    const fs::path device = dir / "device.bin";
+    const bool have_device = mknod(device.c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0;
+    std::vector<fs::path> specials = {fifo};
+    if (have_device) specials.push_back(device);
+    for (const fs::path& target : specials) {
+        const test::Outcome t = test::spawn(kFogmap, {"transfer", mesh, "-o", target.string(), "--rays", "64", "-q"});
+        EXPECT_EQ(t.exit_code, 5) << t.stderr_text;
+        EXPECT_NE(t.stderr_text.find("is not a regular file"), std::string::npos) << t.stderr_text;
+        for (const char* table : {"table.binary", "table.exr"}) {
+            const fs::path save = dir / (target.stem().string() + "-" + table);
+            fs::remove(save);
+            ASSERT_EQ(target == fifo ? mkfifo(save.c_str(), 0644) : mknod(save.c_str(), S_IFCHR | 0666, makedev(1, 3)), 0);
+            const test::Outcome b = test::spawn(kFogmap, {"brdf", "lambert:kd=0.5", "-o", (dir / "brdf").string(), "--save-table", save.string(), "--tsp", "1",
+                                                          "--width", "16", "--theta-o", "2", "-q"});
+            EXPECT_EQ(b.exit_code, 5) << b.stderr_text;
+            EXPECT_FALSE(fs::is_regular_file(save)) << save;
+        }
+    }
+    EXPECT_TRUE(fs::is_fifo(fifo));
+    if (have_device) EXPECT_TRUE(fs::is_character_file(device));
+    // A folder: named as one.
+    const test::Outcome d = test::spawn(kFogmap, {"transfer", mesh, "-o", dir.string(), "--rays", "64", "-q"});
+    EXPECT_EQ(d.exit_code, 5);
+    EXPECT_NE(d.stderr_text.find(dir.string() + ": is a folder"), std::string::npos) << d.stderr_text;
+    // A symlink to a file: the file gets the output, the link stays.
+    const fs::path real = dir / "real.bin", link = dir / "link.bin";
+    std::ofstream(real) << "old";
+    fs::create_symlink(real, link);
+    const test::Outcome s = test::spawn(kFogmap, {"transfer", mesh, "-o", link.string(), "--rays", "64", "-q"});
+    EXPECT_EQ(s.exit_code, 0) << s.stderr_text;
+    EXPECT_TRUE(fs::is_symlink(link));
+    EXPECT_GT(fs::file_size(real), 3u);
+}
+
+// A 178-byte PLY whose header claims 2e9 vertices and faces is refused from
+// its header (exit 4) in an address space of 2 GB; it once took 23 GB.
+TEST(Hardening, MeshHeaderClaimsAreCheckedAgainstTheFile) {
+    const fs::path dir = test::scratch_dir("ply");
+    const fs::path ply = dir / "huge.ply";
+    std::ofstream(ply) << "ply\nformat ascii 1.0\nelement vertex 2000000000\nproperty float x\nproperty float y\nproperty float z\n"
+                          "element face 2000000000\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n";
+    const fs::path off = dir / "huge.off";
+    std::ofstream(off) << "OFF\n2000000000 2000000000 0\n0 0 0\n";
+    for (const fs::path& mesh : {ply, off}) {
+        test::Spawn how;
+        how.address_space_limit = 2l << 30;
+        how.timeout_ms = 60000;
+        const test::Outcome r = test::spawn(kFogmap, {"transfer", mesh.string(), "-o", (dir / "t.bin").string(), "-q"}, how);
+        EXPECT_EQ(r.exit_code, 4) << r.stderr_text;
+        EXPECT_NE(r.stderr_text.find(mesh.string() + ": its header claims 2000000000 vertices"), std::string::npos) << r.stderr_text;
+    }
+    // A FIFO is not a mesh: said so, not "no such file".
+    const fs::path fifo = dir / "mesh.ply";
+    ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
+    const test::Outcome f = test::spawn(kFogmap, {"transfer", fifo.string(), "-o", (dir / "t.bin").string(), "-q"});
+    EXPECT_EQ(f.exit_code, 3);
+    EXPECT_NE(f.stderr_text.find("is not a regular file"), std::string::npos) << f.stderr_text;
+}
+
+// Signals ignored when the run starts stay ignored: nohup's SIGHUP and a
+// background job's SIGINT neither abort the run nor remove its outputs.
+TEST(Hardening, IgnoredSignalsStayIgnored) {
+    const fs::path dir = test::scratch_dir("nohup");
+    const std::string input = sky(dir, 512);
+    for (int sig : {SIGHUP, SIGINT}) {
+        const fs::path out = dir / ("out" + std::to_string(sig));
+        test::Spawn how;
+        how.ignored = {sig};
+        how.signal = sig;
+        how.ready = [&] { return fs::exists(out); };
+        const test::Outcome r = test::spawn(kFogmap, {"convolve", input, "-o", out.string(), "--tsv", "0.5", "-q", "--outputs", "fogged,report"}, how);
+        EXPECT_EQ(r.exit_code, 0) << "signal " << sig << ": " << r.stderr_text;
+        EXPECT_EQ(entries(out), (std::vector<std::string>{"fogged.exr", "report.json"}));
+    }
+}
+
+// The commit and the signal watcher exclude each other: a signal during a
+// commit waits for it (the set is whole), and the message says what was
+// left. Checked in a child process: SIGTERM while DeferInterrupts is held.
+TEST(Hardening, SignalWaitsForTheCommit) {
+    const fs::path dir = test::scratch_dir("commit");
+    const fs::path partial = dir / ".partial", committed = dir / "committed.txt", log = dir / "stderr.txt";
+    for (bool leave_partial : {false, true}) {
+        fs::remove_all(partial);
+        fs::remove(committed);
+        const pid_t pid = fork();
+        if (pid == 0) {
+            const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            dup2(fd, STDERR_FILENO);
+            install_interrupt_cleanup("commit-test");
+            fs::create_directories(partial);
+            if (leave_partial) std::ofstream(partial / "half.exr") << "half";
+            const RemoveOnInterrupt guard(partial);
+            {
+                const DeferInterrupts commit;
+                kill(getpid(), SIGTERM);
+                std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the renames, as slow as they get
+                std::ofstream(committed) << "the whole set";
+            }
+            std::this_thread::sleep_for(std::chrono::seconds(10));  // the watcher exits first
+            _exit(0);
+        }
+        int status = 0;
+        waitpid(pid, &status, 0);
+        EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 143) << status;
+        EXPECT_TRUE(fs::exists(committed)) << "the signal cut the commit short";
+        EXPECT_FALSE(fs::exists(partial));
+        const std::string message = read_text(log);
+        EXPECT_NE(message.find(leave_partial ? "partial outputs removed" : "no partial output was left"), std::string::npos) << message;
+    }
+}
+
+// A rerun with fewer outputs leaves no file of the earlier set: convolve's
+// specular_s0064.exr, brdf's effective_t*.exr at Tsp no longer asked for.
+TEST(Hardening, RerunLeavesNoStaleOutputs) {
+    const fs::path dir = test::scratch_dir("stale-set");
+    const std::string input = sky(dir, 64);
+    const fs::path out = dir / "out";
+    ASSERT_EQ(test::spawn(kFogmap, {"convolve", input, "-o", out.string(), "--tsv", "0.5", "--phong", "64", "-q"}).exit_code, 0);
+    ASSERT_TRUE(fs::exists(out / "specular_s0064.exr"));
+    std::ofstream(out / "notes.txt") << "the user's own file";
+    ASSERT_EQ(test::spawn(kFogmap, {"convolve", input, "-o", out.string(), "--tsv", "3", "--phong", "16", "-q"}).exit_code, 0);
+    EXPECT_EQ(entries(out), (std::vector<std::string>{"airlight.exr", "fogged.exr", "irradiance.exr", "notes.txt", "report.json", "sh.json", "specular_s0016.exr"}));
+    const fs::path brdf = dir / "brdf";
+    for (const char* tsp : {"1,2", "5"})
+        ASSERT_EQ(test::spawn(kFogmap, {"brdf", "lambert:kd=0.5", "-o", brdf.string(), "--tsp", tsp, "--width", "16", "--theta-o", "2", "-q"}).exit_code, 0);
+    EXPECT_EQ(entries(brdf), (std::vector<std::string>{"brdf.json", "effective_t5.exr", "slices.exr"}));
+}
+
+// A file shorter than its header's pixels can be at its codec's largest
+// ratio is refused at once (exit 3), before decoding: a 16384x8192 header
+// over a few lines of data, and a 2048x1024 ZIP file cut to 4 KB.
+TEST(Hardening, TruncatedImagesAreRefusedFromTheirSize) {
+    const fs::path dir = test::scratch_dir("truncated");
+    const fs::path big = dir / "big.exr";
+    {
+        Imf::Header header(16384, 8192);
+        header.compression() = Imf::ZIP_COMPRESSION;
+        for (const char* c : {"R", "G", "B"}) header.channels().insert(c, Imf::Channel(Imf::HALF));
+        Imf::OutputFile file(big.c_str(), header);
+        std::vector<half> row(16384 * 3 * 16, half(1.0f));
+        Imf::FrameBuffer frame;
+        for (int c = 0; c < 3; ++c)
+            frame.insert(c == 0 ? "R" : c == 1 ? "G" : "B", Imf::Slice(Imf::HALF, reinterpret_cast<char*>(row.data() + c), 6, 0));
+        file.setFrameBuffer(frame);
+        file.writePixels(16);  // one line block of 512; the file is closed here
+    }
+    const std::string cut = test::write_latlong(dir, "cut.exr", 2048, 1024, [](const double* d) { return 1.0 + d[1]; });
+    {
+        std::error_code ec;
+        fs::resize_file(cut, 4096, ec);
+        ASSERT_FALSE(ec);
+    }
+    for (const std::string& path : {big.string(), cut}) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const test::Outcome r = convolve(path, dir / "out");
+        EXPECT_EQ(r.exit_code, 3) << r.stderr_text;
+        EXPECT_NE(r.stderr_text.find(path + ": its header says"), std::string::npos) << r.stderr_text;
+        EXPECT_NE(r.stderr_text.find("truncated or damaged"), std::string::npos) << r.stderr_text;
+        EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+    }
+    // A batch checks every input first: a bad third input leaves no set at all.
+    const fs::path batch = dir / "batch";
+    const std::string a = sky(dir, 64), b = test::write_latlong(dir, "second.exr", 64, 32, [](const double*) { return 2.0; });
+    const test::Outcome r = test::spawn(kFogmap, {"convolve", a, b, cut, "-o", batch.string(), "--tsv", "0.5", "-q"});
+    EXPECT_EQ(r.exit_code, 3) << r.stderr_text;
+    EXPECT_FALSE(fs::exists(batch / "sky" / "fogged.exr"));
+    EXPECT_FALSE(fs::exists(batch / "second" / "fogged.exr"));
+}
+
+// What goes to standard output must arrive: kernel's JSON into /dev/full
+// exits 5 and says so (it exited 0 with the JSON lost).
+TEST(Hardening, LostStandardOutputFails) {
+    test::Spawn how;
+    how.stdout_path = "/dev/full";
+    const test::Outcome r = test::spawn(kFogmap, {"kernel", "--tsv", "0.5", "--lmax", "2000"}, how);
+    EXPECT_EQ(r.exit_code, 5) << r.stderr_text;
+    EXPECT_NE(r.stderr_text.find("cannot write to standard output"), std::string::npos) << r.stderr_text;
+}
+
+// A shell's `ulimit -f` leaves SIGXFSZ at its default, which killed the run
+// (exit 153) with its staging folder and lock left behind: now the write
+// fails as on a full disk (exit 5) and nothing is left.
+TEST(Hardening, FileSizeLimitFailsTheWrite) {
+    const fs::path dir = test::scratch_dir("xfsz");
+    const std::string input = sky(dir, 256);
+    const fs::path out = dir / "out";
+    test::Spawn how;
+    how.file_size_limit = 64 * 1024;
+    how.default_sigxfsz = true;
+    const test::Outcome r = test::spawn(kFogmap, {"convolve", input, "-o", out.string(), "--tsv", "0.5", "-q", "--compression", "none"}, how);
+    EXPECT_EQ(r.exit_code, 5) << r.stderr_text;
+    EXPECT_EQ(entries(out), std::vector<std::string>{});
+}
+
+// Channels that are not colour (X,Y,Z; R,G,B,Z) are refused (exit 4), not
+// read as a grey map from Y or as R,G,B with Z dropped.
+TEST(Hardening, NonColourChannelsAreRefused) {
+    const fs::path dir = test::scratch_dir("xyz");
+    for (const std::vector<std::string>& names : {std::vector<std::string>{"X", "Y", "Z"}, std::vector<std::string>{"R", "G", "B", "Z"}}) {
+        OIIO::ImageSpec spec(64, 32, static_cast<int>(names.size()), OIIO::TypeDesc::FLOAT);
+        spec.channelnames = names;
+        const test::Outcome r = convolve(write_exr_spec(dir / (std::to_string(names.size()) + ".exr"), spec), dir / "out");
+        EXPECT_EQ(r.exit_code, 4) << r.stderr_text;
+        EXPECT_NE(r.stderr_text.find("are not colour channels"), std::string::npos) << r.stderr_text;
+    }
+}
+
+// BRDF input: values too large for float slices are refused (exit 4; they
+// gave Inf and NaN), MERL's unmeasured bins (-1) are read as 0, counted and
+// warned about (they were refused), and identical runs write identical bytes.
+TEST(Hardening, BrdfInputExtremesAndDeterminism) {
+    const fs::path dir = test::scratch_dir("brdf-input");
+    const std::vector<std::string> small = {"--tsp", "1", "--width", "16", "--theta-o", "2", "-q"};
+    auto brdf = [&](const std::string& input, const fs::path& out) {
+        std::vector<std::string> args{"brdf", input, "-o", out.string()};
+        args.insert(args.end(), small.begin(), small.end());
+        return test::spawn(kFogmap, args);
+    };
+    for (const std::string& input : {write_merl(dir / "huge.binary", 1e300), std::string("lambert:kd=1e300")}) {
+        const test::Outcome r = brdf(input, dir / "huge");
+        EXPECT_EQ(r.exit_code, 4) << r.stderr_text;
+        EXPECT_NE(r.stderr_text.find("larger than any BRDF"), std::string::npos) << r.stderr_text;
+    }
+    const test::Outcome m = brdf(write_merl(dir / "measured.binary", 0.3, 1000), dir / "measured");
+    ASSERT_EQ(m.exit_code, 0) << m.stderr_text;
+    EXPECT_NE(m.stderr_text.find("1000 of 1458000 bins are marked unmeasured"), std::string::npos) << m.stderr_text;
+    const auto j = nlohmann::json::parse(read_text(dir / "measured" / "brdf.json"));
+    EXPECT_EQ(j.at("unmeasured_bins").get<int>(), 1000);
+    for (float v : test::read_rgb((dir / "measured" / "effective_t1.exr").string()).rgb) ASSERT_TRUE(std::isfinite(v) && v >= 0);
+    ASSERT_EQ(brdf("lambert:kd=0.5", dir / "first").exit_code, 0);
+    ASSERT_EQ(brdf("lambert:kd=0.5", dir / "second").exit_code, 0);
+    for (const char* f : {"slices.exr", "effective_t1.exr", "brdf.json"}) EXPECT_EQ(read_text(dir / "first" / f), read_text(dir / "second" / f)) << f;
+}
+
+// An inside-out mesh (clockwise winding, no normals: OFF/Wuson.off) is
+// turned the right way out and said so; 1915 of its 2117 vertices had zero
+// transfer. Progress states the ray count before the work.
+TEST(Hardening, InsideOutMeshIsTurned) {
+    const fs::path dir = test::scratch_dir("wuson");
+    const std::string mesh = "/usr/share/assimp/models/OFF/Wuson.off";
+    ASSERT_TRUE(fs::exists(mesh));
+    const fs::path out = dir / "wuson.bin";
+    const test::Outcome r = test::spawn(kFogmap, {"transfer", mesh, "-o", out.string(), "--rays", "256"});
+    ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+    EXPECT_NE(r.stderr_text.find("is inside out"), std::string::npos) << r.stderr_text;
+    EXPECT_NE(r.stderr_text.find("2117 vertices x 256 rays x 1 pass = 5.42e+05 rays"), std::string::npos) << r.stderr_text;
+    TriangleMesh loaded;
+    Transfer t;
+    read_transfer(out.string(), loaded, t);
+    const int k = t.bands * t.bands;
+    size_t dark = 0;
+    for (size_t v = 0; v < loaded.positions.size(); ++v) dark += t.coefficients[v * k] <= 0.0f;
+    EXPECT_LT(dark, loaded.positions.size() / 10) << dark << " of " << loaded.positions.size() << " vertices get no light";
+}
+
+// Error figures never claim more than they reach: Tsv 300 underflows float
+// and says so (the warnings were empty), report.json states a bound only
+// where it is met and no estimate where none was made, and the run-time
+// basis is "met" only if its maps are.
+TEST(Hardening, ErrorFiguresSayWhatTheyReach) {
+    const fs::path dir = test::scratch_dir("figures");
+    const std::string input = sky(dir, 128);
+    const test::Outcome r = test::spawn(kFogmap, {"convolve", input, "-o", (dir / "deep").string(), "--tsv", "300", "-q"});
+    ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+    const auto report = nlohmann::json::parse(read_text(dir / "deep" / "report.json"));
+    ASSERT_EQ(report.at("warnings").size(), 1u) << report.at("warnings");
+    EXPECT_NE(report.at("warnings")[0].get<std::string>().find("underflow float"), std::string::npos);
+    const test::Outcome d = test::spawn(kFogmap, {"convolve", input, "-o", (dir / "d").string(), "--tsv", "0.5", "-q", "--outputs", "fogged,specular,report"});
+    ASSERT_EQ(d.exit_code, 0) << d.stderr_text;
+    const auto outputs = nlohmann::json::parse(read_text(dir / "d" / "report.json")).at("outputs");
+    for (const auto& o : outputs) {
+        if (!o.contains("method") || o.at("file").get<std::string>().rfind("runtime/", 0) == 0) continue;
+        EXPECT_TRUE(o.contains("error_bound") && o.contains("error_estimate")) << o;
+        if (o.at("method") == "stencil") {
+            EXPECT_TRUE(o.at("error_estimate").is_null()) << o;
+        }
+        if (!o.at("error_bound").is_null()) {
+            EXPECT_EQ(o.at("error_bound").get<double>(), 1e-3) << o;
+        }
+    }
+}
+
+// runtime.json's "met" holds only if the kernels' fit and every basis map do
+// (it said true beside a map_error of 1.36e-3 > X on a 64x32 map).
+TEST(Hardening, RuntimeBasisIsMetOnlyWithItsMaps) {
+    const fs::path dir = test::scratch_dir("runtime-met");
+    const std::string input = sky(dir, 128);
+    const test::Outcome d = test::spawn(kFogmap, {"convolve", input, "-o", (dir / "d").string(), "--tsv", "0.5", "-q", "--outputs", "runtime,report",
+                                                  "--tsv-range", "0.4:0.6", "--tvp-range", "0:1"});
+    ASSERT_EQ(d.exit_code, 0) << d.stderr_text;
+    const auto runtime = nlohmann::json::parse(read_text(dir / "d" / "runtime.json"));
+    const bool maps_met = runtime.at("map_error").get<double>() <= 1e-3;
+    EXPECT_EQ(runtime.at("met").get<bool>(), runtime.at("kernels_met").get<bool>() && maps_met) << runtime.at("map_error");
+    const std::string warnings = nlohmann::json::parse(read_text(dir / "d" / "report.json")).at("warnings").dump();
+    EXPECT_EQ(warnings.find("its basis maps reach") != std::string::npos, !maps_met) << warnings;
+}

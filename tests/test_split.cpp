@@ -125,54 +125,93 @@ Stats compare(const Image& got, const Image& truth) {
 
 }  // namespace
 
-TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixel) {
-    const double X = 1e-3;
-    const fs::path dir = test::scratch_dir("split");
-    const auto maps = test_maps();
+namespace {
+
+// Runs `fogmap convolve` on `map` at `tsv` and checks every default output
+// against the brute-force truth at every pixel; returns the failures.
+int check_default_outputs(const Image& map, const std::string& name, double tsv, const fs::path& dir, double X) {
     std::map<std::string, reference::RefKernel> lobes = {{"irradiance", reference::clamped_cosine()}};
     for (double s : {1.0, 4.0, 16.0, 64.0, 256.0, 1024.0}) lobes[specular_name(s)] = reference::phong(s);
+    const reference::RefKernel psf = reference_psf(std::max(tsv, 1e-9));
+    const std::string in = (dir / (name + ".exr")).string();
+    write_exr(in, map);
+    ConvolveOptions o;
+    o.input = in;
+    o.output_dir = (dir / (name + "_out")).string();
+    o.tsv = tsv;
+    o.tolerance = X;
+    const ConvolveResult result = run_convolve(o);
+    auto warned = [&](const std::string& file) {
+        for (const auto& w : result.warnings)
+            if (w.rfind(file + ":", 0) == 0) return true;
+        return false;
+    };
+    // Truth: fogged = e^-T L + PSF (x) L; the lobes see fogged.exr as constant per pixel.
+    const int w = map.width, h = map.height;
+    Image air = tsv > 0 ? reference::brute_force_convolution(map, psf, w, h) : Image{w, h, std::vector<float>(map.rgb.size(), 0.0f)};
+    Image fogged = air;
+    for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(std::exp(-tsv)) * map.rgb[i];
     int failures = 0;
-    for (double tsv : {0.0, 0.5, 3.0}) {
-        const reference::RefKernel psf = reference_psf(std::max(tsv, 1e-9));
-        for (const auto& [name, map] : maps) {
-            const std::string in = (dir / (name + ".exr")).string();
-            write_exr(in, map);
-            ConvolveOptions o;
-            o.input = in;
-            o.output_dir = (dir / (name + "_out")).string();
-            o.tsv = tsv;
-            const ConvolveResult result = run_convolve(o);
-            auto warned = [&](const std::string& file) {
-                for (const auto& w : result.warnings)
-                    if (w.rfind(file + ":", 0) == 0) return true;
-                return false;
-            };
-            // Truth: fogged = e^-T L + PSF (x) L; the lobes see fogged.exr as constant per pixel.
-            Image air = tsv > 0 ? reference::brute_force_convolution(map, psf, kW, kH) : Image{kW, kH, std::vector<float>(kW * kH * 3, 0.0f)};
-            Image fogged = air;
-            for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(std::exp(-tsv)) * map.rgb[i];
-            auto check = [&](const std::string& file, const Image& truth) {
-                const Image got = test::read_rgb((fs::path(o.output_dir) / file).string());
-                const Stats s = compare(got, truth);
-                float lowest = INFINITY;
-                for (float v : got.rgb) lowest = std::min(lowest, v);
-                std::printf("  Tsv %-3g %-14s %-20s %4dx%-4d max %.2e p99 %.2e median %.2e%s\n", tsv, name.c_str(), file.c_str(), got.width, got.height,
-                            s.max, s.p99, s.median, lowest < 0 ? "  NEGATIVE" : "");
-                // An output the input's bands cannot bring within the bound must say so.
-                const bool within = s.max <= 2 * X && s.median <= X / 10;
-                const bool ok = (within || warned(file)) && lowest >= 0.0f;
-                if (!within) std::printf("    (outside the bound; report.json warns: %s)\n", warned(file) ? "yes" : "NO");
-                EXPECT_TRUE(ok) << name << " Tsv " << tsv << " " << file << ": max " << s.max << " median " << s.median << " min " << lowest;
-                failures += !ok;
-            };
-            if (tsv > 0) check("airlight.exr", air);
-            check("fogged.exr", fogged);
-            for (const auto& [stem, lobe] : lobes) {
-                const Image got = test::read_rgb((fs::path(o.output_dir) / (stem + ".exr")).string());
-                check(stem + ".exr", reference::brute_force_convolution(fogged, lobe, got.width, got.height));
-            }
-        }
+    auto check = [&](const std::string& file, const Image& truth) {
+        const Image got = test::read_rgb((fs::path(o.output_dir) / file).string());
+        const Stats s = compare(got, truth);
+        float lowest = INFINITY;
+        for (float v : got.rgb) lowest = std::min(lowest, v);
+        std::printf("  Tsv %-3g %-14s %-20s %4dx%-4d max %.2e p99 %.2e median %.2e%s\n", tsv, name.c_str(), file.c_str(), got.width, got.height, s.max,
+                    s.p99, s.median, lowest < 0 ? "  NEGATIVE" : "");
+        // An output the input's bands cannot bring within the bound must say so.
+        const bool within = s.max <= 2 * X && s.median <= X / 10;
+        const bool ok = (within || warned(file)) && lowest >= 0.0f;
+        if (!within) std::printf("    (outside the bound; report.json warns: %s)\n", warned(file) ? "yes" : "NO");
+        EXPECT_TRUE(ok) << name << " Tsv " << tsv << " " << file << ": max " << s.max << " median " << s.median << " min " << lowest;
+        failures += !ok;
+    };
+    if (tsv > 0) check("airlight.exr", air);
+    check("fogged.exr", fogged);
+    for (const auto& [stem, lobe] : lobes) {
+        const Image got = test::read_rgb((fs::path(o.output_dir) / (stem + ".exr")).string());
+        // The reference sums input pixels onto an output grid no finer than
+        // them: a finer output (a tiny map's) gets fogged.exr as the same
+        // function on its own grid, each pixel a block.
+        const int finer = std::max(1, got.width / w);
+        EXPECT_EQ(got.width % w == 0 || got.width < w, true) << stem << " " << got.width;
+        check(stem + ".exr", reference::brute_force_convolution(finer > 1 ? replicate_pixels(fogged, finer) : fogged, lobe, got.width, got.height));
     }
+    return failures;
+}
+
+// A map of w x w/2: a sun of 1e4 in one pixel over a sky gradient and a dark ground.
+Image small_sky(int w) {
+    const int h = w / 2;
+    Image im{w, h, std::vector<float>(static_cast<size_t>(w) * h * 3)};
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const double up = std::cos((y + 0.5) * kPi / h);
+            const double v = (up > 0 ? 0.3 + 0.7 * up : 0.02) + (y == h / 4 && x == w / 3 ? 1e4 : 0.0);
+            for (int c = 0; c < 3; ++c) im.rgb[3 * (static_cast<size_t>(y) * w + x) + c] = static_cast<float>(v * (c == 2 ? 1.2 : 1.0));
+        }
+    return im;
+}
+
+}  // namespace
+
+TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixel) {
+    const fs::path dir = test::scratch_dir("split");
+    int failures = 0;
+    for (double tsv : {0.0, 0.5, 3.0})
+        for (const auto& [name, map] : test_maps()) failures += check_default_outputs(map, name, tsv, dir, 1e-3);
+    EXPECT_EQ(failures, 0);
+}
+
+// Maps of 8 to 32 rows carry too few bands for the bound (16x8 was up to
+// 260x over it, with an error of 0.0 stated): they are worked on replicated
+// to at least 64 rows, and every output must then meet the bound as the
+// 128x64 maps do (or say that it does not).
+TEST(SplitAccuracy, TinyMapsMeetTheBound) {
+    const fs::path dir = test::scratch_dir("split-tiny");
+    int failures = 0;
+    for (int w : {16, 32})
+        for (double tsv : {0.0, 0.5}) failures += check_default_outputs(small_sky(w), "sky" + std::to_string(w), tsv, dir, 1e-3);
     EXPECT_EQ(failures, 0);
 }
 

@@ -36,6 +36,9 @@ Image read_exr(const fs::path& path, float* tsv = nullptr, std::string* psf = nu
     image.rgb.resize(image.pixels() * 3);
     if (!in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, image.rgb.data()))
         throw Error(Error::Kind::UnreadableInput, path.string() + ": cannot decode: " + in->geterror());
+    // fogmap never writes NaN or Inf: such a map is damaged, and would blank every pixel it filters into.
+    const size_t bad = static_cast<size_t>(std::count_if(image.rgb.begin(), image.rgb.end(), [](float v) { return !std::isfinite(v); }));
+    if (bad) throw Error(Error::Kind::BadInput, path.string() + ": has " + std::to_string(bad) + " NaN or infinite values; fogmap never writes them (a damaged file?)");
     if (tsv) *tsv = spec.get_float_attribute("fogmap:tsv", -1.0f);
     if (psf) *psf = spec.get_string_attribute("fogmap:psf", "exact");
     return image;

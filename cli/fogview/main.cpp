@@ -310,6 +310,7 @@ int run(const std::vector<std::string>& argv) {
     const ViewerOptions o = parse_viewer_options(argv);
     if (o.help) return std::cout << viewer_help(), kExitOk;
     if (o.version) return std::cout << "fogview " << FOGMAP_VERSION << "\n", kExitOk;
+    if (!o.screenshot.empty()) fogmap::output_file_target(o.screenshot);  // a folder, device or FIFO is refused before any work
     ViewState s = o.state;
 
     // Environment maps: an output folder, or an input map convolved now.

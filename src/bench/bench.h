@@ -21,6 +21,7 @@ struct BenchOptions {
     std::set<std::string> sections;
     std::vector<int> scale_widths = {2048, 8192};
     std::string executable;           // the fogmap binary, for the scale section's child runs
+    double tolerance = 1e-3;          // the per-pixel bound of the convolve and runtime sections' runs
 };
 
 // The section names BenchOptions::sections accepts.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "core/error.h"
@@ -95,12 +96,15 @@ void validate_brdf(const TabulatedBrdf& brdf, const std::string& what) {
     for (int c = 0; c < 3; ++c)
         for (size_t i = 0; i < brdf.raw[c].size(); ++i) {
             const double v = brdf.raw[c][i];
-            if (std::isfinite(v) && v >= 0) continue;
+            if (std::isfinite(v) && v >= 0 && v * TabulatedBrdf::kScale[c] <= kLargestBrdfValue) continue;
             const int th = static_cast<int>(i / (TabulatedBrdf::kThetaD * TabulatedBrdf::kPhiD)), td = static_cast<int>(i / TabulatedBrdf::kPhiD % TabulatedBrdf::kThetaD),
                       pd = static_cast<int>(i % TabulatedBrdf::kPhiD);
-            throw Error(Error::Kind::BadInput, what + ": " + (std::isfinite(v) ? "negative" : "non-finite") + " " + names[c] + " value " + std::to_string(v) +
+            const char* kind = !std::isfinite(v) ? "non-finite" : v < 0 ? "negative" : "larger than any BRDF (above 1e30; its slices would overflow float)";
+            char value[32];
+            std::snprintf(value, sizeof value, "%g", v * TabulatedBrdf::kScale[c]);
+            throw Error(Error::Kind::BadInput, what + ": " + kind + " " + names[c] + " value " + value +
                                                    " at bin (theta_h " + std::to_string(th) + ", theta_d " + std::to_string(td) + ", phi_d " +
-                                                   std::to_string(pd) + ")" + (std::isfinite(v) ? " (an unmeasured bin?)" : ""));
+                                                   std::to_string(pd) + ")");
         }
 }
 

@@ -33,7 +33,14 @@ public:
     static size_t index(int theta_h_bin, int theta_d_bin, int phi_d_bin) { return (static_cast<size_t>(theta_h_bin) * kThetaD + theta_d_bin) * kPhiD + phi_d_bin; }
     // raw[c][index]: the file's numbers.
     std::array<std::vector<double>, 3> raw;
+    // Bins the file marked unmeasured (MERL writes -1 there), read as 0.
+    size_t unmeasured_bins = 0;
 };
+
+// The largest BRDF value (1/sr) a table may hold: beyond any physical
+// material, and small enough that its slices and their convolutions stay
+// finite in the float EXRs they are written to (FLT_MAX is 3.4e38).
+constexpr double kLargestBrdfValue = 1e30;
 
 // Half/difference angles of a pair of local directions (Rusinkiewicz).
 void half_difference(const double in[3], const double out[3], double& theta_h, double& theta_d, double& phi_d);
@@ -47,7 +54,8 @@ double theta_d_centre(int bin);
 double phi_d_centre(int bin);
 
 // Throws fogmap::Error(BadInput) naming `what` (a file) at the first NaN,
-// infinite or negative value (MERL marks unmeasured bins with negatives).
+// infinite, negative or larger than kLargestBrdfValue value (read_merl
+// has already turned MERL's unmeasured bins, marked negative, into 0).
 void validate_brdf(const TabulatedBrdf& brdf, const std::string& what);
 
 // Analytic BRDFs as tables, for tests and demos.

@@ -12,6 +12,33 @@ struct Image {
     size_t pixels() const { return static_cast<size_t>(width) * height; }
 };
 
+// Each pixel as a factor x factor block: the same function on the sphere
+// for a map read as constant over each pixel (a finer grid of the same
+// lat-long cells). With an odd factor the centre of each block is the
+// centre of the pixel it came from.
+inline Image replicate_pixels(const Image& image, int factor) {
+    Image out{image.width * factor, image.height * factor, std::vector<float>(image.rgb.size() * factor * factor)};
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x)
+            for (int c = 0; c < 3; ++c)
+                out.rgb[3 * (static_cast<size_t>(y) * out.width + x) + c] = image.rgb[3 * (static_cast<size_t>(y / factor) * image.width + x / factor) + c];
+    return out;
+}
+
+// The centre pixel of each odd factor x factor block: a map evaluated on a
+// replicated grid, read back at the original pixels' centres.
+inline Image block_centres(const Image& image, int factor) {
+    Image out{image.width / factor, image.height / factor, {}};
+    out.rgb.resize(out.pixels() * 3);
+    const int mid = factor / 2;
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x)
+            for (int c = 0; c < 3; ++c)
+                out.rgb[3 * (static_cast<size_t>(y) * out.width + x) + c] =
+                    image.rgb[3 * (static_cast<size_t>(y * factor + mid) * image.width + x * factor + mid) + c];
+    return out;
+}
+
 // Rec. 709 luminance of linear RGB (what "bright" means for a pixel).
 inline double luminance(double r, double g, double b) { return 0.2126 * r + 0.7152 * g + 0.0722 * b; }
 

@@ -3,6 +3,7 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -47,6 +48,14 @@ TabulatedBrdf read_merl(const std::string& path) {
         in.read(reinterpret_cast<char*>(b.raw[c].data()), static_cast<std::streamsize>(TabulatedBrdf::kBins * sizeof(double)));
         if (!in) throw Error(Error::Kind::UnreadableInput, path + ": cannot read its tables");
     }
+    // MERL marks bins it did not measure with negative values (-1): no
+    // light there, as MERL's own reader and others treat them.
+    for (auto& channel : b.raw) {
+        size_t marked = 0;
+        for (double& v : channel)
+            if (v < 0 && std::isfinite(v)) v = 0, ++marked;
+        b.unmeasured_bins = std::max(b.unmeasured_bins, marked);
+    }
     validate_brdf(b, path);
     return b;
 }
@@ -79,33 +88,33 @@ TabulatedBrdf read_brdf_exr(const std::string& path) {
 }
 
 void write_brdf_exr(const std::string& path, const TabulatedBrdf& brdf) {
-    std::vector<float> px(TabulatedBrdf::kBins * 3);
+    Image table;
+    table.width = kExrWidth, table.height = kExrHeight;
+    table.rgb.resize(TabulatedBrdf::kBins * 3);
     for (size_t i = 0; i < TabulatedBrdf::kBins; ++i)
-        for (int c = 0; c < 3; ++c) px[3 * i + c] = static_cast<float>(brdf.raw[c][i] * TabulatedBrdf::kScale[c]);
-    OIIO::Filesystem::IOVecOutput encoded;
-    auto out = OIIO::ImageOutput::create("exr");
-    OIIO::ImageSpec spec(kExrWidth, kExrHeight, 3, OIIO::TypeDesc::FLOAT);
-    spec.attribute("compression", "zip");
-    spec.attribute("fogmap:brdf", "merl-grid");
-    if (!out || !out->set_ioproxy(&encoded) || !out->open(path, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, px.data()) || !out->close())
-        throw Error(Error::Kind::OutputFailure, path + ": cannot encode: " + (out ? out->geterror() : OIIO::geterror()));
-    write_file(path, encoded.buffer().data(), encoded.buffer().size());
+        for (int c = 0; c < 3; ++c) table.rgb[3 * i + c] = static_cast<float>(brdf.raw[c][i] * TabulatedBrdf::kScale[c]);
+    Metadata m;
+    m.strings.emplace_back("fogmap:brdf", "merl-grid");
+    WriteOptions w;
+    w.compression = "zip";
+    w.latlong = false;
+    write_exr(path, table, m, w);  // OpenEXR itself: no capture date, the same bytes each run
 }
 
 }  // namespace
 
 void write_slices_exr(const std::string& path, const Image& stacked, int theta_o_count, double tsp) {
-    OIIO::Filesystem::IOVecOutput encoded;
-    auto out = OIIO::ImageOutput::create("exr");
-    OIIO::ImageSpec spec(stacked.width, stacked.height, 3, OIIO::TypeDesc::FLOAT);
-    spec.attribute("compression", "zip");
-    spec.attribute("fogmap:theta_o_count", theta_o_count);
-    spec.attribute("fogmap:tsp", static_cast<float>(tsp));
-    spec.attribute("fogmap:slices", tsp > 0 ? "S_eff = S conv PSF(Tsp): cosine-weighted BRDF slices convolved (docs/design.md section 12)"
-                                            : "S = f cos(theta_i): cosine-weighted BRDF slices (docs/design.md section 12)");
-    if (!out || !out->set_ioproxy(&encoded) || !out->open(path, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, stacked.rgb.data()) || !out->close())
-        throw Error(Error::Kind::OutputFailure, path + ": cannot encode: " + (out ? out->geterror() : OIIO::geterror()));
-    write_file(path, encoded.buffer().data(), encoded.buffer().size());
+    // Through OpenEXR itself (image_io), so the file holds no capture date:
+    // identical runs write identical bytes.
+    Metadata m;
+    m.ints.emplace_back("fogmap:theta_o_count", theta_o_count);
+    m.floats.emplace_back("fogmap:tsp", static_cast<float>(tsp));
+    m.strings.emplace_back("fogmap:slices", tsp > 0 ? "S_eff = S conv PSF(Tsp): cosine-weighted BRDF slices convolved (docs/design.md section 12)"
+                                                    : "S = f cos(theta_i): cosine-weighted BRDF slices (docs/design.md section 12)");
+    WriteOptions w;
+    w.compression = "zip";
+    w.latlong = false;  // a stack of slices, not one map of the sphere
+    write_exr(path, stacked, m, w);
 }
 
 Image read_slices_exr(const std::string& path, int& theta_o_count, double& tsp) {

@@ -173,7 +173,12 @@ double minimum_file_bytes(const OIIO::ImageSpec& spec, const std::string& format
 
 }  // namespace
 
-Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& info, size_t max_pixels) {
+namespace {
+
+// Everything a map's header and file size can tell, before any pixel is
+// decoded: the open input, its colour channels in `pick`. Throws Error
+// naming the file (exit 3 or 4).
+std::unique_ptr<OIIO::ImageInput> open_checked(const std::string& path, ReadInfo& info, size_t max_pixels, std::array<int, 3>& pick) {
     std::error_code ec;
     if (!fs::exists(path, ec)) fail(Error::Kind::UnreadableInput, path + ": no such file");
     if (fs::is_directory(path, ec)) fail(Error::Kind::UnreadableInput, path + ": is a directory, not an image");
@@ -218,7 +223,23 @@ Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& i
         fail(Error::Kind::UnreadableInput, path + ": its header says " + size + compression + ", which takes at least " + std::to_string(static_cast<long long>(least)) +
                                                " bytes, but the file has " + std::to_string(static_cast<long long>(bytes)) + ": it is truncated or damaged");
     }
-    const std::array<int, 3> pick = colour_channels(path, spec, info);
+    pick = colour_channels(path, spec, info);
+    return in;
+}
+
+}  // namespace
+
+void check_image(const std::string& path, size_t max_pixels) {
+    ReadInfo info;
+    std::array<int, 3> pick;
+    open_checked(path, info, max_pixels, pick)->close();
+}
+
+Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& info, size_t max_pixels) {
+    std::array<int, 3> pick;
+    const auto in = open_checked(path, info, max_pixels, pick);
+    const OIIO::ImageSpec spec = in->spec();
+    const size_t pixels = static_cast<size_t>(spec.width) * spec.height;
     const int channels = spec.nchannels;
     Image image;
     image.width = spec.width;
@@ -321,7 +342,7 @@ void write_exr_atomically(const std::string& path, Imf::Header& header, const Me
 size_t write_exr(const std::string& path, const Image& image, const Metadata& metadata, const WriteOptions& options) {
     Imf::Header header(image.width, image.height);
     header.compression() = exr_compression(options.compression);
-    Imf::addEnvmap(header, Imf::ENVMAP_LATLONG);
+    if (options.latlong) Imf::addEnvmap(header, Imf::ENVMAP_LATLONG);
     const Imf::PixelType type = options.half ? Imf::HALF : Imf::FLOAT;
     for (const char* c : {"R", "G", "B"}) header.channels().insert(c, Imf::Channel(type));
 

@@ -34,6 +34,10 @@ struct ReadInfo {
 // channels other than R,G,B or Y (BadInput).
 constexpr size_t kDefaultMaxPixels = size_t{16384} * 8192;
 Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& info, size_t max_pixels = kDefaultMaxPixels);
+// The checks read_image makes before decoding a pixel (the file, its header,
+// its size against the header), for a batch to refuse a bad input before it
+// writes anything. Throws as read_image does.
+void check_image(const std::string& path, size_t max_pixels = kDefaultMaxPixels);
 
 struct Metadata {
     std::vector<std::pair<std::string, std::string>> strings;
@@ -44,9 +48,11 @@ struct Metadata {
 struct WriteOptions {
     bool half = false;              // 16-bit half float (values beyond 65504 clamp to it)
     std::string compression = "piz";
+    bool latlong = true;  // write envmap=latlong (false for images that are not one map of the sphere)
 };
 
-// Writes a lat-long EXR with the envmap=latlong attribute, atomically: to
+// Writes a lat-long EXR with the envmap=latlong attribute (unless
+// options.latlong is false), atomically: to
 // a temporary file beside the target, renamed into place when complete.
 // Returns the number of values clamped to the half range. Throws
 // Error(OutputFailure) naming the file.

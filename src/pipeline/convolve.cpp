@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <stdexcept>
@@ -32,6 +33,12 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 double min_value(const Image& image) {
     double m = INFINITY;
     for (float v : image.rgb) m = std::min(m, static_cast<double>(v));
+    return image.rgb.empty() ? 0.0 : m;
+}
+
+double max_value(const Image& image) {
+    double m = -INFINITY;
+    for (float v : image.rgb) m = std::max(m, static_cast<double>(v));
     return image.rgb.empty() ? 0.0 : m;
 }
 
@@ -274,6 +281,20 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     Image input = read_image(o.input, o.color, info, o.max_pixels);
     const PixelRepairs repairs = repair_pixels(input, o);
     const int input_width = input.width, input_height = input.height;
+    const double input_peak = max_value(input);
+    // A map of few rows carries too few bands for the per-pixel bound (16x8
+    // and 32x16 were 9-260x over it, 64x32 within): it is worked on as the
+    // same pixel-constant function on a grid an odd factor finer, and the
+    // outputs at the input's size are read back at its pixel centres.
+    const int replicate = replication_factor(input.height);
+    Image input_pixels;  // the input at its own size, when it is replicated
+    if (replicate > 1) {
+        input_pixels = input;
+        input = replicate_pixels(input, replicate);
+    }
+    auto at_input_size = [&](Image image) { return replicate > 1 ? block_centres(image, replicate) : image; };
+    auto working_grid = [&](const Image& image) { return replicate > 1 ? replicate_pixels(image, replicate) : image; };
+    const Image& input_at_size = replicate > 1 ? input_pixels : input;
     seconds["read"] = seconds_since(t);
 
     prepare_output_folder(o.output_dir);
@@ -337,6 +358,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         record.lmax = lmax;
         record.truncation_error = error;
         record.min_value = min_value(image);
+        record.max_value = max_value(image);
         Metadata m = meta;
         m.ints.push_back({"fogmap:lmax", lmax});
         m.strings.push_back({"fogmap:output", kind});
@@ -367,7 +389,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     progress("airlight", 0.0);
     const bool need_airlight = wants("airlight") || wants("fogged");
     if (wants("attenuated")) {
-        Image att = input;
+        Image att = input_at_size;
         for (float& v : att.rgb) v *= static_cast<float>(attenuation);
         emit("attenuated.exr", att, full_lmax, 0.0);
     }
@@ -375,19 +397,24 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     Image fogged_map;  // what the prefiltered outputs of the split method see
     if (split && (need_airlight || need_prefilter)) {
         const auto t_air = Clock::now();
-        AirlightResult air = airlight_split(input, psf, full_lmax, {[&](double f) { progress("airlight", f); }});
+        AirlightResult air = airlight_split(input, psf, full_lmax, {[&](double f) { progress("airlight", f); }}, o.tolerance);
         const double air_seconds = seconds_since(t_air);
         Image fogged = std::move(air.image);
         auto emit_air = [&](const std::string& file, const Image& image) {
             OutputRecord& rec = emit(file, image, air.lmax, air.far_error);
             rec.method = "split";
-            rec.estimated_error = air.far_error;
+            rec.error_estimate = air.far_error;
+            rec.bound_met = air.far_error <= o.tolerance;
             rec.seconds = air_seconds;
         };
-        if (wants("airlight")) emit_air("airlight.exr", fogged);
+        if (air.far_error > o.tolerance)
+            result.warnings.push_back("airlight.exr: the far field reaches " + Json(air.far_error).dump() + " of the kernel, not --tolerance " +
+                                      Json(o.tolerance).dump() + ", with the widest near field (fogged.exr too)");
+        if (wants("airlight")) emit_air("airlight.exr", at_input_size(fogged));
         for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(attenuation) * input.rgb[i];
-        if (wants("fogged")) emit_air("fogged.exr", fogged);
-        fogged_map = std::move(fogged);
+        if (wants("fogged")) emit_air("fogged.exr", at_input_size(fogged));
+        // The prefilters' truth takes fogged.exr as its map (docs/design.md section 7).
+        fogged_map = replicate > 1 ? working_grid(at_input_size(fogged)) : std::move(fogged);
         if (!wants("basis") && !wants("runtime")) input = Image{};  // no later output reads the input itself
     } else if (need_airlight) {
         // The airlight keeps every band the input resolves by default:
@@ -395,10 +422,10 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         const int l = analysis_lmax;
         Image air = filter_image(input_sh, psf_lambda, o.window, l, input.width, input.height, [&](int c) { progress("airlight", (c + 1) / 3.0); });
         const double err = truncation_error(psf_lambda, power, l, o.window);
-        if (wants("airlight")) emit("airlight.exr", air, l, err);
+        if (wants("airlight")) emit("airlight.exr", at_input_size(air), l, err);
         if (wants("fogged")) {
             for (size_t i = 0; i < air.rgb.size(); ++i) air.rgb[i] += static_cast<float>(attenuation) * input.rgb[i];
-            emit("fogged.exr", air, l, err);
+            emit("fogged.exr", at_input_size(air), l, err);
         }
     }
     seconds["airlight"] = seconds_since(t) - write_seconds;
@@ -431,14 +458,15 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         }
         const double lobe_seconds = seconds_since(t_lobe);
         const int w = r.image.width, h = r.image.height;
-        OutputRecord& rec = emit(file, r.image, r.lmax, r.estimated_error);
+        OutputRecord& rec = emit(file, r.image, r.lmax, std::max(r.error_estimate, 0.0));
         rec.seconds = lobe_seconds;
         rec.method = r.method;
-        rec.estimated_error = r.estimated_error;
+        rec.error_estimate = r.error_estimate;
+        rec.bound_met = r.met;
         rec.bright_pixels = r.bright_pixels;
         if (!r.met)
             result.warnings.push_back(file + ": the input's " + std::to_string(full_lmax) + " bands do not reach --tolerance " + Json(o.tolerance).dump() +
-                                      " at every pixel; estimated error " + Json(r.estimated_error).dump() + " of the bound (" + std::to_string(w) + "x" +
+                                      " at every pixel; estimated error " + (r.error_estimate >= 0 ? Json(r.error_estimate).dump() : std::string("not measured")) + " (" + std::to_string(w) + "x" +
                                       std::to_string(h) + ")");
     };
     const auto cosine = zonal_clamped_cosine(analysis_lmax);
@@ -465,8 +493,8 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     // fogged(T) = e^-T X[L] + T e^-T X[L conv NPSF].
     if (wants("basis")) {
         const int full = analysis_lmax;
-        emit("basis/L.exr", input, full, 0.0);
-        emit("basis/npsf.exr", filtered(npsf_lambda, input.width, input.height, full), full, truncation_error(npsf_lambda, power, full, o.window));
+        emit("basis/L.exr", input_at_size, full, 0.0);
+        emit("basis/npsf.exr", filtered(npsf_lambda, input_width, input_height, full), full, truncation_error(npsf_lambda, power, full, o.window));
         auto both = [&](const std::string& stem, const std::vector<double>& lobe) {
             const int l = band_for(product(fogged_lambda, lobe));
             const int h = grid_height(l, input.height);
@@ -504,38 +532,41 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         auto emit_runtime = [&](const std::string& file, const Image& image, int lmax, double error) {
             OutputRecord& rec = emit(file, image, lmax, error);
             rec.method = "runtime";
-            rec.estimated_error = error;
+            rec.error_estimate = error;
         };
-        emit_runtime("runtime/background_L.exr", input, full_lmax, 0.0);
+        emit_runtime("runtime/background_L.exr", input_at_size, full_lmax, 0.0);
         // The prefiltered maps of L set each lobe's size; the basis maps' follow it.
         const std::vector<std::pair<std::string, std::string>> runtime_lobes = all_lobes(o);
         std::vector<ZonalKernel> lobe_kernels;
         for (const auto& lobe : runtime_lobes) lobe_kernels.push_back(make_kernel(lobe.second));
         std::vector<std::vector<int>> made_height(runtime_lobes.size());  // per lobe: L's, then each B_k's
-        double worst_map_error = 0.0;
-        // Lobe i of L (k < 0) or of B_k, on at least `height` rows: made, written, its height noted.
+        double worst_map_error = 0.0;  // the basis maps' own error estimates
+        bool maps_met = true;
+        // Lobe i of L (k < 0) or of B_k (the map at the input's size, as written), on at least `height` rows: made, written, its height noted.
         auto make_lobe_map = [&](size_t i, int k, const Image& source, int height) {
             const std::string& stem = runtime_lobes[i].first;
-            const PrefilterResult r = prefilter_split(source, lobe_kernels[i], o.tolerance, full_lmax, height);
-            if (k >= 0 && !r.met) worst_map_error = std::max(worst_map_error, r.estimated_error);
+            const PrefilterResult r = prefilter_split(working_grid(source), lobe_kernels[i], o.tolerance, full_lmax, height);
+            if (k >= 0) worst_map_error = std::max(worst_map_error, r.error_estimate), maps_met &= r.met;
             made_height[i].push_back(r.image.height);
-            emit_runtime(k < 0 ? "runtime/" + stem + "_L.exr" : name(stem, k), r.image, r.lmax, r.estimated_error);
+            emit_runtime(k < 0 ? "runtime/" + stem + "_L.exr" : name(stem, k), r.image, r.lmax, r.error_estimate);
         };
         for (size_t i = 0; i < runtime_lobes.size(); ++i) {
             const std::string& stem = runtime_lobes[i].first;
-            make_lobe_map(i, -1, input, o.min_prefilter_height);
+            make_lobe_map(i, -1, input_at_size, o.min_prefilter_height);
             files[stem] = {{"L", "runtime/" + stem + "_L.exr"}, {"basis", Json::array()}};
         }
         files["background"] = {{"L", "runtime/background_L.exr"}, {"basis", Json::array()}};
         for (int k = 0; k < basis.rank; ++k) {
             progress("runtime", (k + 0.5) / basis.rank);
             const ZonalKernel kernel = runtime_basis_kernel(basis.tsv_k[k], basis.tvp_k[k]);
-            AirlightResult air = airlight_split(input, kernel, full_lmax);
+            AirlightResult air = airlight_split(input, kernel, full_lmax, {}, o.tolerance);
             worst_map_error = std::max(worst_map_error, air.far_error);
-            emit_runtime(name("background", k), air.image, air.lmax, air.far_error);
+            maps_met &= air.far_error <= o.tolerance;
+            const Image background = at_input_size(std::move(air.image));
+            emit_runtime(name("background", k), background, air.lmax, air.far_error);
             files["background"]["basis"].push_back(name("background", k));
             for (size_t i = 0; i < runtime_lobes.size(); ++i) {
-                make_lobe_map(i, k, air.image, made_height[i].front());
+                make_lobe_map(i, k, background, made_height[i].front());
                 files[runtime_lobes[i].first]["basis"].push_back(name(runtime_lobes[i].first, k));
             }
         }
@@ -546,7 +577,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
             int height = *std::max_element(made_height[i].begin(), made_height[i].end());
             while (std::any_of(made_height[i].begin(), made_height[i].end(), [&](int h) { return h != height; })) {
                 made_height[i].clear();
-                make_lobe_map(i, -1, input, height);
+                make_lobe_map(i, -1, input_at_size, height);
                 for (int k = 0; k < basis.rank; ++k) {
                     ReadInfo staged_info;
                     make_lobe_map(i, k, read_image(staging.path(name("background", k)), ColorOptions{}, staged_info), height);
@@ -554,6 +585,9 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
                 height = *std::max_element(made_height[i].begin(), made_height[i].end());
             }
         }
+        if (!maps_met)
+            result.warnings.push_back("runtime: its basis maps reach an estimated " + Json(worst_map_error).dump() + " of the bound's scale, not --tolerance " +
+                                      Json(o.tolerance).dump() + " (runtime.json: map_error)");
         // The coefficient table: one channel per k, rows Tsv, columns depth.
         const int cols = basis.depth_columns + 1;
         std::vector<float> coefficients(basis.table.begin(), basis.table.end());
@@ -583,7 +617,9 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         runtime_json["min_angle"] = ro.min_angle;
         runtime_json["rank"] = basis.rank;
         runtime_json["max_error"] = basis.max_error;
-        runtime_json["met"] = basis.met;
+        // Met only if the kernels' fit and every basis map are within the bound.
+        runtime_json["met"] = basis.met && maps_met;
+        runtime_json["kernels_met"] = basis.met;
         runtime_json["error_by_rank"] = basis.error_by_rank;
         runtime_json["rank1_npsf_error"] = basis.rank1_npsf_error;
         runtime_json["map_error"] = worst_map_error;
@@ -630,6 +666,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     report["fogmap_version"] = FOGMAP_VERSION;
     report["input"] = o.input;
     report["input_size"] = {input_width, input_height};
+    if (replicate > 1) report["working_size"] = {input_width * replicate, input_height * replicate};  // each pixel a replicate x replicate block
     report["colorspace"] = info.colorspace;
     report["colorspace_source"] = info.colorspace_source;
     report["tsv"] = o.tsv;
@@ -665,7 +702,10 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         e["min_value"] = r.min_value;
         if (!r.method.empty()) {
             e["method"] = r.method;
-            e["estimated_error"] = r.estimated_error;
+            // The estimate is the run's own reading of its error, not a bound
+            // (docs/design.md section 7); the bound is error_bound, where met.
+            e["error_estimate"] = r.error_estimate >= 0 ? Json(r.error_estimate) : Json(nullptr);
+            e["error_bound"] = r.bound_met ? Json(o.tolerance) : Json(nullptr);
             e["bright_pixels"] = r.bright_pixels;
             e["seconds"] = r.seconds;
         }
@@ -675,6 +715,16 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     std::vector<std::string> warnings = info.warnings;
     if (std::exp(-o.tsv) == 0.0)  // Tsv > 745: La <= beta I0 e^-Tsv / (4 Dsv sin gamma) (airlight.h) underflows too
         warnings.push_back("Tsv " + Json(o.tsv).dump() + ": the environment is extinguished: e^-Tsv and the airlight are below the smallest double, so every output is 0");
+    else if (input_peak > 0) {
+        // Tsv 100-745: e^-Tsv is a double but the maps are float; outputs whose
+        // every value is below FLT_MIN have lost all precision, or are 0.
+        std::string underflowed;
+        for (const OutputRecord& r : result.outputs)
+            if (r.max_value < std::numeric_limits<float>::min() && r.file.rfind("runtime/", 0) != 0) underflowed += (underflowed.empty() ? "" : ", ") + r.file;
+        if (!underflowed.empty())
+            warnings.push_back("Tsv " + Json(o.tsv).dump() + ": " + underflowed + " underflow float: every value is below 1.2e-38 (e^-Tsv = " +
+                               Json(std::exp(-o.tsv)).dump() + "), so they hold 0 or denormals where the physics says positive");
+    }
     warnings.insert(warnings.end(), result.warnings.begin(), result.warnings.end());
     report["warnings"] = warnings;
     // The whole set this run wrote (report.json aside), so a consumer can tell it is complete.

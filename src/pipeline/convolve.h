@@ -61,7 +61,9 @@ struct OutputRecord {
     double truncation_error = 0.0;  // estimated energy fraction lost to band limit + window
     double min_value = 0.0;
     std::string method;             // split, stencil or sh
-    double estimated_error = -1.0;  // split: per-pixel error estimate relative to the bound (-1: none)
+    double error_estimate = -1.0;   // split: the run's own estimate of its per-pixel error, relative to the bound's scale (-1: none)
+    bool bound_met = true;          // split: the output is within the per-pixel bound --tolerance X by construction (not: a warning says so)
+    double max_value = 0.0;
     size_t bright_pixels = 0;
     double seconds = 0.0;           // compute time of this output (not its writing)
 };

@@ -14,6 +14,9 @@
 namespace fogmap {
 namespace {
 constexpr double kPi = std::numbers::pi;
+// The widest airlight transition, in units of 1/(L + 1): 64 (about 40
+// pixels at L = H/2, a stencil 11x the default's taps).
+constexpr double kWidestTransition = 64.0;
 
 // C-infinity step, 0 for t <= 0, 1 for t >= 1.
 double smooth_step(double t) {
@@ -177,19 +180,32 @@ void sphere_mean(const Image& image, double mean[3]) {
     for (int c = 0; c < 3; ++c) mean[c] = sum[c] / (4.0 * kPi);
 }
 
-AirlightSplitPlan::AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height) : psf_(psf), lmax_(lmax) {
+AirlightSplitPlan::AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height, double tolerance) : psf_(psf), lmax_(lmax) {
     zero_ = psf.multipliers(0)[0] == 0.0;  // Tsv = 0 (beta = 0), or no path: exactly no airlight
     if (zero_) return;
     // Transition end gamma_b = 19 / (L + 1): 12 pixels when L = H/2. With it
     // the far kernel's band-limited form is within 6e-4 of K beyond 1.5 gamma_b
     // (measured for Tsv 0.1-10, H 64-4096; the bench and tests check it).
-    const double gb = std::min(kPi, 19.0 / (lmax + 1.0));
-    near_radius_ = std::min(kPi, 1.5 * gb);
-    auto far_times_sin = [&](double g) { return psf.value(g) * std::sin(g) * smooth_step(g / gb); };
-    lambda_ = zonal_multipliers(far_times_sin, lmax);
+    // A tolerance below that widens the transition (a larger stencil) until
+    // the far kernel is within the tolerance, or gamma_b reaches 64/(L+1)
+    // (a far kernel within X of K has put pixels within 0.15 X: the bench).
     const std::vector<double> taper = flat_top(lmax);
-    for (int l = 0; l <= lmax; ++l) lambda_[l] *= taper[l];
     const std::vector<double> ones(lmax + 1, 1.0);
+    double gb = 0.0;
+    for (double width = 19.0;; width *= 1.25) {
+        gb = std::min(kPi, width / (lmax + 1.0));
+        auto far_times_sin = [&](double g) { return psf.value(g) * std::sin(g) * smooth_step(g / gb); };
+        lambda_ = zonal_multipliers(far_times_sin, lmax);
+        for (int l = 0; l <= lmax; ++l) lambda_[l] *= taper[l];
+        near_radius_ = std::min(kPi, 1.5 * gb);
+        // What the far field still misses beyond the near disc, relative to K.
+        far_error_ = 0.0;
+        for (double g = near_radius_; g < kPi; g += kPi / (8.0 * (lmax + 1))) {
+            const double k = psf.value(g);
+            if (k > 0.0) far_error_ = std::max(far_error_, std::abs(zonal_reconstruct(lambda_, ones, g) - k) / k);
+        }
+        if (far_error_ <= tolerance || width * 1.25 > kWidestTransition || gb >= kPi) break;
+    }
 
     // K_far,L on a fine grid over the near disc (it is band-limited at L:
     // linear interpolation at 64 nodes per wavelength is exact to ~1e-4 of its
@@ -203,11 +219,6 @@ AirlightSplitPlan::AirlightSplitPlan(const ZonalKernel& psf, int lmax, int heigh
         const int i = std::min(static_cast<int>(t), nodes - 2);
         return (*table)[i] + (t - i) * ((*table)[i + 1] - (*table)[i]);
     };
-    // What the far field still misses beyond the near disc, relative to K.
-    for (double g = near_radius_; g < kPi; g += kPi / (8.0 * (lmax + 1))) {
-        const double k = psf.value(g);
-        if (k > 0.0) far_error_ = std::max(far_error_, std::abs(zonal_reconstruct(lambda_, ones, g) - k) / k);
-    }
     // Its scale is gamma_b: the cell rules resolve it as they would a lobe that wide.
     near_.radius = near_radius_;
     near_.far = ZonalKernel("far", {}, far, {}, KernelFeatures{0.0, -1.0, gb, kPi});
@@ -240,8 +251,8 @@ AirlightResult AirlightSplitPlan::apply(const Image& input, const SplitProgress&
     return r;
 }
 
-AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress) {
-    const AirlightSplitPlan plan(psf, lmax, input.height);
+AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress, double tolerance) {
+    const AirlightSplitPlan plan(psf, lmax, input.height, tolerance);
     progress(0.2);
     return plan.apply(input, progress);
 }
@@ -348,8 +359,11 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
         result.method = "split";
         result.bright_pixels = bright.size();
         result.bright_threshold = k;
-        result.estimated_error = error;
-        result.met = error <= tolerance;
+        // A single rung compares with nothing: no estimate, and the bound is
+        // claimed only where that rung holds the lobe's whole spectrum.
+        const bool measured = bands.size() > 1;
+        result.error_estimate = measured ? error : -1.0;
+        result.met = measured ? error <= tolerance : top >= needed;
         progress(1.0);
         return result;
     }

@@ -38,17 +38,19 @@ struct AirlightResult {
     Image image;
     int lmax = 0;                   // band of the SH far field
     double near_radius = 0.0;       // radians
-    double far_error = 0.0;         // max |K_far,L - K_far| / K beyond the near radius
+    double far_error = 0.0;         // max |K_far,L - K| / K beyond the near radius: the airlight's error estimate
 };
 
-// The airlight of `input` (Tsv > 0 kernels; a zero kernel gives a black image).
-AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress = {});
+// The airlight of `input` (Tsv > 0 kernels; a zero kernel gives a black
+// image). `tolerance` (the per-pixel bound X) below 1.2e-3 widens the near
+// field until the far kernel is within X/2 of K (far_error says what it reached).
+AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress = {}, double tolerance = 1e-3);
 
 // The same for many maps of one height and one kernel: the kernel's far
 // multipliers and near table are made once (most of the cost on small maps).
 class AirlightSplitPlan {
 public:
-    AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height);
+    AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height, double tolerance = 1e-3);
     AirlightResult apply(const Image& input, const SplitProgress& progress = {}) const;
 
 private:
@@ -67,9 +69,10 @@ struct PrefilterResult {
     size_t bright_pixels = 0;
     double bright_threshold = 0.0;  // tau / mean(M), luminance
     // Largest |out - out at the next band| / (|out| + 1e-3 mean(out)) seen:
-    // an estimate of the per-pixel error relative to the tolerance's bound.
-    double estimated_error = 0.0;
-    bool met = true;                // estimated_error <= tolerance
+    // an estimate (not a bound) of the per-pixel error relative to the
+    // bound's scale; -1 where nothing was measured (the stencil, a single rung).
+    double error_estimate = -1.0;
+    bool met = true;  // error_estimate <= tolerance, or the lobe's whole spectrum taken
 };
 
 // The pixel-constant SH analysis of a map's three channels (the truth's
@@ -89,6 +92,19 @@ int whole_map_band(const ZonalKernel& lobe, double tolerance, int cap);
 // own analysis.
 PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
                                 const SplitProgress& progress = {}, const MapAnalysis* whole_map = nullptr);
+
+// The rows below which a map is worked on at a finer grid: fewer carry too
+// few bands for the bound (measured against direct quadrature: 16x8 was up
+// to 260x over it, 32x16 9x, 64x32 within).
+constexpr int kMinWorkingRows = 64;
+// The smallest odd factor f with height * f >= kMinWorkingRows (1 for
+// maps that tall): each pixel becomes an f x f block, the same function
+// on the sphere, and the block centres are the original pixel centres.
+inline int replication_factor(int height) {
+    int f = 1;
+    while (height * f < kMinWorkingRows) f += 2;
+    return f;
+}
 
 // Mean of each channel over the sphere, each pixel weighted by its solid angle.
 void sphere_mean(const Image& image, double mean[3]);

@@ -2,6 +2,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -262,6 +263,9 @@ void read_transfer(const std::string& path, TriangleMesh& mesh, Transfer& t) {
     t.coefficients.resize(static_cast<size_t>(h[0]) * h[2] * h[2]);
     in.read(reinterpret_cast<char*>(t.coefficients.data()), static_cast<std::streamsize>(t.coefficients.size() * 4));
     if (!in) throw Error(Error::Kind::UnreadableInput, path + ": cannot read");
+    auto all_finite = [](const auto& values) { return std::all_of(values.begin(), values.end(), [](auto v) { return std::isfinite(v); }); };
+    if (!all_finite(f) || !all_finite(t.coefficients) || !std::isfinite(albedo))
+        throw Error(Error::Kind::BadInput, path + ": holds NaN or infinite positions, normals or coefficients; fogmap transfer never writes them (a damaged file?)");
     for (uint32_t i : mesh.indices)
         if (i >= h[0]) throw Error(Error::Kind::BadInput, path + ": an index beyond the vertices");
 }
