@@ -1,4 +1,5 @@
 // fogmap: fog, mist and haze for image-based lighting (Sun et al. 2005).
+#include <filesystem>
 #include <iostream>
 #include <new>
 #include <string>
@@ -56,8 +57,11 @@ int main(int argc, char** argv) {
         code = fogmap::cli::exit_code_for(e.kind());
     } catch (const std::bad_alloc&) {
         // The headers were checked against the memory available; this is what is left.
-        std::cerr << "fogmap " << command << ": out of memory: the input or the options ask for more memory than this machine can give"
-                  << " (try a smaller map, fewer outputs, or a lower band, width or ray count)\n";
+        std::string inputs;
+        for (const std::string& a : args)
+            if (std::error_code ec; !a.empty() && a[0] != '-' && std::filesystem::is_regular_file(a, ec)) inputs += (inputs.empty() ? " " : ", ") + a;
+        std::cerr << "fogmap " << command << ": out of memory" << (inputs.empty() ? "" : " working on" + inputs)
+                  << ": the input or the options ask for more memory than this process can have (try a smaller map, fewer outputs, or a lower band, width or ray count)\n";
         code = fogmap::cli::kExitBadInput;
     } catch (const std::exception& e) {
         std::cerr << "fogmap " << command << ": internal error: " << e.what() << "\n";

@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sys/stat.h>
 #include <limits>
 #include <numbers>
 
@@ -470,4 +472,46 @@ TEST(Fogview, OddFoldersFallBackWithAWarning) {
     const test::Outcome bare = test::spawn(FOGVIEW_EXE, {dir.string(), "--size", "33x33", "--screenshot", shot.string()});
     EXPECT_EQ(bare.exit_code, 0) << bare.stderr_text;
     EXPECT_NE(bare.stderr_text.find("has no specular_s*.exr maps"), std::string::npos) << bare.stderr_text;
+}
+
+// Damaged inputs are refused (exit 4), not drawn: a NaN in a map of the
+// folder, a NaN position in a transfer file (both were accepted silently).
+// A screenshot target that is a FIFO is refused (exit 5) and left a FIFO.
+TEST(Fogview, DamagedInputsAndSpecialTargetsAreRefused) {
+    const fs::path dir = test::scratch_dir("fogview-damaged");
+    for (const char* f : {"fogged.exr", "irradiance.exr"}) fs::copy_file(maps_dir() / f, dir / f);
+    {
+        fogmap::Image fogged = load(dir / "fogged.exr");
+        fogged.rgb[3 * 100 + 1] = std::nanf("");
+        auto out = OIIO::ImageOutput::create((dir / "fogged.exr").string());
+        OIIO::ImageSpec spec(fogged.width, fogged.height, 3, OIIO::TypeDesc::FLOAT);
+        ASSERT_TRUE(out->open((dir / "fogged.exr").string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, fogged.rgb.data()) && out->close());
+    }
+    const fs::path shot = dir / "shot.png";
+    const test::Outcome nan_map = test::spawn(FOGVIEW_EXE, {dir.string(), "--size", "33x33", "--screenshot", shot.string()});
+    EXPECT_EQ(nan_map.exit_code, 4) << nan_map.stderr_text;
+    EXPECT_NE(nan_map.stderr_text.find("NaN or infinite values"), std::string::npos) << nan_map.stderr_text;
+    EXPECT_FALSE(fs::exists(shot));
+
+    const fs::path transfer = dir / "plane.bin";
+    const TriangleMesh plane = ground_plane(0, 0, 0, 4, 2);
+    TransferOptions o;
+    o.bands = 2;
+    o.rays = 64;
+    write_transfer(transfer.string(), plane, compute_transfer(plane, o));
+    {
+        std::fstream f(transfer, std::ios::in | std::ios::out | std::ios::binary);
+        const float nan = std::nanf("");
+        f.seekp(8 + 5 * 4 + 4);  // magic, header, albedo: the first position's x
+        f.write(reinterpret_cast<const char*>(&nan), sizeof nan);
+    }
+    const test::Outcome nan_mesh = test::spawn(FOGVIEW_EXE, {maps_dir().string(), "--mode", "scene", "--mesh", transfer.string(), "--size", "33x33", "--screenshot", shot.string()});
+    EXPECT_EQ(nan_mesh.exit_code, 4) << nan_mesh.stderr_text;
+    EXPECT_NE(nan_mesh.stderr_text.find("NaN or infinite positions"), std::string::npos) << nan_mesh.stderr_text;
+
+    const fs::path fifo = dir / "fifo.png";
+    ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
+    const test::Outcome special = test::spawn(FOGVIEW_EXE, {"--mode", "points", "--size", "33x33", "--screenshot", fifo.string()});
+    EXPECT_EQ(special.exit_code, 5) << special.stderr_text;
+    EXPECT_TRUE(fs::is_fifo(fifo));
 }

@@ -587,6 +587,15 @@ TEST(Hardening, ErrorFiguresSayWhatTheyReach) {
             EXPECT_EQ(o.at("error_bound").get<double>(), 1e-3) << o;
         }
     }
+    // --tolerance 1e-5 widens the airlight's near field, but its pixel
+    // integrals reach 3e-5: said so, and no bound stated (it was silent).
+    const test::Outcome t = test::spawn(kFogmap, {"convolve", input, "-o", (dir / "tight").string(), "--tsv", "0.5", "-q", "--outputs", "airlight,report",
+                                                  "--tolerance", "1e-5"});
+    ASSERT_EQ(t.exit_code, 0) << t.stderr_text;
+    const auto tight = nlohmann::json::parse(read_text(dir / "tight" / "report.json"));
+    EXPECT_NE(tight.at("warnings").dump().find("is below what the airlight's pixel integrals reach"), std::string::npos) << tight.at("warnings");
+    EXPECT_TRUE(tight.at("outputs")[0].at("error_bound").is_null()) << tight.at("outputs")[0];
+    EXPECT_GE(tight.at("outputs")[0].at("error_estimate").get<double>(), 3e-5) << tight.at("outputs")[0];
 }
 
 // runtime.json's "met" holds only if the kernels' fit and every basis map do
@@ -602,4 +611,19 @@ TEST(Hardening, RuntimeBasisIsMetOnlyWithItsMaps) {
     EXPECT_EQ(runtime.at("met").get<bool>(), runtime.at("kernels_met").get<bool>() && maps_met) << runtime.at("map_error");
     const std::string warnings = nlohmann::json::parse(read_text(dir / "d" / "report.json")).at("warnings").dump();
     EXPECT_EQ(warnings.find("its basis maps reach") != std::string::npos, !maps_met) << warnings;
+}
+
+// Out of memory is the input's size, not a bug: exit 4 naming the input (it
+// was exit 1, "internal error: std::bad_alloc"). A 4096x2048 map in an
+// address space of 700 MB passes the header's check against the machine's
+// memory and fails in the work.
+TEST(Hardening, OutOfMemoryNamesTheInput) {
+    const fs::path dir = test::scratch_dir("oom");
+    const std::string input = test::write_latlong(dir, "large.exr", 4096, 2048, [](const double* d) { return 1.0 + d[1]; });
+    test::Spawn how;
+    how.address_space_limit = 700l << 20;
+    const test::Outcome r = test::spawn(kFogmap, {"convolve", input, "-o", (dir / "out").string(), "--tsv", "0.5", "-q"}, how);
+    EXPECT_EQ(r.exit_code, 4) << r.stderr_text;
+    EXPECT_NE(r.stderr_text.find("out of memory working on " + input), std::string::npos) << r.stderr_text;
+    EXPECT_EQ(entries(dir / "out"), std::vector<std::string>{});
 }

@@ -215,6 +215,25 @@ TEST(SplitAccuracy, TinyMapsMeetTheBound) {
     EXPECT_EQ(failures, 0);
 }
 
+namespace {
+// Largest |got - truth| / (|truth| + 1e-3 mean(got)) over `pixels` (x, y)
+// and channels; `where` gets the index of its pixel.
+double worst_at_pixels(const Image& got, const std::vector<std::pair<int, int>>& pixels, const std::vector<std::array<double, 3>>& truth,
+                       size_t* where = nullptr) {
+    double mean[3];
+    sphere_mean(got, mean);
+    double worst = 0.0;
+    for (size_t i = 0; i < pixels.size(); ++i)
+        for (int c = 0; c < 3; ++c) {
+            const double v = got.rgb[3 * (static_cast<size_t>(pixels[i].second) * got.width + pixels[i].first) + c];
+            const double e = std::abs(v - truth[i][c]) / (std::abs(truth[i][c]) + 1e-3 * mean[c]);
+            if (e > worst && where) *where = i;
+            worst = std::max(worst, e);
+        }
+    return worst;
+}
+}  // namespace
+
 // The 128x64 maps above have no row that the far field's analysis reads by
 // one node (RingRule::CellsMidpoint keeps two on the 128 rows nearest each
 // pole). At 1024x512 rows 128-383 take one: suns there, one just past the
@@ -240,17 +259,42 @@ TEST(SplitAccuracy, AirlightWhereTheFarFieldReadsOneNodePerRow) {
     for (double tsv : {0.5, 3.0}) {
         const AirlightResult air = airlight_split(map, psf_kernel(tsv), max_exact_band(h));
         const std::vector<std::array<double, 3>> truth = reference::direct_at_pixels(map, reference_psf(tsv), w, h, pixels);
-        double mean[3];
-        sphere_mean(air.image, mean);
-        double worst = 0.0;
-        for (size_t i = 0; i < pixels.size(); ++i)
-            for (int c = 0; c < 3; ++c) {
-                const double got = air.image.rgb[3 * (static_cast<size_t>(pixels[i].second) * w + pixels[i].first) + c];
-                const double e = std::abs(got - truth[i][c]) / (std::abs(truth[i][c]) + 1e-3 * mean[c]);
-                worst = std::max(worst, e);
-                EXPECT_LE(e, X) << "Tsv " << tsv << " pixel (" << pixels[i].first << ", " << pixels[i].second << ") channel " << c << ": " << got
-                                << " against " << truth[i][c];
-            }
+        size_t at = 0;
+        const double worst = worst_at_pixels(air.image, pixels, truth, &at);
+        EXPECT_LE(worst, X) << "Tsv " << tsv << " pixel (" << pixels[at].first << ", " << pixels[at].second << ")";
         std::printf("  Tsv %g: worst of %zu pixels %.2e of the bound's scale\n", tsv, pixels.size(), worst);
+    }
+}
+
+// --tolerance below the default reaches the airlight too (it was the same
+// bytes as at 1e-3, measured 9e-5): the near field widens until the far
+// kernel is within X of K, and the pixels around a sun and far from it are
+// then within X of the direct quadrature, down to the stencil's own floor
+// (kAirlightStencilFloor: below it the run warns that X is not reached,
+// and the floor still holds).
+TEST(SplitAccuracy, AirlightFollowsATighterTolerance) {
+    const int w = 256, h = 128;
+    Image map{w, h, std::vector<float>(static_cast<size_t>(w) * h * 3)};
+    for (int y = 0; y < h; ++y) {
+        const double up = std::cos((y + 0.5) * kPi / h);
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c) map.rgb[3 * (static_cast<size_t>(y) * w + x) + c] = static_cast<float>(up > 0 ? 0.3 + 0.7 * up : 0.02);
+    }
+    const int sx = 90, sy = 40;
+    for (int c = 0; c < 3; ++c) map.rgb[3 * (static_cast<size_t>(sy) * w + sx) + c] = 3e4f;
+    std::vector<std::pair<int, int>> pixels = {{0, 5}, {128, 64}, {30, 120}};
+    for (const auto& [dx, dy] : std::vector<std::pair<int, int>>{{0, 0}, {1, 0}, {0, 1}, {-2, 2}, {0, 5}, {9, 0}, {0, -20}, {30, 10}, {0, 40}})
+        pixels.push_back({(sx + dx + w) % w, sy + dy});
+    for (double tsv : {0.5, 3.0}) {
+        const reference::RefKernel ref = reference_psf(tsv);
+        const std::vector<std::array<double, 3>> truth = reference::direct_at_pixels(map, ref, w, h, pixels);
+        for (double X : {1e-3, 1e-4, 1e-5}) {
+            const AirlightResult air = airlight_split(map, psf_kernel(tsv), max_exact_band(h), {}, X);
+            const double worst = worst_at_pixels(air.image, pixels, truth);
+            std::printf("  Tsv %g, X %g: far field within %.2e of K, near radius %.1f pixels; worst of %zu pixels %.2e\n", tsv, X, air.far_error,
+                        air.near_radius * h / kPi, pixels.size(), worst);
+            EXPECT_LE(air.far_error, X) << tsv << " " << X;
+            EXPECT_LE(worst, std::max(X, kAirlightStencilFloor)) << tsv << " " << X;
+        }
     }
 }

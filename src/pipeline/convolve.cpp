@@ -403,11 +403,14 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         auto emit_air = [&](const std::string& file, const Image& image) {
             OutputRecord& rec = emit(file, image, air.lmax, air.far_error);
             rec.method = "split";
-            rec.error_estimate = air.far_error;
-            rec.bound_met = air.far_error <= o.tolerance;
+            rec.error_estimate = std::max(air.far_error, o.tolerance < kAirlightStencilFloor ? kAirlightStencilFloor : 0.0);
+            rec.bound_met = air.far_error <= o.tolerance && o.tolerance >= kAirlightStencilFloor;
             rec.seconds = air_seconds;
         };
-        if (air.far_error > o.tolerance)
+        if (o.tolerance < kAirlightStencilFloor)
+            result.warnings.push_back("airlight.exr: --tolerance " + Json(o.tolerance).dump() + " is below what the airlight's pixel integrals reach (" +
+                                      Json(kAirlightStencilFloor).dump() + " of the bound's scale); it and fogged.exr are within that, not within the tolerance");
+        else if (air.far_error > o.tolerance)
             result.warnings.push_back("airlight.exr: the far field reaches " + Json(air.far_error).dump() + " of the kernel, not --tolerance " +
                                       Json(o.tolerance).dump() + ", with the widest near field (fogged.exr too)");
         if (wants("airlight")) emit_air("airlight.exr", at_input_size(fogged));

@@ -41,6 +41,12 @@ struct AirlightResult {
     double far_error = 0.0;         // max |K_far,L - K| / K beyond the near radius: the airlight's error estimate
 };
 
+// What the airlight's stencil (its fixed-order cell rules around the 1/gamma
+// core) reaches however wide the near field: measured 1.7e-5 of the
+// bound's scale at the pixels around a sun (tests/test_split.cpp,
+// AirlightFollowsATighterTolerance). A --tolerance below it is not met.
+constexpr double kAirlightStencilFloor = 3e-5;
+
 // The airlight of `input` (Tsv > 0 kernels; a zero kernel gives a black
 // image). `tolerance` (the per-pixel bound X) below 1.2e-3 widens the near
 // field until the far kernel is within X/2 of K (far_error says what it reached).
