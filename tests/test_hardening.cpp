@@ -588,14 +588,18 @@ TEST(Hardening, ErrorFiguresSayWhatTheyReach) {
         }
     }
     // --tolerance 1e-5 widens the airlight's near field, but its pixel
-    // integrals reach 3e-5: said so, and no bound stated (it was silent).
-    const test::Outcome t = test::spawn(kFogmap, {"convolve", input, "-o", (dir / "tight").string(), "--tsv", "0.5", "-q", "--outputs", "airlight,report",
+    // integrals reach 3e-5 (the prefilters' 1e-4): said so, and no bound
+    // stated (it was silent, with the same bytes as at 1e-3).
+    const test::Outcome t = test::spawn(kFogmap, {"convolve", input, "-o", (dir / "tight").string(), "--tsv", "0.5", "-q", "--outputs", "airlight,irradiance,report",
                                                   "--tolerance", "1e-5"});
     ASSERT_EQ(t.exit_code, 0) << t.stderr_text;
     const auto tight = nlohmann::json::parse(read_text(dir / "tight" / "report.json"));
     EXPECT_NE(tight.at("warnings").dump().find("is below what the airlight's pixel integrals reach"), std::string::npos) << tight.at("warnings");
     EXPECT_TRUE(tight.at("outputs")[0].at("error_bound").is_null()) << tight.at("outputs")[0];
     EXPECT_GE(tight.at("outputs")[0].at("error_estimate").get<double>(), 3e-5) << tight.at("outputs")[0];
+    // The prefilters' floor too (Phong s = 16 measured 5.9e-5 there while its ladder saw 1e-7).
+    EXPECT_NE(tight.at("warnings").dump().find("is below what the prefilters' pixel integrals reach"), std::string::npos) << tight.at("warnings");
+    EXPECT_TRUE(tight.at("outputs")[1].at("error_bound").is_null()) << tight.at("outputs")[1];
 }
 
 // runtime.json's "met" holds only if the kernels' fit and every basis map do

@@ -441,6 +441,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     std::optional<PrefilterResult> cosine_result;
     MapAnalysis fogged_analysis;
     double cosine_scale = 0.0;
+    bool prefilter_floor_warned = false;
     auto emit_prefiltered = [&](const std::string& file, const ZonalKernel& lobe) {
         const auto t_lobe = Clock::now();
         const double cosine_multiple = lobe.features().clamped_cosine;
@@ -464,10 +465,16 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         OutputRecord& rec = emit(file, r.image, r.lmax, std::max(r.error_estimate, 0.0));
         rec.seconds = lobe_seconds;
         rec.method = r.method;
-        rec.error_estimate = r.error_estimate;
-        rec.bound_met = r.met;
+        // Below the prefilters' floor the ladder cannot see the error that is left.
+        const bool below_floor = o.tolerance < kPrefilterFloor;
+        rec.error_estimate = below_floor ? std::max(r.error_estimate, kPrefilterFloor) : r.error_estimate;
+        rec.bound_met = r.met && !below_floor;
         rec.bright_pixels = r.bright_pixels;
-        if (!r.met)
+        if (below_floor && !prefilter_floor_warned) {
+            prefilter_floor_warned = true;
+            result.warnings.push_back(file + ": --tolerance " + Json(o.tolerance).dump() + " is below what the prefilters' pixel integrals reach (" +
+                                      Json(kPrefilterFloor).dump() + " of the bound's scale, measured); it and the other prefiltered maps are within that");
+        } else if (!r.met)
             result.warnings.push_back(file + ": the input's " + std::to_string(full_lmax) + " bands do not reach --tolerance " + Json(o.tolerance).dump() +
                                       " at every pixel; estimated error " + (r.error_estimate >= 0 ? Json(r.error_estimate).dump() : std::string("not measured")) + " (" + std::to_string(w) + "x" +
                                       std::to_string(h) + ")");

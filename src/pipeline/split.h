@@ -46,6 +46,11 @@ struct AirlightResult {
 // bound's scale at the pixels around a sun (tests/test_split.cpp,
 // AirlightFollowsATighterTolerance). A --tolerance below it is not met.
 constexpr double kAirlightStencilFloor = 3e-5;
+// The same for the prefilters (their bright pixels' cell rules and the
+// 2-point rows of the pixel-constant analysis): at --tolerance 1e-5 on
+// forest and sunset at 1024x512 (fogmap bench --tolerance 1e-5) Phong s=16
+// reached 5.9e-5 and s=4 3.3e-5, while their band ladders saw 1e-7.
+constexpr double kPrefilterFloor = 1e-4;
 
 // The airlight of `input` (Tsv > 0 kernels; a zero kernel gives a black
 // image). `tolerance` (the per-pixel bound X) below 1.2e-3 widens the near
