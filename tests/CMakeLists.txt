@@ -1,5 +1,10 @@
 find_package(GTest REQUIRED)
 
+# Two tiers: `ctest -L fast` (units, CLI messages, hardening: a minute or
+# two on 2 cores) for the edit loop; `-L slow` the brute-force accuracy
+# suites, the viewer's screenshots, the installed tree and bench --quick.
+# CI runs both.
+
 add_executable(fogmap_tests
   test_quadrature.cpp
   test_special_f.cpp
@@ -11,13 +16,13 @@ add_executable(fogmap_tests
   test_runtime_basis.cpp)
 target_link_libraries(fogmap_tests PRIVATE fogmap_core fogmap_warnings GTest::gtest GTest::gtest_main)
 include(GoogleTest)
-gtest_discover_tests(fogmap_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+gtest_discover_tests(fogmap_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS fast)
 
 # The command-line parser, as a unit.
 add_executable(fogmap_args_tests test_args.cpp ${PROJECT_SOURCE_DIR}/cli/args.cpp)
 target_include_directories(fogmap_args_tests PRIVATE ${PROJECT_SOURCE_DIR}/cli)
 target_link_libraries(fogmap_args_tests PRIVATE fogmap_core fogmap_warnings GTest::gtest GTest::gtest_main)
-gtest_discover_tests(fogmap_args_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(fogmap_args_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast)
 
 # The CLI is tested through the installed interface: the real executable.
 add_test(NAME cli.kernel COMMAND ${CMAKE_COMMAND}
@@ -32,14 +37,14 @@ target_compile_definitions(fogmap_pipeline_tests PRIVATE
   FOGMAP_EXE="$<TARGET_FILE:fogmap>"
   FOGMAP_SHARED_HDRI="${PROJECT_SOURCE_DIR}/data")
 add_dependencies(fogmap_pipeline_tests fogmap)
-gtest_discover_tests(fogmap_pipeline_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+gtest_discover_tests(fogmap_pipeline_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS fast)
 
 # Interruption, a full disk, concurrent and killed runs, through the real executable.
 add_executable(fogmap_hardening_tests test_hardening.cpp)
 target_link_libraries(fogmap_hardening_tests PRIVATE fogmap_prt fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
 target_compile_definitions(fogmap_hardening_tests PRIVATE FOGMAP_EXE="$<TARGET_FILE:fogmap>")
 add_dependencies(fogmap_hardening_tests fogmap)
-gtest_discover_tests(fogmap_hardening_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+gtest_discover_tests(fogmap_hardening_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS fast)
 
 # Messages and exit codes for a user's mistakes.
 set(viewer_exe "")
@@ -69,7 +74,7 @@ if(FOGMAP_BUILD_VIEWER)
     FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
   add_dependencies(fogview_tests fogview fogmap)
   add_test(NAME fogview.screenshots COMMAND ${XVFB_RUN} -a -s "-screen 0 640x480x24" $<TARGET_FILE:fogview_tests>)
-  set_tests_properties(fogview.screenshots PROPERTIES TIMEOUT 600)
+  set_tests_properties(fogview.screenshots PROPERTIES TIMEOUT 600 LABELS slow COST 1000)
 endif()
 
 # The installed tree: headers, libraries, CMake and pkg-config packages, data;
@@ -79,14 +84,14 @@ add_test(NAME install.consumer COMMAND ${CMAKE_COMMAND}
   -DBUILD=${PROJECT_BINARY_DIR} -DPREFIX=${install_prefix} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer
   -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DGENERATOR=${CMAKE_GENERATOR} -DCXX=${CMAKE_CXX_COMPILER}
   -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
-set_tests_properties(install.consumer PROPERTIES FIXTURES_SETUP installed TIMEOUT 300)
+set_tests_properties(install.consumer PROPERTIES FIXTURES_SETUP installed TIMEOUT 300 LABELS slow)
 
 # fogmap bench --quick, run from the installed tree (it finds its sample map
 # and OCIO config under PREFIX/share/fogmap), checks its own claims (error
 # falls with lmax, the fast airlight bound, exact beats npsf away from Tsv = 1,
 # split within its bound) and exits 7 if one fails.
 add_test(NAME bench.quick COMMAND ${install_prefix}/bin/fogmap bench --quick -q -o ${CMAKE_CURRENT_BINARY_DIR}/bench-quick)
-set_tests_properties(bench.quick PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED installed)
+set_tests_properties(bench.quick PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED installed LABELS slow)
 
 # The build configures without the viewer and without the tests.
 add_test(NAME build.configures_without_viewer_and_tests COMMAND ${CMAKE_COMMAND}
@@ -97,21 +102,26 @@ add_test(NAME build.configures_without_viewer_and_tests COMMAND ${CMAKE_COMMAND}
 add_executable(fogmap_split_tests test_split.cpp)
 target_link_libraries(fogmap_split_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
 target_compile_definitions(fogmap_split_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
-gtest_discover_tests(fogmap_split_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200)
+# COST: the longest tests start first, so that two cores finish together.
+gtest_discover_tests(fogmap_split_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200 LABELS slow COST 100)
 
 # Precomputed radiance transfer (paper section 6.5).
 add_executable(fogmap_prt_tests test_prt.cpp)
 target_link_libraries(fogmap_prt_tests PRIVATE fogmap_prt fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
 target_compile_definitions(fogmap_prt_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr"
   FOGMAP_TEST_MESH="/usr/share/assimp/models/Collada/teapots.DAE")  # Debian assimp-testmodels (scripts/install-deps.sh)
-gtest_discover_tests(fogmap_prt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+gtest_discover_tests(fogmap_prt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS slow)
 
 # Tabulated BRDFs and the effective BRDF (paper section 6.3).
 add_executable(fogmap_brdf_tests test_brdf.cpp)
 target_link_libraries(fogmap_brdf_tests PRIVATE fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main)
-gtest_discover_tests(fogmap_brdf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+gtest_discover_tests(fogmap_brdf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS fast)
 
 # The executables' allocation functions (large blocks on huge pages).
 add_executable(fogmap_large_pages_tests test_large_pages.cpp ${PROJECT_SOURCE_DIR}/cli/large_pages.cpp)
 target_link_libraries(fogmap_large_pages_tests PRIVATE fogmap_warnings GTest::gtest GTest::gtest_main)
-gtest_discover_tests(fogmap_large_pages_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(fogmap_large_pages_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast)
+
+# The tier of the tests added one by one above.
+set_tests_properties(cli.kernel cli.brdf_transfer cli.messages docs.man_page_lists_every_option build.configures_without_viewer_and_tests
+  PROPERTIES LABELS fast)

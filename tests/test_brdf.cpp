@@ -76,10 +76,20 @@ TEST(Brdf, BadFilesAreRefused) {
     std::vector<char> header = bytes;
     header[0] = 91;  // 91 x 90 x 180
     EXPECT_EQ(kind_of(write_bytes("header.binary", header)), static_cast<int>(Error::Kind::BadInput));
-    for (double bad : {std::nan(""), -1.0, HUGE_VAL}) {
+    // NaN, Inf and values beyond 1e30 (float slices would overflow) are refused.
+    for (double bad : {std::nan(""), HUGE_VAL, -HUGE_VAL, 1e300}) {
         std::vector<char> b = bytes;
         std::memcpy(b.data() + 12 + 8 * 12345, &bad, 8);
         EXPECT_EQ(kind_of(write_bytes("value.binary", b)), static_cast<int>(Error::Kind::BadInput)) << bad;
+    }
+    // -1 is MERL's mark of a bin it did not measure: read as 0 and counted.
+    {
+        std::vector<char> b = bytes;
+        const double unmeasured = -1.0;
+        std::memcpy(b.data() + 12 + 8 * 12345, &unmeasured, 8);
+        const TabulatedBrdf read = read_brdf(write_bytes("unmeasured.binary", b).string());
+        EXPECT_EQ(read.unmeasured_bins, 1u);
+        EXPECT_EQ(read.raw[0][12345], 0.0);
     }
     EXPECT_EQ(kind_of(dir / "table.txt"), static_cast<int>(Error::Kind::InvalidArgument));
 }

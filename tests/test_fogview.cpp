@@ -39,7 +39,7 @@ const fs::path& maps_dir() {
         o.output_dir = d.string();
         o.tsv = 0.8;
         o.outputs = {"fogged", "irradiance", "specular", "basis", "runtime"};
-        o.phong = {16, 64, 256, 1024};
+        o.phong = {16, 64};  // two lobes keep the folder (and each fogview start) small
         run_convolve(o);
         return d;
     }();

@@ -608,7 +608,7 @@ TEST(Hardening, RuntimeBasisIsMetOnlyWithItsMaps) {
     const fs::path dir = test::scratch_dir("runtime-met");
     const std::string input = sky(dir, 128);
     const test::Outcome d = test::spawn(kFogmap, {"convolve", input, "-o", (dir / "d").string(), "--tsv", "0.5", "-q", "--outputs", "runtime,report",
-                                                  "--tsv-range", "0.4:0.6", "--tvp-range", "0:1"});
+                                                  "--tsv-range", "0.4:0.6", "--tvp-range", "0:1", "--phong", "16"});
     ASSERT_EQ(d.exit_code, 0) << d.stderr_text;
     const auto runtime = nlohmann::json::parse(read_text(dir / "d" / "runtime.json"));
     const bool maps_met = runtime.at("map_error").get<double>() <= 1e-3;

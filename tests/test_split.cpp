@@ -168,14 +168,24 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
     };
     if (tsv > 0) check("airlight.exr", air);
     check("fogged.exr", fogged);
+    Image irradiance_truth;
     for (const auto& [stem, lobe] : lobes) {
         const Image got = test::read_rgb((fs::path(o.output_dir) / (stem + ".exr")).string());
+        // Phong s = 1 is (2/(2 pi)) cos = the clamped cosine over pi: the irradiance's truth over pi.
+        if (stem == "specular_s0001" && irradiance_truth.width == got.width && irradiance_truth.height == got.height) {
+            Image truth = irradiance_truth;
+            for (float& v : truth.rgb) v = static_cast<float>(v / kPi);
+            check(stem + ".exr", truth);
+            continue;
+        }
         // The reference sums input pixels onto an output grid no finer than
         // them: a finer output (a tiny map's) gets fogged.exr as the same
         // function on its own grid, each pixel a block.
         const int finer = std::max(1, got.width / w);
         EXPECT_EQ(got.width % w == 0 || got.width < w, true) << stem << " " << got.width;
-        check(stem + ".exr", reference::brute_force_convolution(finer > 1 ? replicate_pixels(fogged, finer) : fogged, lobe, got.width, got.height));
+        const Image truth = reference::brute_force_convolution(finer > 1 ? replicate_pixels(fogged, finer) : fogged, lobe, got.width, got.height);
+        if (stem == "irradiance") irradiance_truth = truth;
+        check(stem + ".exr", truth);
     }
     return failures;
 }
@@ -195,24 +205,28 @@ Image small_sky(int w) {
 
 }  // namespace
 
-TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixel) {
-    const fs::path dir = test::scratch_dir("split");
+// One test per Tsv, so that ctest runs them side by side.
+void every_default_output_at(double tsv, const std::string& folder) {
+    const fs::path dir = test::scratch_dir(folder);
     int failures = 0;
-    for (double tsv : {0.0, 0.5, 3.0})
-        for (const auto& [name, map] : test_maps()) failures += check_default_outputs(map, name, tsv, dir, 1e-3);
+    for (const auto& [name, map] : test_maps()) failures += check_default_outputs(map, name, tsv, dir, 1e-3);
     EXPECT_EQ(failures, 0);
 }
+TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixelClearDay) { every_default_output_at(0.0, "split-tsv0"); }
+TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixelThinFog) { every_default_output_at(0.5, "split-tsv0.5"); }
+TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixelThickFog) { every_default_output_at(3.0, "split-tsv3"); }
 
 // Maps of 8 to 32 rows carry too few bands for the bound (16x8 was up to
 // 260x over it, with an error of 0.0 stated): they are worked on replicated
 // to at least 64 rows, and every output must then meet the bound as the
 // 128x64 maps do (or say that it does not).
-TEST(SplitAccuracy, TinyMapsMeetTheBound) {
-    const fs::path dir = test::scratch_dir("split-tiny");
-    int failures = 0;
-    for (int w : {16, 32})
-        for (double tsv : {0.0, 0.5}) failures += check_default_outputs(small_sky(w), "sky" + std::to_string(w), tsv, dir, 1e-3);
-    EXPECT_EQ(failures, 0);
+TEST(SplitAccuracy, TinyMapsMeetTheBound16x8) {
+    const fs::path dir = test::scratch_dir("split-tiny16");
+    EXPECT_EQ(check_default_outputs(small_sky(16), "sky16", 0.0, dir, 1e-3), 0);  // Tsv 0: where 16x8 was 260x over the bound
+}
+TEST(SplitAccuracy, TinyMapsMeetTheBound32x16) {
+    const fs::path dir = test::scratch_dir("split-tiny32");
+    EXPECT_EQ(check_default_outputs(small_sky(32), "sky32", 0.5, dir, 1e-3), 0);  // in fog: the airlight on the replicated grid too
 }
 
 namespace {

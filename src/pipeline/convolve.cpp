@@ -286,7 +286,8 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     // and 32x16 were 9-260x over it, 64x32 within): it is worked on as the
     // same pixel-constant function on a grid an odd factor finer, and the
     // outputs at the input's size are read back at its pixel centres.
-    const int replicate = replication_factor(input.height);
+    const bool split = o.method == Method::Split;
+    const int replicate = split ? replication_factor(input.height) : 1;
     Image input_pixels;  // the input at its own size, when it is replicated
     if (replicate > 1) {
         input_pixels = input;
@@ -305,17 +306,19 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     //    report; only sh.json's bands for the split method.
     t = Clock::now();
     progress("analysis", 0.0);
-    const bool split = o.method == Method::Split;
+    // The split's band is the working grid's; the SH analysis (sh.json, the
+    // basis, --method sh) reads the input as it is, at the bands it resolves.
     const int full_lmax = o.lmax >= 0 ? std::min(o.lmax, max_exact_band(input.height)) : max_exact_band(input.height);
-    const int sh_json_lmax = std::min(full_lmax, std::max(o.sh_bands - 1, 0));
+    const int sh_lmax = o.lmax >= 0 ? std::min(o.lmax, max_exact_band(input_height)) : max_exact_band(input_height);
+    const int sh_json_lmax = std::min(sh_lmax, std::max(o.sh_bands - 1, 0));
     const bool need_full = !split || wants("basis") || o.psf != PsfModel::Exact;
-    const int analysis_lmax = need_full ? full_lmax : sh_json_lmax;
+    const int analysis_lmax = need_full ? sh_lmax : sh_json_lmax;
     const bool need_analysis = need_full || wants("sh");
     ShCoefficients input_sh[3];
     std::vector<double> power;
     if (need_analysis) {
         for (int c = 0; c < 3; ++c) {
-            input_sh[c] = analyse_channel(input, c, analysis_lmax);
+            input_sh[c] = analyse_channel(input_at_size, c, analysis_lmax);
             progress("analysis", (c + 1) / 3.0);
         }
         power = power_spectrum(input_sh);
@@ -507,7 +510,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         emit("basis/npsf.exr", filtered(npsf_lambda, input_width, input_height, full), full, truncation_error(npsf_lambda, power, full, o.window));
         auto both = [&](const std::string& stem, const std::vector<double>& lobe) {
             const int l = band_for(product(fogged_lambda, lobe));
-            const int h = grid_height(l, input.height);
+            const int h = grid_height(l, input_height);
             emit("basis/" + stem + "_L.exr", filtered(lobe, 2 * h, h, l), l, truncation_error(lobe, power, l, o.window));
             const auto with_npsf = product(npsf_lambda, lobe);
             emit("basis/" + stem + "_npsf.exr", filtered(with_npsf, 2 * h, h, l), l, truncation_error(with_npsf, power, l, o.window));
