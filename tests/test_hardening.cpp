@@ -325,7 +325,9 @@ TEST(Hardening, OutputsNeverReplaceSpecialFiles) {
         }
     }
     EXPECT_TRUE(fs::is_fifo(fifo));
-    if (have_device) EXPECT_TRUE(fs::is_character_file(device));
+    if (have_device) {
+        EXPECT_TRUE(fs::is_character_file(device));
+    }
     // A folder: named as one.
     const test::Outcome d = test::spawn(kFogmap, {"transfer", mesh, "-o", dir.string(), "--rays", "64", "-q"});
     EXPECT_EQ(d.exit_code, 5);

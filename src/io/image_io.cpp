@@ -88,9 +88,6 @@ std::string bundled_ocio_config() {
     return dir.empty() ? "" : (fs::path(dir) / "ocio/config.ocio").string();
 }
 
-namespace {
-
-// Bytes of memory the system can give now (MemAvailable), 0 if unknown.
 size_t available_memory() {
     std::FILE* f = std::fopen("/proc/meminfo", "r");
     if (!f) return 0;
@@ -101,6 +98,8 @@ size_t available_memory() {
     std::fclose(f);
     return kb * 1024;
 }
+
+namespace {
 
 std::string gigabytes(double bytes) {
     char buf[32];

@@ -34,6 +34,10 @@ struct ReadInfo {
 // channels other than R,G,B or Y (BadInput).
 constexpr size_t kDefaultMaxPixels = size_t{16384} * 8192;
 Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& info, size_t max_pixels = kDefaultMaxPixels);
+// Bytes of memory the system can give now (MemAvailable), 0 if unknown:
+// what a header's claim is checked against before anything is allocated.
+size_t available_memory();
+
 // The checks read_image makes before decoding a pixel (the file, its header,
 // its size against the header), for a batch to refuse a bad input before it
 // writes anything. Throws as read_image does.

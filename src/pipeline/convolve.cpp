@@ -293,8 +293,19 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         input_pixels = input;
         input = replicate_pixels(input, replicate);
     }
-    auto at_input_size = [&](Image image) { return replicate > 1 ? block_centres(image, replicate) : image; };
-    auto working_grid = [&](const Image& image) { return replicate > 1 ? replicate_pixels(image, replicate) : image; };
+    // Without replication both hand back the image itself: no copy of a full-size map.
+    Image centres;  // at_input_size's result, valid until its next call
+    auto at_input_size = [&](const Image& image) -> const Image& {
+        if (replicate == 1) return image;
+        centres = block_centres(image, replicate);
+        return centres;
+    };
+    Image grid;  // working_grid's result, valid until its next call
+    auto working_grid = [&](const Image& image) -> const Image& {
+        if (replicate == 1) return image;
+        grid = replicate_pixels(image, replicate);
+        return grid;
+    };
     const Image& input_at_size = replicate > 1 ? input_pixels : input;
     seconds["read"] = seconds_since(t);
 
@@ -575,7 +586,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
             AirlightResult air = airlight_split(input, kernel, full_lmax, {}, o.tolerance);
             worst_map_error = std::max(worst_map_error, air.far_error);
             maps_met &= air.far_error <= o.tolerance;
-            const Image background = at_input_size(std::move(air.image));
+            const Image background = replicate > 1 ? block_centres(air.image, replicate) : std::move(air.image);
             emit_runtime(name("background", k), background, air.lmax, air.far_error);
             files["background"]["basis"].push_back(name("background", k));
             for (size_t i = 0; i < runtime_lobes.size(); ++i) {

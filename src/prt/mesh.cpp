@@ -12,6 +12,7 @@
 #include <numbers>
 
 #include "core/error.h"
+#include "io/image_io.h"
 
 namespace fogmap {
 
@@ -24,20 +25,10 @@ void TriangleMesh::append(const TriangleMesh& other) {
 
 namespace {
 
-// Bytes of memory the system can give now (MemAvailable), 0 if unknown.
-double available_memory() {
-    std::ifstream f("/proc/meminfo");
-    std::string key;
-    double kb = 0;
-    while (f >> key >> kb)
-        if (key == "MemAvailable:") return kb * 1024;
-        else f.ignore(256, '\n');
-    return 0;
-}
-
-// What assimp holds for each claimed element before it can tell the file
-// is short: a vertex's position, normal and index bookkeeping, a face's
-// index array (measured: 2e9 of each in a 223-byte PLY took 23 GB and on).
+// The least assimp allocates for each claimed element before it can tell
+// the file is short (it sizes its arrays from the header: 2e9 of each from a
+// 223-byte PLY took 23 GB and went on): a vertex's position and normal and
+// their bookkeeping, a face's index array.
 constexpr double kBytesPerVertex = 48, kBytesPerFace = 32;
 
 [[noreturn]] void claims_too_much(const std::string& path, const std::string& what) {
@@ -51,7 +42,7 @@ void check_claims(const std::string& path, double vertices, double faces, double
                       vertices, faces, least_bytes, file_bytes);
         claims_too_much(path, buf);
     }
-    const double needed = vertices * kBytesPerVertex + faces * kBytesPerFace, free = available_memory();
+    const double needed = vertices * kBytesPerVertex + faces * kBytesPerFace, free = static_cast<double>(available_memory());
     if (free > 0 && needed > free) {
         std::snprintf(buf, sizeof buf, "%.0f vertices and %.0f faces; loading them needs %.1f GB of memory and %.1f GB is available", vertices, faces,
                       needed / 1e9, free / 1e9);
