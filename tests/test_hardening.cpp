@@ -561,7 +561,11 @@ TEST(Hardening, InsideOutMeshIsTurned) {
     const int k = t.bands * t.bands;
     size_t dark = 0;
     for (size_t v = 0; v < loaded.positions.size(); ++v) dark += t.coefficients[v * k] <= 0.0f;
-    EXPECT_LT(dark, loaded.positions.size() / 10) << dark << " of " << loaded.positions.size() << " vertices get no light";
+    EXPECT_LT(dark, loaded.positions.size() / 10) << dark << " of " << loaded.positions.size() << " vertices get no light";  // 181 (OBJ/WusonOBJ.obj: 175)
+    // The file's own normals against its winding (STL facet normals: 1242 of 2117 here): warned, as half of it renders black.
+    const test::Outcome stl = test::spawn(kFogmap, {"transfer", "/usr/share/assimp/models/STL/Wuson.stl", "-o", (dir / "stl.bin").string(), "--rays", "64", "-q"});
+    EXPECT_EQ(stl.exit_code, 0) << stl.stderr_text;
+    EXPECT_NE(stl.stderr_text.find("of its normals point against its triangles"), std::string::npos) << stl.stderr_text;
 }
 
 // Error figures never claim more than they reach: Tsv 300 underflows float

@@ -5,6 +5,7 @@
 
 #include <assimp/Importer.hpp>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -172,6 +173,12 @@ TriangleMesh load_mesh(const std::string& path, std::vector<std::string>* warnin
                                        "it was turned the right way out");
     } else if (file_normals && o.normals < -0.5 && warnings) {
         warnings->push_back(path + ": its normals point into the mesh; its transfer will be mostly zero (flip its normals in the file if that is not meant)");
+    } else if (file_normals && o.winding > 0.5 && o.against_faces > 0.5 && warnings) {
+        // STL facet normals often disagree with the facets (assimp-testmodels' STL/Wuson.stl: 1242 of 2117 vertices).
+        char share[32];
+        std::snprintf(share, sizeof share, "%.0f%%", 100 * o.against_faces);
+        warnings->push_back(path + ": " + share + " of its normals point against its triangles, which wind outwards; its transfer will be dark there "
+                                   "(remove the normals from the file and fogmap makes them from the winding)");
     }
     return mesh;
 }
@@ -192,13 +199,25 @@ Orientation orientation(const TriangleMesh& mesh) {
         const double v = dot(p[0], cross(p[1], p[2]));
         signed_sum += v, magnitude += std::abs(v);
     }
+    std::vector<Vec3> face_normal(mesh.positions.size(), Vec3{0, 0, 0});  // area-weighted, by winding
+    for (size_t t = 0; t < mesh.triangles(); ++t) {
+        const Vec3 &a = mesh.positions[mesh.indices[3 * t]], &b = mesh.positions[mesh.indices[3 * t + 1]], &c2 = mesh.positions[mesh.indices[3 * t + 2]];
+        const Vec3 n = cross({b.x - a.x, b.y - a.y, b.z - a.z}, {c2.x - a.x, c2.y - a.y, c2.z - a.z});
+        for (int k = 0; k < 3; ++k) {
+            Vec3& f = face_normal[mesh.indices[3 * t + k]];
+            f = {f.x + n.x, f.y + n.y, f.z + n.z};
+        }
+    }
+    size_t against = 0;
+    for (size_t v = 0; v < mesh.positions.size(); ++v) against += dot(face_normal[v], mesh.normals[v]) < 0;
     double normal_sum = 0, normal_magnitude = 0;
     for (size_t v = 0; v < mesh.positions.size(); ++v) {
         const Vec3 d{mesh.positions[v].x - c.x, mesh.positions[v].y - c.y, mesh.positions[v].z - c.z};
         const double s = dot(mesh.normals[v], d);
         normal_sum += s, normal_magnitude += std::abs(s);
     }
-    return {magnitude > 0 ? signed_sum / magnitude : 0.0, normal_magnitude > 0 ? normal_sum / normal_magnitude : 0.0};
+    return {magnitude > 0 ? signed_sum / magnitude : 0.0, normal_magnitude > 0 ? normal_sum / normal_magnitude : 0.0,
+            mesh.positions.empty() ? 0.0 : static_cast<double>(against) / mesh.positions.size()};
 }
 
 void turn_inside_out(TriangleMesh& mesh) {

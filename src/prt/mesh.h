@@ -41,8 +41,10 @@ TriangleMesh uv_sphere(const Vec3& centre, double radius, int rings);
 // about the bounds' centre over the sum of its terms' magnitudes (+1 for a
 // closed counter-clockwise surface, -1 inside out, near 0 for an open sheet);
 // `normals` the same for vertex normals against the direction from the centre.
+// `against_faces` is the fraction of vertices whose normal points against
+// the area-weighted normal of their triangles (by winding).
 struct Orientation {
-    double winding = 0, normals = 0;
+    double winding = 0, normals = 0, against_faces = 0;
 };
 Orientation orientation(const TriangleMesh& mesh);
 // Reverses every triangle's winding and every normal.
