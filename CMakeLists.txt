@@ -65,6 +65,7 @@ add_library(fogmap_core STATIC
   src/core/progress.cpp)
 target_include_directories(fogmap_core PUBLIC ${FOGMAP_INCLUDE_DIRS})
 target_link_libraries(fogmap_core PUBLIC Threads::Threads PRIVATE OpenMP::OpenMP_CXX PkgConfig::FFTW $<BUILD_INTERFACE:fogmap_warnings>)
+target_compile_features(fogmap_core PUBLIC cxx_std_20)  # the headers use C++20 (std::numbers): consumers get it with the target
 
 # fogmap::sh: spherical harmonics of lat-long maps, the one place that knows libsharp.
 add_library(fogmap_sh STATIC src/sh/sh_transform.cpp src/sh/latlong_sh.cpp src/sh/real_sh_basis.cpp)
@@ -141,7 +142,8 @@ install(FILES src/fogmap.h ${CMAKE_BINARY_DIR}/generated/fogmap_version.h DESTIN
 include(CMakePackageConfigHelpers)
 set(FOGMAP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/fogmap)
 install(EXPORT fogmapTargets NAMESPACE fogmap:: DESTINATION ${FOGMAP_CMAKE_DIR})
-configure_package_config_file(cmake/fogmapConfig.cmake.in ${CMAKE_BINARY_DIR}/fogmapConfig.cmake INSTALL_DESTINATION ${FOGMAP_CMAKE_DIR})
+configure_package_config_file(cmake/fogmapConfig.cmake.in ${CMAKE_BINARY_DIR}/fogmapConfig.cmake INSTALL_DESTINATION ${FOGMAP_CMAKE_DIR}
+  PATH_VARS CMAKE_INSTALL_DATADIR)  # fogmap_DATA_DIR relative to the package, wherever the prefix is moved
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/fogmapConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_BINARY_DIR}/fogmapConfig.cmake ${CMAKE_BINARY_DIR}/fogmapConfigVersion.cmake DESTINATION ${FOGMAP_CMAKE_DIR})
 configure_file(cmake/fogmap.pc.in ${CMAKE_BINARY_DIR}/fogmap.pc @ONLY)
