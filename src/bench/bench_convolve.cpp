@@ -209,7 +209,9 @@ void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& m
                 const Truth& truth = truths[key];
                 const PixelErrors e = pixel_errors(got, truth);
                 // The run's own estimate beside what it measures here (report.json's error_estimate is not a bound).
-                const std::string estimate = out.error_estimate >= 0 ? ", its estimate " + fmt(out.error_estimate) + " (" + fmt(e.max / std::max(out.error_estimate, 1e-300)) + "x)" : "";
+                const std::string estimate = out.error_estimate < 0 ? ""
+                                             : out.error_estimate == 0 ? ", its estimate 0"
+                                                                       : ", its estimate " + fmt(out.error_estimate) + " (" + fmt(e.max / out.error_estimate) + "x)";
                 BenchRow row{name, std::string("convolve ") + to_string(method), out.file, 0.0, e.median, e.max, e.lowest, 0.0,
                              "per pixel over the bound: max " + fmt(e.max) + ", p99 " + fmt(e.p99) + ", median " + fmt(e.median) + " (" +
                                  std::to_string(truth.pixels.size()) + " pixels of " + std::to_string(got.width) + "x" + std::to_string(got.height) + ")" + estimate};

@@ -170,10 +170,6 @@ double minimum_file_bytes(const OIIO::ImageSpec& spec, const std::string& format
     return 0.0;
 }
 
-}  // namespace
-
-namespace {
-
 // Everything a map's header and file size can tell, before any pixel is
 // decoded: the open input, its colour channels in `pick`. Throws Error
 // naming the file (exit 3 or 4).

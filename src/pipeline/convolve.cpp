@@ -10,6 +10,7 @@
 #include <numbers>
 #include <optional>
 #include <stdexcept>
+#include <tuple>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -30,16 +31,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-double min_value(const Image& image) {
-    double m = INFINITY;
-    for (float v : image.rgb) m = std::min(m, static_cast<double>(v));
-    return image.rgb.empty() ? 0.0 : m;
-}
-
-double max_value(const Image& image) {
-    double m = -INFINITY;
-    for (float v : image.rgb) m = std::max(m, static_cast<double>(v));
-    return image.rgb.empty() ? 0.0 : m;
+// The smallest and largest value of an image, in one pass ({0, 0} if empty).
+std::pair<double, double> value_range(const Image& image) {
+    if (image.rgb.empty()) return {0.0, 0.0};
+    const auto [lo, hi] = std::minmax_element(image.rgb.begin(), image.rgb.end());
+    return {*lo, *hi};
 }
 
 struct PixelRepairs {
@@ -281,7 +277,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
     Image input = read_image(o.input, o.color, info, o.max_pixels);
     const PixelRepairs repairs = repair_pixels(input, o);
     const int input_width = input.width, input_height = input.height;
-    const double input_peak = max_value(input);
+    const double input_peak = value_range(input).second;
     // A map of few rows carries too few bands for the per-pixel bound (16x8
     // and 32x16 were 9-260x over it, 64x32 within): it is worked on as the
     // same pixel-constant function on a grid an odd factor finer, and the
@@ -371,8 +367,7 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         record.height = image.height;
         record.lmax = lmax;
         record.truncation_error = error;
-        record.min_value = min_value(image);
-        record.max_value = max_value(image);
+        std::tie(record.min_value, record.max_value) = value_range(image);
         Metadata m = meta;
         m.ints.push_back({"fogmap:lmax", lmax});
         m.strings.push_back({"fogmap:output", kind});
@@ -439,10 +434,10 @@ ConvolveResult run_convolve(const ConvolveOptions& o) {
         const int l = analysis_lmax;
         Image air = filter_image(input_sh, psf_lambda, o.window, l, input.width, input.height, [&](int c) { progress("airlight", (c + 1) / 3.0); });
         const double err = truncation_error(psf_lambda, power, l, o.window);
-        if (wants("airlight")) emit("airlight.exr", at_input_size(air), l, err);
+        if (wants("airlight")) emit("airlight.exr", air, l, err);
         if (wants("fogged")) {
             for (size_t i = 0; i < air.rgb.size(); ++i) air.rgb[i] += static_cast<float>(attenuation) * input.rgb[i];
-            emit("fogged.exr", at_input_size(air), l, err);
+            emit("fogged.exr", air, l, err);
         }
     }
     seconds["airlight"] = seconds_since(t) - write_seconds;

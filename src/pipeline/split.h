@@ -53,8 +53,9 @@ constexpr double kAirlightStencilFloor = 3e-5;
 constexpr double kPrefilterFloor = 1e-4;
 
 // The airlight of `input` (Tsv > 0 kernels; a zero kernel gives a black
-// image). `tolerance` (the per-pixel bound X) below 1.2e-3 widens the near
-// field until the far kernel is within X/2 of K (far_error says what it reached).
+// image). A `tolerance` (the per-pixel bound X) below the default width's
+// far-field error (6-7e-4) widens the near field until the far kernel is
+// within X of K (far_error says what it reached).
 AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress = {}, double tolerance = 1e-3);
 
 // The same for many maps of one height and one kernel: the kernel's far

@@ -189,7 +189,9 @@ Orientation orientation(const TriangleMesh& mesh) {
     const Vec3 c{0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), 0.5 * (lo.z + hi.z)};
     // Signed volume about the bounds' centre, (1/6) sum (p0 - c) . ((p1 - c) x (p2 - c)), over the sum of
     // its terms' magnitudes: +1 for a closed counter-clockwise surface star-shaped about c, -1 inside out.
+    // Each vertex also sums its triangles' area-weighted normals (by winding).
     double signed_sum = 0, magnitude = 0;
+    std::vector<Vec3> face_normal(mesh.positions.size(), Vec3{0, 0, 0});
     for (size_t t = 0; t < mesh.triangles(); ++t) {
         Vec3 p[3];
         for (int k = 0; k < 3; ++k) {
@@ -198,11 +200,7 @@ Orientation orientation(const TriangleMesh& mesh) {
         }
         const double v = dot(p[0], cross(p[1], p[2]));
         signed_sum += v, magnitude += std::abs(v);
-    }
-    std::vector<Vec3> face_normal(mesh.positions.size(), Vec3{0, 0, 0});  // area-weighted, by winding
-    for (size_t t = 0; t < mesh.triangles(); ++t) {
-        const Vec3 &a = mesh.positions[mesh.indices[3 * t]], &b = mesh.positions[mesh.indices[3 * t + 1]], &c2 = mesh.positions[mesh.indices[3 * t + 2]];
-        const Vec3 n = cross({b.x - a.x, b.y - a.y, b.z - a.z}, {c2.x - a.x, c2.y - a.y, c2.z - a.z});
+        const Vec3 n = cross({p[1].x - p[0].x, p[1].y - p[0].y, p[1].z - p[0].z}, {p[2].x - p[0].x, p[2].y - p[0].y, p[2].z - p[0].z});
         for (int k = 0; k < 3; ++k) {
             Vec3& f = face_normal[mesh.indices[3 * t + k]];
             f = {f.x + n.x, f.y + n.y, f.z + n.z};
