@@ -12,6 +12,12 @@ endif()
 option(FOGMAP_BUILD_TESTS "Build the test suite" ON)
 
 include(GNUInstallDirs)
+# The layers are shared libraries: a consumer links them as any other
+# (pkg-config --libs, no --static), and each finds its data relative to
+# itself wherever the prefix is moved. Installed programs and libraries
+# find theirs through a relative RPATH.
+file(RELATIVE_PATH FOGMAP_LIB_TO_BIN ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
+set(CMAKE_INSTALL_RPATH "$ORIGIN/${FOGMAP_LIB_TO_BIN}" "$ORIGIN")
 find_package(PkgConfig REQUIRED)
 
 add_library(fogmap_warnings INTERFACE)
@@ -24,14 +30,30 @@ endif()
 
 configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/fogmap_version.h @ONLY)
 
-# Each layer is a target; a layer sees only what it links, so an include
-# that crosses a layer the wrong way fails the build. Headers are found as
-# "core/kernel.h" from src/ (in the build) or include/fogmap/ (installed).
-set(FOGMAP_INCLUDE_DIRS
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>
-  $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/fogmap>)
+# Each layer is a target with its own include root, build/layers/<layer>/,
+# which holds the layer and those below it and nothing else: an include
+# that crosses a layer the wrong way ("pipeline/convolve.h" in a core file)
+# fails the build. Headers are found as "core/kernel.h" there, or in
+# include/fogmap/ installed.
+#   core -> sh, io, reference -> pixel -> pipeline, prt -> bench -> cli
+function(fogmap_layer target layer)  # ARGN: the layers it may include, below it
+  set(view ${CMAKE_BINARY_DIR}/layers/${layer})
+  file(REMOVE_RECURSE ${view})
+  file(MAKE_DIRECTORY ${view})
+  foreach(dir ${layer} ${ARGN})
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir} ${view}/${dir} SYMBOLIC)
+  endforeach()
+  get_target_property(type ${target} TYPE)
+  set(scope PUBLIC)
+  if(type STREQUAL "INTERFACE_LIBRARY")
+    set(scope INTERFACE)
+  endif()
+  target_include_directories(${target} ${scope}
+    $<BUILD_INTERFACE:${view}>
+    $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/fogmap>)
+endfunction()
 
 find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED)
@@ -48,7 +70,7 @@ find_package(nlohmann_json 3 REQUIRED)
 # one thread runtime (src/core/parallel.h).
 # One file per kernel (src/core/kernels/list.h names them).
 file(GLOB kernel_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/kernels/*.cpp)
-add_library(fogmap_core STATIC
+add_library(fogmap_core SHARED
   src/core/quadrature.cpp
   src/core/special_f.cpp
   src/core/airlight.cpp
@@ -60,34 +82,50 @@ add_library(fogmap_core STATIC
   src/core/brdf.cpp
   ${kernel_sources}
   src/core/latlong.cpp
-  src/core/direct.cpp
   src/core/parallel.cpp
   src/core/progress.cpp)
-target_include_directories(fogmap_core PUBLIC ${FOGMAP_INCLUDE_DIRS})
+fogmap_layer(fogmap_core core)
 target_link_libraries(fogmap_core PUBLIC Threads::Threads PRIVATE OpenMP::OpenMP_CXX PkgConfig::FFTW $<BUILD_INTERFACE:fogmap_warnings>)
 target_compile_features(fogmap_core PUBLIC cxx_std_20)  # the headers use C++20 (std::numbers): consumers get it with the target
 
 # fogmap::sh: spherical harmonics of lat-long maps, the one place that knows libsharp.
-add_library(fogmap_sh STATIC src/sh/sh_transform.cpp src/sh/latlong_sh.cpp src/sh/real_sh_basis.cpp)
+add_library(fogmap_sh SHARED src/sh/sh_transform.cpp src/sh/latlong_sh.cpp src/sh/real_sh_basis.cpp)
+fogmap_layer(fogmap_sh sh core)
 target_link_libraries(fogmap_sh PUBLIC fogmap_core PRIVATE PkgConfig::SHARP PkgConfig::FFTW OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::io: files and colour (OpenImageIO, OpenEXR, OpenColorIO).
-add_library(fogmap_io STATIC src/io/image_io.cpp src/io/output_safety.cpp src/io/brdf_io.cpp)
-target_compile_definitions(fogmap_io PRIVATE FOGMAP_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/fogmap")
+add_library(fogmap_io SHARED src/io/image_io.cpp src/io/output_safety.cpp src/io/brdf_io.cpp)
+fogmap_layer(fogmap_io io core)
+file(RELATIVE_PATH FOGMAP_LIB_TO_DATA ${CMAKE_INSTALL_FULL_LIBDIR} ${CMAKE_INSTALL_FULL_DATADIR}/fogmap)
+target_compile_definitions(fogmap_io PRIVATE FOGMAP_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/fogmap" FOGMAP_LIB_TO_DATA="${FOGMAP_LIB_TO_DATA}")
 target_link_libraries(fogmap_io PUBLIC fogmap_core PRIVATE PkgConfig::OIIO OpenEXR::OpenEXR PkgConfig::OCIO $<BUILD_INTERFACE:fogmap_warnings>)
 
-# fogmap::pipeline: the convolve job (split and SH methods, reports).
-add_library(fogmap_pipeline STATIC src/pipeline/split.cpp src/pipeline/convolve.cpp src/pipeline/runtime_output.cpp src/pipeline/effective_brdf.cpp)
-target_link_libraries(fogmap_pipeline PUBLIC fogmap_core fogmap_sh fogmap_io PRIVATE nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
+# fogmap::reference: the direct quadratures the tests and the bench hold
+# the outputs to (header only).
+add_library(fogmap_reference INTERFACE)
+fogmap_layer(fogmap_reference reference core)
+target_link_libraries(fogmap_reference INTERFACE fogmap_core)
+
+# fogmap::pixel: pixel-space numerics: the exact stencils (direct) and the
+# split of each output into pixel integrals and an SH remainder (split).
+add_library(fogmap_pixel SHARED src/pixel/direct.cpp src/pixel/split.cpp)
+fogmap_layer(fogmap_pixel pixel sh core)
+target_link_libraries(fogmap_pixel PUBLIC fogmap_core fogmap_sh PRIVATE OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
+
+# fogmap::pipeline: the convolve job as producers, its staging and reports.
+add_library(fogmap_pipeline SHARED src/pipeline/staging.cpp src/pipeline/convolve.cpp src/pipeline/runtime_output.cpp src/pipeline/effective_brdf.cpp)
+fogmap_layer(fogmap_pipeline pipeline pixel io sh core)
+target_link_libraries(fogmap_pipeline PUBLIC fogmap_core fogmap_sh fogmap_io fogmap_pixel PRIVATE nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::prt: precomputed radiance transfer (Embree ray casting, assimp meshes).
 find_package(embree 3 REQUIRED)
 find_package(assimp REQUIRED)
-add_library(fogmap_prt STATIC src/prt/mesh.cpp src/prt/transfer.cpp)
+add_library(fogmap_prt SHARED src/prt/mesh.cpp src/prt/transfer.cpp)
+fogmap_layer(fogmap_prt prt io sh core)
 target_link_libraries(fogmap_prt PUBLIC fogmap_core fogmap_sh fogmap_io PRIVATE embree assimp::assimp $<BUILD_INTERFACE:fogmap_warnings>)
 
-foreach(layer core sh io pipeline)
-  set_target_properties(fogmap_${layer} PROPERTIES EXPORT_NAME ${layer})
+foreach(layer core sh io pixel pipeline prt)
+  set_target_properties(fogmap_${layer} PROPERTIES EXPORT_NAME ${layer} VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
   add_library(fogmap::${layer} ALIAS fogmap_${layer})
 endforeach()
 # fogmap::fogmap: every layer (what a consumer links).
@@ -98,7 +136,8 @@ add_library(fogmap::fogmap ALIAS fogmap_all)
 
 # The bench: speed against error, with its own references (not installed as a library).
 add_library(fogmap_bench STATIC src/bench/bench.cpp src/bench/bench_convolve.cpp)
-target_link_libraries(fogmap_bench PUBLIC fogmap_pipeline PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
+fogmap_layer(fogmap_bench bench pipeline pixel io sh reference core)
+target_link_libraries(fogmap_bench PUBLIC fogmap_pipeline fogmap_reference PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
 
 # The data (OCIO config, sample map) as the executables look for it: in
 # PREFIX/share/fogmap beside PREFIX/bin, and, in the build tree, in
@@ -135,9 +174,11 @@ endif()
 install(DIRECTORY data/ocio DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
 install(FILES data/city.exr data/README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
-install(TARGETS fogmap_core fogmap_sh fogmap_io fogmap_pipeline fogmap_all EXPORT fogmapTargets
-        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY src/core src/sh src/io src/pipeline DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fogmap FILES_MATCHING PATTERN "*.h" PATTERN kernels EXCLUDE)
+install(TARGETS fogmap_core fogmap_sh fogmap_io fogmap_pixel fogmap_pipeline fogmap_prt fogmap_all EXPORT fogmapTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# Public headers only: core/fft.h (FFTW plans) is the layers' own.
+install(DIRECTORY src/core src/sh src/io src/pixel src/pipeline src/prt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fogmap
+        FILES_MATCHING PATTERN "*.h" PATTERN kernels EXCLUDE PATTERN fft.h EXCLUDE)
 install(FILES src/fogmap.h ${CMAKE_BINARY_DIR}/generated/fogmap_version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fogmap)
 include(CMakePackageConfigHelpers)
 set(FOGMAP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/fogmap)
@@ -146,8 +187,10 @@ configure_package_config_file(cmake/fogmapConfig.cmake.in ${CMAKE_BINARY_DIR}/fo
   PATH_VARS CMAKE_INSTALL_DATADIR)  # fogmap_DATA_DIR relative to the package, wherever the prefix is moved
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/fogmapConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_BINARY_DIR}/fogmapConfig.cmake ${CMAKE_BINARY_DIR}/fogmapConfigVersion.cmake DESTINATION ${FOGMAP_CMAKE_DIR})
-configure_file(cmake/fogmap.pc.in ${CMAKE_BINARY_DIR}/fogmap.pc @ONLY)
-install(FILES ${CMAKE_BINARY_DIR}/fogmap.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+foreach(pc fogmap fogmap-prt)
+  configure_file(cmake/${pc}.pc.in ${CMAKE_BINARY_DIR}/${pc}.pc @ONLY)
+  install(FILES ${CMAKE_BINARY_DIR}/${pc}.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+endforeach()
 
 if(FOGMAP_BUILD_TESTS)
   enable_testing()

@@ -1,6 +1,7 @@
 // fogmap convolve: the pipeline step (see src/pipeline/convolve.h).
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -29,9 +30,11 @@ const std::vector<OptionSpec>& convolve_options() {
         {"outputs", "LIST", "comma list of attenuated,airlight,fogged,irradiance,specular,basis,runtime,sh,report (default all but attenuated,basis,runtime)"},
         {"tsv-range", "A:B", "runtime: the Tsv range of the run-time basis, 0 < A <= B <= 20 (default 0.05:10)"},
         {"tvp-range", "0:C", "runtime: objects up to optical depth C are fitted, C > 0 or inf (default 0:inf)"},
-        {"phong", "S1,S2,...", "Phong exponents of the specular maps (default 1,4,16,64,256,1024)"},
+        {"lobes", "SPEC,...", "kernels of the prefiltered maps, any of fogmap kernel --list (default cosine,phong:s=1,...,phong:s=1024)"},
+        {"phong", "S1,S2,...", "shorthand for --lobes cosine,phong:s=S1,phong:s=S2,..."},
         {"method", "NAME", "split (default: exact near field and bright sources, SH for the rest) or sh (SH alone)"},
-        {"tolerance", "X", "split: per-pixel bound |out - truth| <= X (|truth| + 1e-3 mean); sh: energy fraction lost (default 1e-3)"},
+        {"tolerance", "X", "per-pixel bound |out - truth| <= X (|truth| + 1e-3 mean) of the split method and the run-time basis (default 1e-3)"},
+        {"energy-tolerance", "X", "energy fraction band limiting may lose: --method sh and basis/ (default 1e-3)"},
         {"lmax", "L", "cap on every band limit (default: from --tolerance and the input's resolution)"},
         {"window", "NAME", "band-limit taper: hann (default), lanczos or none"},
         {"sh-bands", "N", "SH bands in sh.json, 1..16 (default 3: 9 coefficients)"},
@@ -49,11 +52,14 @@ const std::vector<OptionSpec>& convolve_options() {
     return spec;
 }
 
-std::set<std::string> parse_outputs(const std::vector<std::string>& items) {
-    std::set<std::string> out;
+OutputSet parse_outputs(const std::vector<std::string>& items) {
+    OutputSet out;
     for (const std::string& item : items) {
-        if (!known_outputs().count(item)) throw_invalid("--outputs: unknown output '" + item + "'");
-        out.insert(item);
+        try {
+            out.insert(parse_output_kind(item));
+        } catch (const Error& e) {
+            throw_invalid(std::string("--") + e.what());
+        }
     }
     if (out.empty()) throw_invalid("--outputs: name at least one output");
     return out;
@@ -104,14 +110,16 @@ int run_convolve_command(const std::vector<std::string>& args) {
         else throw_invalid("--psf: expected exact or npsf, got '" + *v + "'");
     }
     if (a.has("outputs")) o.outputs = parse_outputs(a.string_list("outputs"));
+    if (a.has("phong") && a.has("lobes")) throw_invalid("give either --lobes or its shorthand --phong, not both");
     if (a.has("phong")) {
-        o.phong = a.number_list("phong");
-        for (double s : o.phong)
+        const std::vector<double> exponents = a.number_list("phong");
+        for (double s : exponents)
             if (!(s >= 0.0 && s <= 1e6)) throw_invalid("--phong: exponents must lie in [0, 1e6]");
-        for (size_t i = 0; i < o.phong.size(); ++i)
-            for (size_t j = 0; j < i; ++j)
-                if (specular_name(o.phong[i]) == specular_name(o.phong[j]))
-                    throw_invalid("--phong: " + specular_name(o.phong[i]) + " is asked for twice");
+        o.lobes = phong_lobes(exponents);
+    }
+    if (a.has("lobes")) {
+        o.lobes = a.string_list("lobes");
+        if (o.lobes.empty()) throw_invalid("--lobes: name at least one kernel");
     }
     if (auto v = a.value("tsv-range")) {
         const size_t colon = v->find(':');
@@ -132,10 +140,23 @@ int run_convolve_command(const std::vector<std::string>& args) {
             throw_invalid("--tvp-range: expected 0:C with C > 0, or 0:inf, got '" + *v + "'");
         o.tvp_range_max = hi;
     }
-    if (auto v = a.value("method")) o.method = parse_method(*v);
+    if (auto v = a.value("method")) {
+        try {
+            o.method = parse_method(*v);
+        } catch (const Error& e) {
+            throw_invalid(std::string("--") + e.what());
+        }
+    }
+    // One meaning each: --tolerance is the per-pixel bound, --energy-tolerance the SH method's.
+    if (o.method == Method::Sh && a.has("tolerance") && !a.has("energy-tolerance"))
+        throw_invalid("--tolerance is the split method's per-pixel bound; --method sh takes --energy-tolerance X");
     if (auto v = a.number("tolerance")) {
         if (!(*v > 0.0 && *v < 1.0)) throw_invalid("--tolerance must lie in (0, 1)");
         o.tolerance = *v;
+    }
+    if (auto v = a.number("energy-tolerance")) {
+        if (!(*v > 0.0 && *v < 1.0)) throw_invalid("--energy-tolerance must lie in (0, 1)");
+        o.energy_tolerance = *v;
     }
     if (auto v = a.integer("lmax")) {
         if (*v < 0 || *v > 65535) throw_invalid("--lmax must lie in [0, 65535]");
@@ -172,6 +193,18 @@ int run_convolve_command(const std::vector<std::string>& args) {
         if (!(*v >= 1.0 && *v <= 1e15) || *v != std::floor(*v)) throw_invalid("--max-pixels must be a whole number in [1, 1e15]");
         o.max_pixels = static_cast<size_t>(*v);
     }
+    // The library names its parameters ("lobes: ...", "energy_tolerance must ..."):
+    // checked here, before any work, they are said as the flags that set them.
+    try {
+        (void)plan_job(o);
+    } catch (const Error& e) {
+        if (e.kind() != Error::Kind::InvalidArgument) throw;
+        std::string message = e.what();
+        const size_t end = message.find_first_of(": ");
+        std::replace(message.begin(), message.begin() + static_cast<long>(std::min(end, message.size())), '_', '-');
+        if (a.has("phong") && message.rfind("lobes:", 0) == 0) message.replace(0, 5, "phong");  // the shorthand's own name
+        throw_invalid("--" + message);
+    }
     apply_threads_option(a);
     const bool quiet = a.has("quiet");
     const bool show_progress = !quiet && isatty(STDERR_FILENO);
@@ -202,8 +235,8 @@ int run_convolve_command(const std::vector<std::string>& args) {
         if (!quiet) {
             std::fprintf(stderr, "fogmap: %s -> %s/ (%.2f s):", in.c_str(), job.output_dir.c_str(), r.seconds_total);
             for (const auto& out : r.outputs) std::fprintf(stderr, " %s", out.file.c_str());
-            if (job.outputs.count("sh")) std::fprintf(stderr, " sh.json");
-            if (job.outputs.count("report")) std::fprintf(stderr, " report.json");
+            if (job.outputs.count(OutputKind::Sh)) std::fprintf(stderr, " sh.json");
+            if (job.outputs.count(OutputKind::Report)) std::fprintf(stderr, " report.json");
             std::fputc('\n', stderr);
         }
     }

@@ -18,7 +18,7 @@
 #include "core/special_f.h"
 #include "core/zonal.h"
 #include "exit_codes.h"
-#include "util/json.h"
+#include "json_text.h"
 
 namespace fogmap::cli {
 namespace {
@@ -123,14 +123,17 @@ int run_accuracy(const ParsedArgs& a) {
 std::string kernel_spec(const ParsedArgs& a, std::string& model) {
     const std::string name = a.value("kernel").value_or("psf");
     if (name == "psf") {
+        // --psf npsf without --tsv is the NPSF itself (eq. 21); with --tsv, the
+        // factorisation Tsv e^-Tsv NPSF that convolve --psf npsf applies.
+        const std::string psf = a.value("psf").value_or("exact");
         PsfModel m = PsfModel::Exact;
         try {
-            m = parse_psf_model(a.value("psf").value_or("exact"));
+            m = parse_psf_model(psf);
         } catch (const Error& e) {
-            throw_invalid(std::string("--psf: ") + e.what());
+            throw_invalid(std::string("--") + e.what());
         }
-        model = to_string(m);
-        if (m == PsfModel::Npsf) return "npsf";
+        model = psf == "npsf" && !a.has("tsv") ? "npsf" : to_string(m);
+        if (model == "npsf") return "npsf";
         const double tsv = require_number(a, "tsv");
         if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid("--tsv must be finite and >= 0");
         return (m == PsfModel::Exact ? "psf:tsv=" : "psf-factored:tsv=") + json_number(tsv);

@@ -5,7 +5,10 @@
 //   fogmap::core      numerics: F(u,v), airlight, PSF/NPSF, kernels, Image
 //   fogmap::sh        spherical harmonics of lat-long maps (libsharp)
 //   fogmap::io        reading and writing maps (OpenImageIO, OpenEXR, OCIO)
+//   fogmap::pixel     pixel-space numerics: exact stencils and the split method
 //   fogmap::pipeline  the convolve job: fogged, airlight and prefiltered maps
+// Precomputed radiance transfer is its own package: <fogmap/prt/transfer.h>,
+// fogmap::prt (pkg-config fogmap-prt).
 #pragma once
 
 #include "fogmap_version.h"
@@ -27,7 +30,9 @@
 #include "sh/sh_transform.h"
 #include "io/brdf_io.h"
 #include "io/image_io.h"
+#include "pixel/direct.h"
+#include "pixel/split.h"
 #include "pipeline/convolve.h"
 #include "pipeline/effective_brdf.h"
 #include "pipeline/runtime_output.h"
-#include "pipeline/split.h"
+#include "pipeline/staging.h"

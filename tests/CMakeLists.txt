@@ -1,4 +1,6 @@
 find_package(GTest REQUIRED)
+# The tests see every layer (and the references) from src/.
+include_directories(${PROJECT_SOURCE_DIR}/src)
 
 # Two tiers: `ctest -L fast` (units, CLI messages, hardening: a minute or
 # two on 2 cores) for the edit loop; `-L slow` the brute-force accuracy
@@ -14,7 +16,7 @@ add_executable(fogmap_tests
   test_latlong.cpp
   test_kernels.cpp
   test_runtime_basis.cpp)
-target_link_libraries(fogmap_tests PRIVATE fogmap_core fogmap_warnings GTest::gtest GTest::gtest_main)
+target_link_libraries(fogmap_tests PRIVATE fogmap_core fogmap_pixel fogmap_warnings GTest::gtest GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(fogmap_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS fast)
 
@@ -23,6 +25,11 @@ add_executable(fogmap_args_tests test_args.cpp ${PROJECT_SOURCE_DIR}/cli/args.cp
 target_include_directories(fogmap_args_tests PRIVATE ${PROJECT_SOURCE_DIR}/cli)
 target_link_libraries(fogmap_args_tests PRIVATE fogmap_core fogmap_warnings GTest::gtest GTest::gtest_main)
 gtest_discover_tests(fogmap_args_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast)
+
+# The layers hold: a wrong-way include does not compile (CMakeLists.txt, fogmap_layer).
+add_test(NAME build.layers_hold COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DLAYERS=${CMAKE_BINARY_DIR}/layers
+  -DGENERATED=${CMAKE_BINARY_DIR}/generated -DWORK=${CMAKE_CURRENT_BINARY_DIR}/layering -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
+set_tests_properties(build.layers_hold PROPERTIES LABELS fast)
 
 # The CLI is tested through the installed interface: the real executable.
 add_test(NAME cli.kernel COMMAND ${CMAKE_COMMAND}

@@ -16,7 +16,7 @@
 #include "scratch.h"
 #include "pipeline/convolve.h"
 #include "pipeline/runtime_output.h"
-#include "pipeline/split.h"
+#include "pixel/split.h"
 #include "sh/latlong_sh.h"
 #include "core/kernel.h"
 
@@ -55,7 +55,7 @@ TEST(Convolve, WhiteFurnace) {
     o.input = write_latlong(dir, "white.exr", 64, 32, [](const double*) { return 1.0; });
     o.output_dir = (dir / "out").string();
     o.tsv = 0.7;
-    o.phong = {1, 16};
+    o.lobes = phong_lobes({1, 16});
     run_convolve(o);
     const double lambda0 = zonal_psf_exact(0.7, 0)[0], fogged = std::exp(-0.7) + lambda0;
     const std::pair<const char*, double> expected[] = {{"airlight.exr", lambda0}, {"fogged.exr", fogged}, {"irradiance.exr", kPi * fogged},
@@ -77,7 +77,7 @@ TEST(Convolve, ShJsonConventionAndClearDay) {
     o.output_dir = (dir / "out").string();
     o.tsv = 0.0;
     o.keep_negative = true;
-    o.outputs = {"fogged", "sh"};
+    o.outputs = {OutputKind::Fogged, OutputKind::Sh};
     run_convolve(o);
     const auto json = nlohmann::json::parse(slurp(dir / "out" / "sh.json"));
     ASSERT_EQ(json["bands"], 3);
@@ -184,7 +184,7 @@ TEST(Convolve, EightBitInputIsDecodedFromSrgb) {
         o.input = png;
         o.output_dir = (dir / ("out" + colorspace)).string();
         o.tsv = 0.0;
-        o.outputs = {"fogged"};
+        o.outputs = {OutputKind::Fogged};
         o.color.colorspace = colorspace;
         run_convolve(o);
         int w, h;
@@ -200,7 +200,7 @@ TEST(Convolve, HalfOutputClampsAndCounts) {
     o.input = write_latlong(dir, "bright.exr", 32, 16, [](const double* d) { return d[1] > 0.9 ? 1e6 : 1.0; });
     o.output_dir = (dir / "out").string();
     o.tsv = 0.1;
-    o.outputs = {"fogged", "report"};
+    o.outputs = {OutputKind::Fogged, OutputKind::Report};
     o.write.half = true;
     const ConvolveResult r = run_convolve(o);
     const auto report = nlohmann::json::parse(r.report_json);
@@ -311,8 +311,8 @@ TEST(Convolve, RuntimeBasisGivesTheExactMapsAtAnyTsv) {
     });
     o.output_dir = (dir / "out").string();
     o.tsv = 0.5;
-    o.phong = {16};
-    o.outputs = {"fogged", "irradiance", "specular", "runtime", "report"};
+    o.lobes = phong_lobes({16});
+    o.outputs = {OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Runtime, OutputKind::Report};
     o.tsv_range_min = 0.2;
     o.tsv_range_max = 2.0;
     run_convolve(o);
@@ -360,8 +360,8 @@ TEST(Convolve, RuntimeMapsOfOneFilterShareASize) {
     o.input = write_latlong(dir, "sun.exr", 256, 128, [&](const double* d) { return d[0] * sun[0] + d[1] * sun[1] + d[2] * sun[2] > cos_half_pixel ? 1e5 : 0.0; });
     o.output_dir = (dir / "out").string();
     o.tsv = 1.0;
-    o.outputs = {"runtime"};
-    o.phong = {64};
+    o.outputs = {OutputKind::Runtime};
+    o.lobes = phong_lobes({64});
     run_convolve(o);
     const RuntimeOutput table = read_runtime_output(o.output_dir);
     ASSERT_EQ(table.maps.size(), 3u);

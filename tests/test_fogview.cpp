@@ -38,8 +38,8 @@ const fs::path& maps_dir() {
         o.input = FOGMAP_SAMPLE_MAP;
         o.output_dir = d.string();
         o.tsv = 0.8;
-        o.outputs = {"fogged", "irradiance", "specular", "basis", "runtime"};
-        o.phong = {16, 64};  // two lobes keep the folder (and each fogview start) small
+        o.outputs = {OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Basis, OutputKind::Runtime};
+        o.lobes = phong_lobes({16, 64});  // two lobes keep the folder (and each fogview start) small
         run_convolve(o);
         return d;
     }();
@@ -55,7 +55,7 @@ const fs::path& exact_at_other_tsv() {
         o.input = FOGMAP_SAMPLE_MAP;
         o.output_dir = d.string();
         o.tsv = kOtherTsv;
-        o.outputs = {"fogged", "irradiance"};
+        o.outputs = {OutputKind::Fogged, OutputKind::Irradiance};
         run_convolve(o);
         return d;
     }();
@@ -471,7 +471,7 @@ TEST(Fogview, OddFoldersFallBackWithAWarning) {
     fs::remove(dir / "specular_s0016.exr");
     const test::Outcome bare = test::spawn(FOGVIEW_EXE, {dir.string(), "--size", "33x33", "--screenshot", shot.string()});
     EXPECT_EQ(bare.exit_code, 0) << bare.stderr_text;
-    EXPECT_NE(bare.stderr_text.find("has no specular_s*.exr maps"), std::string::npos) << bare.stderr_text;
+    EXPECT_NE(bare.stderr_text.find("has no prefiltered maps but the irradiance"), std::string::npos) << bare.stderr_text;
 }
 
 // Damaged inputs are refused (exit 4), not drawn: a NaN in a map of the

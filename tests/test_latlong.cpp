@@ -7,7 +7,7 @@
 #include <random>
 
 #include "core/kernel.h"
-#include "core/direct.h"
+#include "pixel/direct.h"
 #include "core/latlong.h"
 
 using namespace fogmap;
@@ -117,7 +117,7 @@ double brute_cell(const ZonalKernel& k, const Vec3& o, const Cell& c) {
     return sum * std::abs(b - a) * (c.lon1 - c.lon0) / (4.0 * m * m);
 }
 
-// The stencil's shared-geometry rules (src/core/direct.cpp, FastStencil: a
+// The stencil's shared-geometry rules (src/pixel/direct.cpp, FastStencil: a
 // Duffy map in the cell that holds the output centre, quartered 4x4 Gauss
 // next to it, fixed 3x3 and 4x4 rules beyond) against independent
 // quadratures. One bright pixel at a time, in the rows at a pole (cells up

@@ -171,7 +171,7 @@ std::vector<std::array<double, 3>> fogged_sh(double tsv, const fs::path& dir, bo
     o.input = FOGMAP_SAMPLE_MAP;
     o.output_dir = dir.string();
     o.tsv = tsv;
-    o.outputs = irradiance_map ? std::set<std::string>{"sh", "irradiance"} : std::set<std::string>{"sh"};
+    o.outputs = irradiance_map ? OutputSet{OutputKind::Sh, OutputKind::Irradiance} : OutputSet{OutputKind::Sh};
     o.sh_bands = 16;
     run_convolve(o);
     std::ifstream in(dir / "sh.json");

@@ -12,14 +12,17 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <set>
+#include <nlohmann/json.hpp>
 #include <numbers>
 
 #include "reference/direct_quadrature.h"
 #include "core/latlong.h"
 #include "image_files.h"
 #include "pipeline/convolve.h"
-#include "pipeline/split.h"
+#include "pixel/split.h"
 #include "sh/sh_transform.h"
 #include "reference.h"
 #include "scratch.h"
@@ -127,11 +130,35 @@ Stats compare(const Image& got, const Image& truth) {
 
 namespace {
 
-// Runs `fogmap convolve` on `map` at `tsv` and checks every default output
-// against the brute-force truth at every pixel; returns the failures.
-int check_default_outputs(const Image& map, const std::string& name, double tsv, const fs::path& dir, double X) {
-    std::map<std::string, reference::RefKernel> lobes = {{"irradiance", reference::clamped_cosine()}};
-    for (double s : {1.0, 4.0, 16.0, 64.0, 256.0, 1024.0}) lobes[specular_name(s)] = reference::phong(s);
+// A lobe of the run (its registry spec) and its truth's kernel, written
+// from its definition here (not the registry's).
+struct LobeCheck {
+    std::string spec;
+    reference::RefKernel truth;
+};
+
+std::vector<LobeCheck> default_lobe_checks() {
+    std::vector<LobeCheck> lobes = {{"cosine", reference::clamped_cosine()}};
+    for (double s : {1.0, 4.0, 16.0, 64.0, 256.0, 1024.0}) lobes.push_back({phong_kernel(s).spec(), reference::phong(s)});
+    return lobes;
+}
+
+// The von Mises-Fisher lobe kappa / (4 pi sinh kappa) e^(kappa cos gamma).
+reference::RefKernel reference_vmf(double kappa) {
+    reference::RefKernel k;
+    k.k = [kappa](double g) { return kappa / (2 * kPi * (1 - std::exp(-2 * kappa))) * std::exp(kappa * (std::cos(g) - 1)); };
+    k.width = 1 / std::sqrt(kappa);
+    return k;
+}
+
+// Runs `fogmap convolve` on `map` at `tsv` and checks every output
+// (airlight, fogged and a prefiltered map per lobe) against the
+// brute-force truth at every pixel; returns the failures.
+int check_default_outputs(const Image& map, const std::string& name, double tsv, const fs::path& dir, double X,
+                          const std::vector<LobeCheck>& lobe_checks = default_lobe_checks()) {
+    std::vector<std::pair<std::string, reference::RefKernel>> lobes;
+    std::vector<std::string> specs;
+    for (const LobeCheck& l : lobe_checks) lobes.emplace_back(lobe_stem(make_kernel(l.spec)), l.truth), specs.push_back(l.spec);
     const reference::RefKernel psf = reference_psf(std::max(tsv, 1e-9));
     const std::string in = (dir / (name + ".exr")).string();
     write_exr(in, map);
@@ -140,6 +167,7 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
     o.output_dir = (dir / (name + "_out")).string();
     o.tsv = tsv;
     o.tolerance = X;
+    o.lobes = specs;
     const ConvolveResult result = run_convolve(o);
     auto warned = [&](const std::string& file) {
         for (const auto& w : result.warnings)
@@ -215,6 +243,30 @@ void every_default_output_at(double tsv, const std::string& folder) {
 TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixelClearDay) { every_default_output_at(0.0, "split-tsv0"); }
 TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixelThinFog) { every_default_output_at(0.5, "split-tsv0.5"); }
 TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixelThickFog) { every_default_output_at(3.0, "split-tsv3"); }
+
+// Any registry kernel is a prefiltered output (--lobes): the vMF lobe, a
+// Phong lobe and, with the airlight's 1/gamma core, the PSF of Tsv 1 as a
+// lobe, on the fogged map of the maps with a sun, within the bound at every pixel.
+TEST(SplitAccuracy, RegistryLobesAtEveryPixel) {
+    const fs::path dir = test::scratch_dir("split-lobes");
+    const std::vector<LobeCheck> lobes = {{"cosine", reference::clamped_cosine()},
+                                          {"vmf:kappa=200", reference_vmf(200)},
+                                          {"phong:s=64", reference::phong(64)},
+                                          {"psf:tsv=1", reference_psf(1.0)}};
+    const auto maps = test_maps();
+    int failures = 0;
+    for (const char* name : {"disc-sun", "city"}) failures += check_default_outputs(maps.at(name), name, 0.5, dir, 1e-3, lobes);
+    EXPECT_EQ(failures, 0);
+    // Each map holds its spec, under a file name made from it.
+    const Image vmf = test::read_rgb((dir / "city_out" / "vmf_kappa200.exr").string());
+    EXPECT_GT(vmf.width, 0);
+    std::ifstream report(dir / "city_out" / "report.json");
+    const auto outputs = nlohmann::json::parse(report).at("outputs");
+    std::set<std::string> specs;
+    for (const auto& out : outputs)
+        if (out.contains("lobe")) specs.insert(out.at("file").get<std::string>() + " " + out.at("lobe").get<std::string>());
+    EXPECT_EQ(specs, (std::set<std::string>{"irradiance.exr cosine", "vmf_kappa200.exr vmf:kappa=200", "specular_s0064.exr phong:s=64", "psf_tsv1.exr psf:tsv=1"}));
+}
 
 // Maps of 8 to 32 rows carry too few bands for the bound (16x8 was up to
 // 260x over it, with an error of 0.0 stated): they are worked on replicated

@@ -8,10 +8,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <regex>
+#include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/kernel.h"
 #include "core/latlong.h"
 #include "core/parallel.h"
 #include "pipeline/convolve.h"
@@ -69,32 +72,50 @@ EnvironmentMaps load_output_folder(const std::string& dir_name) {
     m.exact_tsv = tsv;
     m.exact.push_back(read_exr(dir / "irradiance.exr"));
 
-    // Specular maps: the exponents closest to 16, 64, 256 and 1024.
-    std::vector<double> found;
-    const std::regex pattern("specular_s([0-9.]+)\\.exr");
-    for (const auto& entry : fs::directory_iterator(dir)) {
-        std::smatch match;
-        const std::string name = entry.path().filename().string();
-        if (!std::regex_match(name, match, pattern)) continue;
-        char* end = nullptr;
-        const double s = std::strtod(match[1].str().c_str(), &end);
-        if (*end == '\0' && s >= 0.0 && fogmap::specular_name(s) + ".exr" == name) found.push_back(s);  // else not one of fogmap's: skipped
+    // The prefiltered maps other than the irradiance: report.json's outputs
+    // with a lobe, or in a folder without one fogmap's specular_s*.exr names.
+    std::vector<SpecularLobe> found;
+    const fs::path report_path = dir / "report.json";
+    if (fs::exists(report_path)) {
+        std::ifstream in(report_path);
+        try {
+            for (const auto& out : nlohmann::json::parse(in).at("outputs")) {
+                const std::string file = out.at("file").get<std::string>();
+                if (!out.contains("lobe") || file.find('/') != std::string::npos || file == "irradiance.exr") continue;
+                const std::string spec = out.at("lobe").get<std::string>();
+                found.push_back({fs::path(file).stem().string(), spec, equivalent_phong_exponent(spec)});
+            }
+        } catch (const std::exception& e) {
+            throw Error(Error::Kind::BadInput, report_path.string() + ": not a fogmap report: " + e.what());
+        }
+    } else {
+        const std::regex pattern("specular_s([0-9.]+)\\.exr");
+        for (const auto& entry : fs::directory_iterator(dir)) {
+            std::smatch match;
+            const std::string name = entry.path().filename().string();
+            if (!std::regex_match(name, match, pattern)) continue;
+            char* end = nullptr;
+            const double s = std::strtod(match[1].str().c_str(), &end);
+            if (*end == '\0' && s >= 0.0 && fogmap::specular_name(s) + ".exr" == name)  // else not one of fogmap's: skipped
+                found.push_back({fogmap::specular_name(s), fogmap::phong_kernel(s).spec(), s});
+        }
     }
-    std::sort(found.begin(), found.end());
+    // Up to four spheres: the lobes nearest Phong 16, 64, 256 and 1024 in log(s + 1).
+    auto distance = [](double s, double target) { return std::abs(std::log(s + 1) - std::log(target + 1)); };
     for (double target : {16.0, 64.0, 256.0, 1024.0}) {
-        double best = -1;
-        for (double s : found)
-            if ((best < 0 || std::abs(std::log(s + 1) - std::log(target + 1)) < std::abs(std::log(best + 1) - std::log(target + 1))) &&
-                std::find(m.exponents.begin(), m.exponents.end(), s) == m.exponents.end())
-                best = s;
-        if (best >= 0) m.exponents.push_back(best);
+        const SpecularLobe* best = nullptr;
+        for (const SpecularLobe& lobe : found)
+            if ((!best || distance(lobe.exponent, target) < distance(best->exponent, target)) &&
+                std::none_of(m.lobes.begin(), m.lobes.end(), [&](const SpecularLobe& l) { return l.stem == lobe.stem; }))
+                best = &lobe;
+        if (best) m.lobes.push_back(*best);
     }
-    std::sort(m.exponents.begin(), m.exponents.end());
-    for (double s : m.exponents) m.exact.push_back(read_exr(dir / (fogmap::specular_name(s) + ".exr")));
-    if (m.exponents.empty())
-        std::fprintf(stderr, "fogview: warning: %s has no specular_s*.exr maps; only the diffuse sphere is drawn\n", dir.c_str());
+    std::sort(m.lobes.begin(), m.lobes.end(), [](const SpecularLobe& a, const SpecularLobe& b) { return a.exponent < b.exponent; });
+    for (const SpecularLobe& lobe : m.lobes) m.exact.push_back(read_exr(dir / (lobe.stem + ".exr")));
+    if (m.lobes.empty())
+        std::fprintf(stderr, "fogview: warning: %s has no prefiltered maps but the irradiance; only the diffuse sphere is drawn\n", dir.c_str());
     std::vector<std::string> stems = {"background", "irradiance"};
-    for (double s : m.exponents) stems.push_back(fogmap::specular_name(s));
+    for (const SpecularLobe& lobe : m.lobes) stems.push_back(lobe.stem);
 
     // basis/: the paper's rank-1 factorisation, {X[L], X[L conv NPSF]} per filter.
     const fs::path basis = dir / "basis";
@@ -140,8 +161,9 @@ EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const st
     o.input = input;
     o.output_dir = work_dir;
     o.tsv = tsv;
-    o.outputs = {"fogged", "irradiance", "specular", "basis", "runtime"};
-    o.phong = {16, 64, 256, 1024};
+    using fogmap::OutputKind;
+    o.outputs = {OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Basis, OutputKind::Runtime, OutputKind::Report};
+    o.lobes = fogmap::phong_lobes({16, 64, 256, 1024});
     if (progress)
         o.progress = [](const std::string& stage, double f) {
             std::fprintf(stderr, "\rfogview: convolving: %-10s %3d%%", stage.c_str(), static_cast<int>(std::lround(100 * f)));
@@ -153,6 +175,14 @@ EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const st
     const fogmap::ConvolveResult result = fogmap::run_convolve(o);
     for (const std::string& w : result.warnings) std::fprintf(stderr, "fogview: warning: %s\n", w.c_str());
     return load_output_folder(work_dir);
+}
+
+double equivalent_phong_exponent(const std::string& spec) {
+    const std::vector<double> lambda = fogmap::make_kernel(spec).multipliers(1);
+    const double mean_cosine = lambda[0] > 0.0 ? lambda[1] / lambda[0] : 0.0;
+    if (!(mean_cosine > 0.5)) return 0.0;
+    if (!(mean_cosine < 1.0)) return 1e9;
+    return (2.0 * mean_cosine - 1.0) / (1.0 - mean_cosine);
 }
 
 void mean_radiance(const Image& image, float rgb[3]) {

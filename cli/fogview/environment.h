@@ -13,29 +13,42 @@ namespace fogview {
 // The largest run-time rank the viewer's shader takes (fogmap's own cap).
 constexpr int kMaxRuntimeRank = 48;
 
+// A prefiltered map a sphere shows: its file stem, its kernel spec and
+// how sharp the lobe is, as the Phong exponent s with the same mean cosine
+// (Lambda_1 / Lambda_0 = (s + 1) / (s + 2)).
+struct SpecularLobe {
+    std::string stem, spec;
+    double exponent = 0.0;
+};
+
 // The maps of fogmap's filters, f = 0 the background, 1 the irradiance,
-// 2 + i the Phong lobe exponents[i]; each filter's maps share one size.
+// 2 + i the lobe lobes[i]; each filter's maps share one size.
 struct EnvironmentMaps {
     double exact_tsv = 0.0;           // the Tsv of fogged.exr (exact PSF)
     std::string psf;                  // "exact" or "factored"
-    std::vector<double> exponents;    // up to 4 Phong exponents, ascending
-    std::vector<fogmap::Image> exact;                 // fogged.exr, irradiance.exr, specular_s*.exr
+    std::vector<SpecularLobe> lobes;  // up to 4, the sharpness nearest Phong 16, 64, 256, 1024; ascending
+    std::vector<fogmap::Image> exact;                 // fogged.exr, irradiance.exr, one map per lobe
     std::vector<std::vector<fogmap::Image>> rank1;    // basis/: {X[L], X[L conv NPSF]} per filter (eq. 22); empty: none
     std::vector<std::vector<fogmap::Image>> runtime;  // runtime/: {X[L], X[B_0], ..., X[B_R-1]} per filter; empty: none
     std::optional<fogmap::RuntimeOutput> runtime_table;  // runtime.json, with runtime/
 
-    int filters() const { return 2 + static_cast<int>(exponents.size()); }
+    int filters() const { return 2 + static_cast<int>(lobes.size()); }
     bool has_rank1() const { return !rank1.empty(); }
     bool has_runtime() const { return !runtime.empty(); }
     bool has_clear_day() const { return has_rank1() || has_runtime(); }
 };
 
-// Reads a fogmap output folder. Throws fogmap::Error naming the missing file.
+// Reads a fogmap output folder: the prefiltered maps its report.json lists
+// (in a folder without one, fogmap's specular_s*.exr names). Throws
+// fogmap::Error naming the missing file.
 EnvironmentMaps load_output_folder(const std::string& dir);
 
 // Runs fogmap's convolve pipeline on an input map into `work_dir` (outputs
-// fogged, irradiance, specular 16/64/256/1024, basis and runtime), then loads it.
+// fogged, irradiance, Phong 16/64/256/1024, basis, runtime and the report), then loads it.
 EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress);
+
+// The Phong exponent whose mean cosine is the kernel's (0 for the broadest).
+double equivalent_phong_exponent(const std::string& spec);
 
 // Solid-angle weighted mean radiance of a lat-long map (the fog colour of
 // OpenGL-style fog).

@@ -224,7 +224,7 @@ void draw_environment(GLuint program, const DisplayTransform& display, const Env
     glUniform1i(glGetUniformLocation(program, "layers"), static_cast<int>(weights.size()));
     glUniform1fv(glGetUniformLocation(program, "weights"), static_cast<GLsizei>(weights.size()), weights.data());
     glUniform1i(glGetUniformLocation(program, "model"), model);
-    const int count = static_cast<int>(maps.exponents.size());
+    const int count = static_cast<int>(maps.lobes.size());
     bind_array(program, "bg_maps", 0, stack.filters[0]);
     bind_array(program, "irr_maps", 1, stack.filters[1]);
     for (int i = 0; i < 4; ++i)  // absent lobes: any texture (never sampled; sphere_count excludes them)

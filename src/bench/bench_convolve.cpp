@@ -29,7 +29,7 @@
 #include "pipeline/convolve.h"
 #include "pipeline/runtime_output.h"
 #include "sh/sh_transform.h"
-#include "pipeline/split.h"
+#include "pixel/split.h"
 #include "reference/direct_quadrature.h"
 #include "reference/psf_table.h"
 
@@ -177,8 +177,9 @@ void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& m
             o.output_dir = (dir / to_string(method)).string();
             o.tsv = tsv;
             o.tolerance = tolerance;
+            o.energy_tolerance = tolerance;  // what the SH method's bands are chosen for
             o.method = method;
-            o.outputs = {"airlight", "fogged", "irradiance", "specular", "report"};
+            o.outputs = {OutputKind::Airlight, OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Report};
             const ConvolveResult r = run_convolve(o);
             const auto report = nlohmann::json::parse(r.report_json);
             const auto& s = report.at("seconds");
@@ -276,8 +277,8 @@ void bench_runtime_maps(const std::vector<std::pair<std::string, Image>>& maps, 
         o.output_dir = (dir / "out").string();
         o.tsv = 1.0;
         o.tolerance = tolerance;
-        o.outputs = {"runtime"};
-        o.phong = {64};
+        o.outputs = {OutputKind::Runtime};
+        o.lobes = phong_lobes({64});
         const ConvolveResult r = run_convolve(o);
         const RuntimeOutput table = read_runtime_output(o.output_dir);
         const RuntimeBasis& basis = table.basis;

@@ -51,15 +51,13 @@ double psf_factored(double gamma, double tsv) {
 
 PsfModel parse_psf_model(const std::string& name) {
     if (name == "exact") return PsfModel::Exact;
-    if (name == "npsf") return PsfModel::Npsf;
-    if (name == "factored") return PsfModel::Factored;
-    throw_invalid("unknown PSF model '" + name + "' (expected exact, npsf or factored)");
+    if (name == "factored" || name == "npsf") return PsfModel::Factored;
+    throw_invalid("psf: unknown PSF model '" + name + "' (expected exact, or npsf for the factorisation)");
 }
 
 const char* to_string(PsfModel model) {
     switch (model) {
         case PsfModel::Exact: return "exact";
-        case PsfModel::Npsf: return "npsf";
         case PsfModel::Factored: return "factored";
     }
     return "?";

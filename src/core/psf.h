@@ -28,8 +28,11 @@ double psf_depth_times_sin(double gamma, double tsv, double tvp);
 double psf_exact_times_sin(double gamma, double tsv);
 double npsf_times_sin(double gamma);
 
-enum class PsfModel { Exact, Npsf, Factored };
-PsfModel parse_psf_model(const std::string& name);  // exact | npsf | factored
+// The airlight PSF a run uses: the exact one for its Tsv (eq. 20), or the
+// paper's factorisation Tsv e^-Tsv NPSF (eq. 22), named "factored" or, as
+// the paper names its kernel, "npsf".
+enum class PsfModel { Exact, Factored };
+PsfModel parse_psf_model(const std::string& name);  // exact | factored | npsf; throws InvalidArgument
 const char* to_string(PsfModel model);
 
 }  // namespace fogmap

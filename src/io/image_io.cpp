@@ -1,5 +1,6 @@
 #include "io/image_io.h"
 
+#include <dlfcn.h>
 #include <OpenColorIO/OpenColorIO.h>
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
@@ -30,10 +31,20 @@
 namespace OCIO = OCIO_NAMESPACE;
 namespace fs = std::filesystem;
 
+
 namespace fogmap {
 namespace {
 
 [[noreturn]] void fail(Error::Kind kind, const std::string& message) { throw Error(kind, message); }
+
+// The folder of the shared library this code is in (PREFIX/lib when installed).
+std::string library_dir() {
+    Dl_info info{};
+    if (dladdr(reinterpret_cast<void*>(&data_dir), &info) == 0 || !info.dli_fname) return "";
+    std::error_code ec;
+    const fs::path lib = fs::canonical(info.dli_fname, ec);
+    return ec ? std::string() : lib.parent_path().string();
+}
 
 std::string executable_dir() {
     std::error_code ec;
@@ -67,11 +78,13 @@ bool is_cube_map(const OIIO::ImageSpec& spec) {
 }  // namespace
 
 std::string data_dir() {
-    // $FOGMAP_DATA; beside the executable as installed (PREFIX/bin ->
-    // PREFIX/share/fogmap) or in the build tree (build/share/fogmap); the
-    // install prefix this library was configured with.
+    // $FOGMAP_DATA; beside this library as installed (PREFIX/lib ->
+    // PREFIX/share/fogmap, wherever the prefix was moved); beside the
+    // executable as installed or in the build tree (build/share/fogmap);
+    // the install prefix this library was configured with.
     std::vector<fs::path> candidates;
     if (const char* env = std::getenv("FOGMAP_DATA"); env && *env) candidates.emplace_back(env);
+    if (const std::string dir = library_dir(); !dir.empty()) candidates.push_back(fs::path(dir) / FOGMAP_LIB_TO_DATA);
     if (const std::string dir = executable_dir(); !dir.empty()) {
         candidates.push_back(fs::path(dir) / "../share/fogmap");
         candidates.push_back(fs::path(dir) / "share/fogmap");

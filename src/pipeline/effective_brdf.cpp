@@ -9,7 +9,7 @@
 #include "core/latlong.h"
 #include "core/parallel.h"
 #include "core/progress.h"
-#include "pipeline/split.h"
+#include "pixel/split.h"
 #include "sh/sh_transform.h"
 
 namespace fogmap {

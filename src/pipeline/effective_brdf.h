@@ -14,7 +14,7 @@
 // Slices are lat-long maps (fogmap's convention) in the surface's frame:
 // the map's up (+Y, the pole) is the normal, longitude 0 (+Z) the
 // outgoing azimuth, +X the third axis. The convolution is the split method
-// (pipeline/split.h: the PSF's core directly, the rest through libsharp), so
+// (pixel/split.h: the PSF's core directly, the rest through libsharp), so
 // S_eff is right per pixel like any airlight map, however wide the lobe's
 // spectrum.
 #pragma once

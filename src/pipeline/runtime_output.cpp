@@ -11,6 +11,53 @@ namespace fs = std::filesystem;
 
 namespace fogmap {
 
+std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool maps_met,
+                              const std::vector<std::pair<std::string, RuntimeFilterFiles>>& maps) {
+    using Json = nlohmann::ordered_json;
+    auto number_or_inf = [](double v) { return std::isinf(v) ? Json("inf") : Json(v); };
+    const int cols = basis.depth_columns + 1;
+    Json kernels = Json::array();
+    for (int k = 0; k < basis.rank; ++k) kernels.push_back({{"tsv", basis.tsv_k[k]}, {"tvp", number_or_inf(basis.tvp_k[k])}});
+    Json table = Json::array();
+    for (int i = 0; i < basis.rows; ++i) {
+        Json row = Json::array();
+        for (int j = 0; j < cols; ++j)
+            row.push_back(std::vector<double>(basis.table.begin() + (static_cast<long>(i) * cols + j) * basis.rank,
+                                              basis.table.begin() + (static_cast<long>(i) * cols + j + 1) * basis.rank));
+        table.push_back(row);
+    }
+    Json files = Json::object();
+    for (const auto& [stem, f] : maps) files[stem] = {{"L", f.L}, {"basis", f.basis}};
+    Json j;
+    j["formula"] = {
+        {"fogged", "X_fogged(Tsv) = e^-Tsv X[L] + Tsv e^-Tsv sum_k c_k(Tsv, inf) X[B_k]"},
+        {"airlight", "La_env(Tsv, Tvp) = min(Tvp, Tsv) e^-Tsv sum_k c_k(Tsv, Tvp) X[B_k]; an object at depth Tvp is e^-Tvp L_surface + La_env"},
+        {"rows", "row = (r(Tsv) - r(tsv_min)) / (r(tsv_max) - r(tsv_min)) (rows - 1), r(T) = ln T + T, Tsv clamped to the range; Catmull-Rom across rows (a row past either end is extrapolated linearly: 2 c_0 - c_1)"},
+        {"columns", "d = min(Tvp / Tsv, 1 - eps); column = (depth_scale d - ln(1 - d)) / depth_max (depth_columns - 1), linear across columns; Tvp = inf is column depth_columns"}};
+    j["tsv_range"] = {basis.options.tsv_min, basis.options.tsv_max};
+    j["tvp_max"] = number_or_inf(basis.options.tvp_max);
+    j["tolerance"] = basis.options.tolerance;
+    j["min_angle"] = basis.options.min_angle;
+    j["rank"] = basis.rank;
+    j["max_error"] = basis.max_error;
+    // Met only if the kernels' fit and every basis map are within the bound.
+    j["met"] = basis.met && maps_met;
+    j["kernels_met"] = basis.met;
+    j["error_by_rank"] = basis.error_by_rank;
+    j["rank1_npsf_error"] = basis.rank1_npsf_error;
+    j["map_error"] = map_error;
+    j["rows"] = basis.rows;
+    j["depth_columns"] = basis.depth_columns;
+    j["eps"] = basis.eps;
+    j["depth_scale"] = basis.depth_scale;
+    j["depth_max"] = basis.depth_max;
+    j["kernels"] = kernels;
+    j["maps"] = files;
+    j["coefficients_exr"] = "runtime/coefficients.exr";
+    j["coefficients"] = table;
+    return j.dump(1) + "\n";
+}
+
 RuntimeOutput read_runtime_output(const std::string& dir) {
     const std::string path = (fs::path(dir) / "runtime.json").string();
     std::ifstream in(path);

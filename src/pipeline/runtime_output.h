@@ -4,6 +4,7 @@
 #pragma once
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/runtime_basis.h"
@@ -26,5 +27,11 @@ struct RuntimeOutput {
 // when it is missing or not JSON, BadInput when its table does not add up
 // (sizes against rank, rows and columns; non-finite numbers).
 RuntimeOutput read_runtime_output(const std::string& dir);
+
+// What runtime.json holds, as the convolve job writes it: the basis, the
+// worst error estimate of its maps (and whether each met the bound), and
+// each filter's files in the order given ("background" among them).
+std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool maps_met,
+                              const std::vector<std::pair<std::string, RuntimeFilterFiles>>& maps);
 
 }  // namespace fogmap

@@ -20,7 +20,7 @@
 
 #include <vector>
 
-#include "core/direct.h"
+#include "pixel/direct.h"
 #include "core/image.h"
 #include "core/kernel.h"
 #include "sh/sh_transform.h"

@@ -1,4 +1,4 @@
-#include "core/direct.h"
+#include "pixel/direct.h"
 
 #include <algorithm>
 #include <cmath>

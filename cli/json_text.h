@@ -1,4 +1,4 @@
-// Minimal JSON output helpers (numbers round-trip: 17 significant digits).
+// Minimal JSON output helpers of fogmap kernel (numbers round-trip: 17 significant digits).
 #pragma once
 #include <cmath>
 #include <cstdio>

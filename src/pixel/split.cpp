@@ -1,11 +1,11 @@
-#include "pipeline/split.h"
+#include "pixel/split.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <numeric>
 
-#include "core/direct.h"
+#include "pixel/direct.h"
 #include "core/latlong.h"
 #include "core/zonal.h"
 #include "sh/latlong_sh.h"
