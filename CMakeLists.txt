@@ -82,6 +82,7 @@ add_library(fogmap_core SHARED
   src/core/brdf.cpp
   ${kernel_sources}
   src/core/latlong.cpp
+  src/core/buffer.cpp
   src/core/parallel.cpp
   src/core/progress.cpp)
 fogmap_layer(fogmap_core core)
@@ -148,7 +149,7 @@ foreach(item ocio city.exr)
 endforeach()
 
 # --- the fogmap executable ---------------------------------------------------
-add_executable(fogmap cli/fogmap_main.cpp cli/large_pages.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp cli/cmd_bench.cpp cli/cmd_brdf.cpp cli/cmd_transfer.cpp)
+add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp cli/cmd_bench.cpp cli/cmd_brdf.cpp cli/cmd_transfer.cpp)
 target_link_libraries(fogmap PRIVATE fogmap_pipeline fogmap_prt fogmap_bench nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
 
 # --- fogview: the OpenGL viewer ----------------------------------------------
@@ -158,7 +159,7 @@ if(FOGMAP_BUILD_VIEWER)
   pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
   pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
   find_package(glm REQUIRED)
-  add_executable(fogview cli/fogview/main.cpp cli/large_pages.cpp cli/fogview/options.cpp cli/fogview/renderer.cpp cli/fogview/environment.cpp cli/fogview/brdf_material.cpp cli/fogview/scene.cpp cli/fogview/display_transform.cpp cli/args.cpp)
+  add_executable(fogview cli/fogview/main.cpp cli/fogview/options.cpp cli/fogview/renderer.cpp cli/fogview/environment.cpp cli/fogview/brdf_material.cpp cli/fogview/scene.cpp cli/fogview/display_transform.cpp cli/args.cpp)
   target_include_directories(fogview PRIVATE /usr/include/imgui/backends)
   target_link_libraries(fogview PRIVATE fogmap_pipeline fogmap_prt PkgConfig::OIIO PkgConfig::OCIO PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::IMGUI glm::glm nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:fogmap_warnings>)
 endif()

@@ -125,8 +125,8 @@ target_link_libraries(fogmap_brdf_tests PRIVATE fogmap_pipeline fogmap_warnings 
 gtest_discover_tests(fogmap_brdf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS fast)
 
 # The executables' allocation functions (large blocks on huge pages).
-add_executable(fogmap_large_pages_tests test_large_pages.cpp ${PROJECT_SOURCE_DIR}/cli/large_pages.cpp)
-target_link_libraries(fogmap_large_pages_tests PRIVATE fogmap_warnings GTest::gtest GTest::gtest_main)
+add_executable(fogmap_large_pages_tests test_large_pages.cpp)
+target_link_libraries(fogmap_large_pages_tests PRIVATE fogmap_sh fogmap_warnings GTest::gtest GTest::gtest_main)
 gtest_discover_tests(fogmap_large_pages_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast)
 
 # The tier of the tests added one by one above.

@@ -30,7 +30,7 @@ fs::path scratch(const std::string& name) { return test::scratch_dir(name); }
 
 using test::write_latlong;
 
-std::vector<float> read_pixels(const std::string& path, int& w, int& h) {
+PixelBuffer read_pixels(const std::string& path, int& w, int& h) {
     Image img = test::read_rgb(path);
     w = img.width;
     h = img.height;
@@ -274,12 +274,12 @@ std::vector<double> documented_coefficients(const nlohmann::json& rt, double tsv
 // sum_k c_k map_k + a L, per pixel.
 std::vector<double> combine_maps(const fs::path& dir, const nlohmann::json& files, const std::vector<double>& c, double scale, double l_weight,
                                  int& w, int& h) {
-    std::vector<float> l = read_pixels((dir / files["L"].get<std::string>()).string(), w, h);
+    PixelBuffer l = read_pixels((dir / files["L"].get<std::string>()).string(), w, h);
     std::vector<double> out(l.size());
     for (size_t i = 0; i < l.size(); ++i) out[i] = l_weight * l[i];
     for (size_t k = 0; k < c.size(); ++k) {
         int wk, hk;
-        const std::vector<float> b = read_pixels((dir / files["basis"][k].get<std::string>()).string(), wk, hk);
+        const PixelBuffer b = read_pixels((dir / files["basis"][k].get<std::string>()).string(), wk, hk);
         EXPECT_EQ(wk, w) << files["basis"][k];
         if (wk != w) return out;
         for (size_t i = 0; i < b.size(); ++i) out[i] += scale * c[k] * b[i];
@@ -288,7 +288,7 @@ std::vector<double> combine_maps(const fs::path& dir, const nlohmann::json& file
 }
 
 // Worst |got - truth| / (|truth| + 1e-3 mean truth) over the pixels.
-double worst_relative(const std::vector<double>& got, const std::vector<float>& truth) {
+double worst_relative(const std::vector<double>& got, const PixelBuffer& truth) {
     double mean = 0.0, worst = 0.0;
     for (float v : truth) mean += std::abs(v) / truth.size();
     for (size_t i = 0; i < got.size(); ++i) worst = std::max(worst, std::abs(got[i] - truth[i]) / (std::abs(truth[i]) + 1e-3 * mean));
@@ -325,7 +325,7 @@ TEST(Convolve, RuntimeBasisGivesTheExactMapsAtAnyTsv) {
     for (const auto& [stem, file] : {std::pair{"background", "fogged.exr"}, std::pair{"irradiance", "irradiance.exr"}, std::pair{"specular_s0016", "specular_s0016.exr"}}) {
         int w, h, tw, th;
         const std::vector<double> got = combine_maps(out, rt["maps"][stem], c, t * e, e, w, h);
-        const std::vector<float> truth = read_pixels((out / file).string(), tw, th);
+        const PixelBuffer truth = read_pixels((out / file).string(), tw, th);
         ASSERT_EQ(w, tw) << stem;
         const double worst = worst_relative(got, truth);
         EXPECT_LE(worst, 2e-3) << stem;

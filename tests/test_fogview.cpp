@@ -155,7 +155,7 @@ const fs::path& exact_and_runtime_at_other_tsv() {
     return dir;
 }
 
-std::vector<float> screenshot(const std::string& args, const std::string& name, int w, int h) {
+PixelBuffer screenshot(const std::string& args, const std::string& name, int w, int h) {
     const fs::path shot = exact_and_runtime_at_other_tsv() / (name + ".exr");
     const std::string cmd = std::string(FOGVIEW_EXE) + " " + args + " --size " + std::to_string(w) + "x" + std::to_string(h) + " --screenshot " + shot.string();
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;

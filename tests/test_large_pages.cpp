@@ -1,17 +1,25 @@
-// The executables' operator new and delete (cli/large_pages.cpp): large
-// blocks are their own mappings, 2 MiB aligned and advised for huge pages;
-// small ones come from malloc; every form releases what it took.
+// The library's large buffers (core/buffer.h): blocks of 32 MiB or more
+// are their own mappings, 2 MiB aligned and advised for huge pages, and
+// unmapped when released; smaller ones come from operator new; the
+// process's operator new is glibc's own.
 #include <gtest/gtest.h>
 
+#include <complex>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <memory>
 #include <new>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "core/buffer.h"
+#include "core/image.h"
+#include "sh/sh_transform.h"
+
+using fogmap::LargeVector;
+using fogmap::PixelBuffer;
 
 namespace {
 
@@ -47,64 +55,72 @@ bool huge_pages_in_kernel() { return std::filesystem::exists("/sys/kernel/mm/tra
 
 }  // namespace
 
-TEST(LargePages, LargeBlockIsItsOwnAlignedAdvisedMapping) {
-    const size_t bytes = size_t{64} << 20;
-    auto* block = static_cast<unsigned char*>(::operator new(bytes));
-    EXPECT_EQ(reinterpret_cast<uintptr_t>(block) % kHugePage, 0u);
-    std::memset(block, 0xab, bytes);  // every byte is ours to write
-    EXPECT_EQ(block[0], 0xab);
-    EXPECT_EQ(block[bytes - 1], 0xab);
-    const uintptr_t middle = address(block + bytes / 2);
+TEST(LargePages, LargeBufferIsItsOwnAlignedAdvisedMapping) {
+    const size_t count = size_t{16} << 20;  // 64 MiB of floats
+    auto* buffer = new PixelBuffer(count, 0.5f);
+    float* data = buffer->data();
+    EXPECT_EQ(address(data) % kHugePage, 0u);
+    std::memset(data, 0, count * sizeof(float));  // every byte is ours to write
+    data[count - 1] = 1.0f;
+    const uintptr_t middle = address(data + count / 2);
     const Mapping m = mapping_of(middle);
     ASSERT_FALSE(m.range.empty());
     // "hg": MADV_HUGEPAGE was accepted for this mapping.
     if (huge_pages_in_kernel()) {
         EXPECT_NE(m.flags.find(" hg"), std::string::npos) << m.range << "\n" << m.flags;
     }
-    ::operator delete(block);
-    EXPECT_TRUE(mapping_of(middle).range.empty()) << "the block's mapping outlived its delete";
+    delete buffer;
+    EXPECT_TRUE(mapping_of(middle).range.empty()) << "the buffer's mapping outlived it";
 }
 
-TEST(LargePages, ArraySizedAndNothrowFormsRelease) {
-    const size_t count = size_t{8} << 20;  // 32 MiB of floats
+TEST(LargePages, GrowingCopyingAndReleasingUnmapEveryBlock) {
+    // A vector that grows through the threshold, copies and moves of it,
+    // and the SH coefficients' buffer: each block released is gone.
     for (int round = 0; round < 3; ++round) {
-        float* a = new float[count];
-        a[count - 1] = 1.0f;
-        const uintptr_t probe = address(a + count / 2);
-        delete[] a;
-        EXPECT_TRUE(mapping_of(probe).range.empty());
+        PixelBuffer grown;
+        std::vector<uintptr_t> probes;
+        for (size_t n = 1; n <= (size_t{24} << 20); n *= 2) {
+            grown.resize(n, 1.0f);
+            if (n * sizeof(float) >= fogmap::kLargeBlockBytes) probes.push_back(address(grown.data() + n / 2));
+        }
+        PixelBuffer copy = grown;
+        EXPECT_EQ(copy.back(), 1.0f);
+        PixelBuffer moved = std::move(copy);
+        const uintptr_t last = address(moved.data() + moved.size() / 2);
+        moved = PixelBuffer{};
+        EXPECT_TRUE(mapping_of(last).range.empty());
+        grown = PixelBuffer{};
+        for (uintptr_t p : probes) EXPECT_TRUE(mapping_of(p).range.empty());
 
-        std::unique_ptr<std::vector<double>> v = std::make_unique<std::vector<double>>(count, 2.0);  // sized delete underneath
-        EXPECT_EQ((*v)[count - 1], 2.0);
-        const uintptr_t inside = address(v->data() + count / 2);
-        v.reset();
+        fogmap::ShCoefficients sh;
+        sh.alm.assign(size_t{4} << 20, {1.0, 2.0});  // 64 MiB
+        EXPECT_EQ(address(sh.alm.data()) % kHugePage, 0u);
+        const uintptr_t inside = address(sh.alm.data() + sh.alm.size() / 2);
+        sh.alm = LargeVector<std::complex<double>>{};  // a move: the block is released (assigning {} would keep it)
         EXPECT_TRUE(mapping_of(inside).range.empty());
-
-        void* n = ::operator new(size_t{16} << 20, std::nothrow);
-        ASSERT_NE(n, nullptr);
-        ::operator delete(n, std::nothrow);
     }
 }
 
-TEST(LargePages, SmallBlocksKeepSixteenByteAlignment) {
-    std::vector<void*> blocks;
-    for (size_t size : std::vector<size_t>{1, 7, 16, 24, 100, 4096, 65536, (size_t{4} << 20) - 1}) {
-        void* p = ::operator new(size);
-        EXPECT_EQ(reinterpret_cast<uintptr_t>(p) % 16, 0u) << size;
-        std::memset(p, 0x5a, size);
-        blocks.push_back(p);
+TEST(LargePages, SmallBuffersComeFromTheHeap) {
+    // Below the threshold: operator new's blocks (16-byte aligned, inside
+    // the heap or glibc's own mappings), which glibc reuses.
+    for (size_t count : std::vector<size_t>{1, 7, 100, 4096, (fogmap::kLargeBlockBytes / sizeof(float)) - 1}) {
+        PixelBuffer v(count, 3.0f);
+        EXPECT_EQ(address(v.data()) % 16, 0u) << count;
+        EXPECT_EQ(v.back(), 3.0f);
     }
-    for (void* p : blocks) ::operator delete(p);
-    int* one = new int(42);
-    EXPECT_EQ(*one, 42);
-    delete one;
+    // The process's own operator new is not replaced: a 64 MiB block from it
+    // is glibc's (a chunk header before it, so never 2 MiB aligned).
+    void* p = ::operator new(size_t{64} << 20);
+    EXPECT_NE(address(p) % kHugePage, 0u);
+    ::operator delete(p);
 }
 
 TEST(LargePages, RefusedRequestThrowsBadAlloc) {
-    // More than any address space: mmap and malloc both refuse, so operator
-    // new must throw (no new_handler is installed) and nothrow must give null.
-    volatile size_t huge = ~size_t{0} - (size_t{64} << 20);  // volatile: not a constant the compiler warns about
+    // More than any address space: the allocator must throw, not return null.
+    volatile size_t huge = ~size_t{0} / sizeof(float) - (size_t{64} << 20);  // volatile: not a constant the compiler warns about
     const size_t absurd = huge;
-    EXPECT_THROW(static_cast<void>(::operator new(absurd)), std::bad_alloc);
-    EXPECT_EQ(::operator new(absurd, std::nothrow), nullptr);
+    fogmap::LargePageAllocator<float> allocator;
+    EXPECT_THROW(static_cast<void>(allocator.allocate(absurd)), std::bad_alloc);
+    EXPECT_THROW(static_cast<void>(allocator.allocate(~size_t{0})), std::bad_alloc);
 }

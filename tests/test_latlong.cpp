@@ -135,7 +135,7 @@ TEST(LatLong, StencilWeightsMatchIndependentQuadrature) {
         NearField near;
         near.radius = 6.5 * kPi / h;
         for (const auto& [sx, sy] : {std::pair{5, 0}, std::pair{w / 3, 1}, std::pair{w / 2, h - 1}, std::pair{7, h / 3}}) {
-            Image one{w, h, std::vector<float>(3 * static_cast<size_t>(w) * h, 0.0f)};
+            Image one{w, h, PixelBuffer(3 * static_cast<size_t>(w) * h, 0.0f)};
             one.rgb[3 * (static_cast<size_t>(sy) * w + sx)] = 1.0f;
             const Image out = stencil_convolve(one, psf, near);
             const Cell cell = pixel_cell(g, sx, sy);

@@ -90,7 +90,7 @@ std::vector<double> brute_force_plane_transfer(const Vec3& p, const TriangleMesh
 TEST(Prt, RealShBasisMatchesLibsharpsConvention) {
     const int bands = 6, w = 256, h = 128;
     for (int index : {0, 1, 2, 3, 5, 8, 14, 20, 30, 35}) {
-        Image img{w, h, std::vector<float>(static_cast<size_t>(w) * h * 3)};
+        Image img{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3)};
         std::vector<double> y(bands * bands);
         for (int row = 0; row < h; ++row)
             for (int col = 0; col < w; ++col) {

@@ -5,6 +5,7 @@
 
 #include "core/airlight.h"
 #include "core/error.h"
+#include "core/kernel.h"
 #include "core/psf.h"
 #include "core/zonal.h"
 #include "reference.h"
@@ -22,6 +23,18 @@ TEST(Psf, ExactIsEq20OfBruteForceAirlight) {
             const double ref = dsv * dsv * fogmap::test::airlight_eq5(gamma, dsv, kInf, beta);
             EXPECT_NEAR(psf_exact(gamma, tsv) / ref, 1.0, 1e-9) << tsv << " " << gamma;
         }
+}
+
+// What `fogmap kernel --gamma` prints and the stencils use, the registry
+// kernel's tabulated K(gamma), is eq. 20 of brute-force eq. 5 to 1e-9 at
+// every angle, the last degrees before gamma = pi included (the log-gamma
+// nodes alone reached 1.1e-7 there).
+TEST(Psf, RegistryKernelValuesAreEq20To1e9UpToPi) {
+    for (double tsv : {0.01, 0.5, 2.0, 10.0, 50.0}) {
+        const ZonalKernel k = psf_kernel(tsv);
+        for (double gamma : {1e-5, 0.1, 0.9964, 1.0015, 1.5606, 2.0, 3.0, 3.1289, 3.14, 3.1415})
+            EXPECT_NEAR(k.value(gamma) / (49.0 * fogmap::test::airlight_eq5(gamma, 7.0, kInf, tsv / 7.0)), 1.0, 1e-9) << tsv << " " << gamma;
+    }
 }
 
 // docs/design.md section 3, fact 1 (pointwise): exact vs factored.

@@ -60,7 +60,7 @@ reference::RefKernel reference_psf(double tsv) {
 // that a sun smaller than a pixel gives its covered fraction.
 template <class F>
 Image make_map(F radiance) {
-    Image im{kW, kH, std::vector<float>(kW * kH * 3)};
+    Image im{kW, kH, PixelBuffer(kW * kH * 3)};
     for (int y = 0; y < kH; ++y)
         for (int x = 0; x < kW; ++x) {
             double sum = 0;
@@ -78,7 +78,7 @@ std::map<std::string, Image> test_maps() {
     std::map<std::string, Image> maps;
     const Vec3 sun = direction(0.7, 0.12);  // a low sun
     // One-pixel sun of 1e5 on black.
-    Image one{kW, kH, std::vector<float>(kW * kH * 3, 0.0f)};
+    Image one{kW, kH, PixelBuffer(kW * kH * 3, 0.0f)};
     for (int c = 0; c < 3; ++c) one.rgb[3 * (20 * kW + 45) + c] = 1e5f;
     maps["one-pixel-sun"] = one;
     // A 0.5 degree disc sun of 3e4 over a sky gradient and a dark ground.
@@ -90,7 +90,7 @@ std::map<std::string, Image> test_maps() {
     maps["horizon"] = make_map([](const Vec3& d) { return d.y > 0 ? 1.0 : 0.03; });
     // city.exr, box-filtered to 128x64.
     Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
-    Image small{kW, kH, std::vector<float>(kW * kH * 3, 0.0f)};
+    Image small{kW, kH, PixelBuffer(kW * kH * 3, 0.0f)};
     const int f = city.width / kW;
     for (int y = 0; y < city.height; ++y)
         for (int x = 0; x < city.width; ++x)
@@ -176,7 +176,7 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
     };
     // Truth: fogged = e^-T L + PSF (x) L; the lobes see fogged.exr as constant per pixel.
     const int w = map.width, h = map.height;
-    Image air = tsv > 0 ? reference::brute_force_convolution(map, psf, w, h) : Image{w, h, std::vector<float>(map.rgb.size(), 0.0f)};
+    Image air = tsv > 0 ? reference::brute_force_convolution(map, psf, w, h) : Image{w, h, PixelBuffer(map.rgb.size(), 0.0f)};
     Image fogged = air;
     for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(std::exp(-tsv)) * map.rgb[i];
     int failures = 0;
@@ -221,7 +221,7 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
 // A map of w x w/2: a sun of 1e4 in one pixel over a sky gradient and a dark ground.
 Image small_sky(int w) {
     const int h = w / 2;
-    Image im{w, h, std::vector<float>(static_cast<size_t>(w) * h * 3)};
+    Image im{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3)};
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const double up = std::cos((y + 0.5) * kPi / h);
@@ -309,7 +309,7 @@ double worst_at_pixels(const Image& got, const std::vector<std::pair<int, int>>&
 TEST(SplitAccuracy, AirlightWhereTheFarFieldReadsOneNodePerRow) {
     const double X = 1e-3;
     const int w = 1024, h = 512;
-    Image map{w, h, std::vector<float>(static_cast<size_t>(w) * h * 3)};
+    Image map{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3)};
     for (int y = 0; y < h; ++y) {
         const double up = std::cos((y + 0.5) * kPi / h);  // sin latitude
         for (int x = 0; x < w; ++x)
@@ -340,7 +340,7 @@ TEST(SplitAccuracy, AirlightWhereTheFarFieldReadsOneNodePerRow) {
 // and the floor still holds).
 TEST(SplitAccuracy, AirlightFollowsATighterTolerance) {
     const int w = 256, h = 128;
-    Image map{w, h, std::vector<float>(static_cast<size_t>(w) * h * 3)};
+    Image map{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3)};
     for (int y = 0; y < h; ++y) {
         const double up = std::cos((y + 0.5) * kPi / h);
         for (int x = 0; x < w; ++x)

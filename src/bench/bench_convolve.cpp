@@ -330,7 +330,7 @@ void bench_convolve_scale(const std::string& exe, const Image& base, const std::
     for (int w : widths) {
         const int h = w / 2;
         // The base map resampled (nearest) to w x h: the same scene at every size.
-        Image img{w, h, std::vector<float>(static_cast<size_t>(w) * h * 3)};
+        Image img{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3)};
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x)
                 for (int c = 0; c < 3; ++c)

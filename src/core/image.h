@@ -4,11 +4,13 @@
 #include <cstddef>
 #include <vector>
 
+#include "core/buffer.h"
+
 namespace fogmap {
 
 struct Image {
     int width = 0, height = 0;
-    std::vector<float> rgb;
+    PixelBuffer rgb;  // large maps on huge pages (core/buffer.h)
     size_t pixels() const { return static_cast<size_t>(width) * height; }
 };
 
@@ -17,7 +19,7 @@ struct Image {
 // lat-long cells). With an odd factor the centre of each block is the
 // centre of the pixel it came from.
 inline Image replicate_pixels(const Image& image, int factor) {
-    Image out{image.width * factor, image.height * factor, std::vector<float>(image.rgb.size() * factor * factor)};
+    Image out{image.width * factor, image.height * factor, PixelBuffer(image.rgb.size() * factor * factor)};
     for (int y = 0; y < out.height; ++y)
         for (int x = 0; x < out.width; ++x)
             for (int c = 0; c < 3; ++c)

@@ -13,6 +13,16 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kTableMinGamma = 1e-9;
 constexpr int kTableNodes = 2048;
+// Beyond gamma = 1 the log-gamma nodes are 0.01-0.03 rad apart and the cubic reached
+// 1e-7 near gamma = pi; a uniform table there keeps every value within 1e-9.
+constexpr int kFarNodes = 512;
+constexpr double kFarStart = 1.0;
+constexpr double kFarStep = (kPi - kFarStart) / (kFarNodes - 1);
+
+// Four-point Lagrange through f[0..3] at nodes 0..3, at x.
+double lagrange4(const double* f, double x) {
+    return -f[0] * (x - 1) * (x - 2) * (x - 3) / 6 + f[1] * x * (x - 2) * (x - 3) / 2 - f[2] * x * (x - 1) * (x - 3) / 2 + f[3] * x * (x - 1) * (x - 2) / 6;
+}
 
 }  // namespace
 
@@ -49,18 +59,24 @@ LogGammaTable::LogGammaTable(const std::function<double(double)>& kernel)
         const double g = i == kTableNodes - 1 ? kPi : std::exp(t0_ + i * dt_);
         g_times_k_[i] = g * kernel(g);
     }
+    far_.resize(kFarNodes);
+    for (int i = 0; i < kFarNodes; ++i) {
+        const double g = i == kFarNodes - 1 ? kPi : kFarStart + i * kFarStep;
+        far_[i] = g * kernel(g);
+    }
 }
 
 double LogGammaTable::operator()(double gamma) const {
     if (!(gamma > kTableMinGamma)) return g_times_k_[0] / std::max(gamma, 1e-300);
-    const double t = (std::log(std::min(gamma, kPi)) - t0_) / dt_;
-    // Four-point Lagrange on the nodes around t (clamped at the ends).
+    // Four-point Lagrange on the nodes around gamma (clamped at the ends).
+    if (gamma >= kFarStart) {
+        const double t = (std::min(gamma, kPi) - kFarStart) / kFarStep;
+        const int i = std::clamp(static_cast<int>(t) - 1, 0, kFarNodes - 4);
+        return lagrange4(&far_[i], t - i) / gamma;
+    }
+    const double t = (std::log(gamma) - t0_) / dt_;
     const int i = std::clamp(static_cast<int>(t) - 1, 0, kTableNodes - 4);
-    const double x = t - i;
-    const double* f = &g_times_k_[i];
-    const double v = -f[0] * (x - 1) * (x - 2) * (x - 3) / 6 + f[1] * x * (x - 2) * (x - 3) / 2 - f[2] * x * (x - 1) * (x - 3) / 2 +
-                     f[3] * x * (x - 1) * (x - 2) / 6;
-    return v / gamma;
+    return lagrange4(&g_times_k_[i], t - i) / gamma;
 }
 
 const std::vector<KernelInfo>& kernel_registry() {

@@ -88,7 +88,8 @@ ZonalKernel vmf_kernel(double kappa);
 
 // A fast, accurate K(gamma) for the airlight kernels: gamma K(gamma), which is
 // bounded and smooth in log gamma, tabulated on 2048 nodes of log gamma in
-// [1e-9, pi] and interpolated by cubic Lagrange (relative error < 1e-9).
+// [1e-9, pi] (and 512 uniform nodes of gamma in [1, pi], where log gamma's
+// are sparse) and interpolated by cubic Lagrange (relative error < 1e-9).
 class LogGammaTable {
 public:
     explicit LogGammaTable(const std::function<double(double)>& kernel);
@@ -96,7 +97,7 @@ public:
 
 private:
     double t0_, dt_;
-    std::vector<double> g_times_k_;
+    std::vector<double> g_times_k_, far_;
 };
 
 }  // namespace fogmap

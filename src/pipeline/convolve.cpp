@@ -77,7 +77,7 @@ PixelRepairs repair_pixels(Image& image, const ConvolveOptions& o, const std::st
                                                "; repair them with the non-finite policy black or neighbors (fogmap convolve --fix-nonfinite)");
     }
     if (r.nonfinite) {
-        const std::vector<float> original = image.rgb;
+        const PixelBuffer original = image.rgb;
         for (size_t i = 0; i < image.rgb.size(); ++i) {
             if (std::isfinite(original[i])) continue;
             double sum = 0.0;

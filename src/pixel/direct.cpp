@@ -484,7 +484,7 @@ void stencil_accumulate(const Image& input, const ZonalKernel& kernel, const Nea
 }
 
 Image stencil_convolve(const Image& input, const ZonalKernel& kernel, const NearField& near) {
-    Image out{input.width, input.height, std::vector<float>(input.rgb.size(), 0.0f)};
+    Image out{input.width, input.height, PixelBuffer(input.rgb.size(), 0.0f)};
     stencil_accumulate(input, kernel, near, out);
     return out;
 }

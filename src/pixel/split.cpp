@@ -230,14 +230,14 @@ AirlightResult AirlightSplitPlan::apply(const Image& input, const SplitProgress&
     r.near_radius = near_radius_;
     r.far_error = far_error_;
     if (zero_) {
-        r.image = Image{input.width, input.height, std::vector<float>(input.rgb.size(), 0.0f)};
+        r.image = Image{input.width, input.height, PixelBuffer(input.rgb.size(), 0.0f)};
         return r;
     }
     progress(0.2);
     // One channel at a time, so that a single channel's coefficients (134 MB
     // at 16384x8192) are held, not six sets; analysis and synthesis stream
     // rings from and into the float images (no double copy of the map).
-    Image far_image{input.width, input.height, std::vector<float>(input.rgb.size())};
+    Image far_image{input.width, input.height, PixelBuffer(input.rgb.size())};
     for (int c = 0; c < 3; ++c) {
         // One node per row (the far kernel is smooth over its 12-pixel scale; docs/design.md section 4).
         ShCoefficients far = analyse_channel_cells(input, c, lmax_, RingRule::CellsMidpoint);

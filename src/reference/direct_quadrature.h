@@ -182,7 +182,7 @@ inline std::vector<std::array<double, 3>> direct_at_pixels(const Image& in, cons
 // The truth on an out_w x out_h grid whose width divides the input's.
 inline Image brute_force_convolution(const Image& in, const RefKernel& k, int out_w, int out_h) {
     const int step = in.width / out_w;
-    Image out{out_w, out_h, std::vector<float>(static_cast<size_t>(out_w) * out_h * 3)};
+    Image out{out_w, out_h, PixelBuffer(static_cast<size_t>(out_w) * out_h * 3)};
     fogmap::parallel_for(out_h, [&](int yo) {
         const std::vector<double> weight = detail::row_weights(in, k, out_w, out_h, yo);
         for (int xo = 0; xo < out_w; ++xo) {

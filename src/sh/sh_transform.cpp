@@ -140,7 +140,7 @@ ShCoefficients sh_analysis_streamed(int width, int height, double phi0, int lmax
     const std::vector<double> fejer = rule == RingRule::Fejer ? ring_weights(height, reduced) : std::vector<double>{};
     const int north = (height + 1) / 2, pairs = chunk_pairs(width);
     const double dtheta = M_PI / height, eps = dtheta * dtheta / 24.0;  // the midpoint rule's curvature term
-    std::vector<double> values;
+    LargeVector<double> values;  // a chunk of rings: huge pages at high resolution
 
     // North rows [begin, end) and their mirrors, each row with `per_row`
     // nodes (curved: one node carrying the midpoint rule's curvature term).
@@ -225,7 +225,7 @@ void sh_synthesis_streamed(const ShCoefficients& coefficients, int width, int he
     if (width < 1 || height < 1) throw_invalid("SH synthesis: empty map");
     AlmLayout layout(coefficients.lmax);
     const int north = (height + 1) / 2, pairs = chunk_pairs(width);
-    std::vector<double> values;
+    LargeVector<double> values;  // a chunk of rings: huge pages at high resolution
     for (int first = 0; first < north; first += pairs) {
         const std::vector<int> rows = chunk_rows(height, first, std::min(north, first + pairs));
         const int n = static_cast<int>(rows.size());

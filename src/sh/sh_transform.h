@@ -5,13 +5,15 @@
 #include <functional>
 #include <vector>
 
+#include "core/buffer.h"
+
 namespace fogmap {
 
 // Complex orthonormal a_lm (Condon-Shortley phase), m >= 0, of one channel,
 // index (l, m) -> m (2 lmax + 3 - m) / 2 + (l - m) (libsharp's triangular layout).
 struct ShCoefficients {
     int lmax = 0;
-    std::vector<std::complex<double>> alm;
+    LargeVector<std::complex<double>> alm;  // huge pages at high bands (core/buffer.h)
     std::complex<double>& at(int l, int m) { return alm[index(l, m)]; }
     std::complex<double> at(int l, int m) const { return alm[index(l, m)]; }
     size_t index(int l, int m) const { return static_cast<size_t>(m) * (2 * lmax + 3 - m) / 2 + (l - m); }
