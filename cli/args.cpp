@@ -1,5 +1,7 @@
 #include "args.h"
 
+#include <algorithm>
+
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -125,6 +127,22 @@ ParsedArgs parse_args(const std::vector<std::string>& args, const std::vector<Op
         }
     }
     return parsed;
+}
+
+void rethrow_naming_flags(const std::vector<OptionSpec>& spec, const std::map<std::string, std::string>& renamed) {
+    try {
+        throw;
+    } catch (const Error& e) {
+        if (e.kind() != Error::Kind::InvalidArgument) throw;
+        const std::string message = e.what();
+        const size_t end = message.find_first_of(": ");
+        std::string name = message.substr(0, end);
+        std::replace(name.begin(), name.end(), '_', '-');
+        if (auto r = renamed.find(name); r != renamed.end()) name = r->second;
+        const bool known = std::any_of(spec.begin(), spec.end(), [&](const OptionSpec& o) { return o.name == name; });
+        if (!known || end == std::string::npos) throw;
+        throw Error(Error::Kind::InvalidArgument, "--" + name + message.substr(end));
+    }
 }
 
 std::string format_options(const std::vector<OptionSpec>& spec) {

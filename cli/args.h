@@ -46,6 +46,14 @@ int parse_integer(const std::string& flag, const std::string& text);
 // --threads N (1..1024), when given, set for the whole run (core/parallel.h).
 void apply_threads_option(const ParsedArgs& args);
 
+// The library names its parameters ("bands must lie in ...", "lobes: ...",
+// "energy_tolerance must ..."): where an InvalidArgument error begins with
+// the name of one of `spec`'s options (underscores for dashes), it is
+// thrown again naming the flag ("--bands must lie in ..."); any other error
+// is thrown again as it is. `renamed` maps a parameter to another flag (a
+// shorthand the user gave instead).
+[[noreturn]] void rethrow_naming_flags(const std::vector<OptionSpec>& spec, const std::map<std::string, std::string>& renamed = {});
+
 // "  --name VALUE   help" lines for --help.
 std::string format_options(const std::vector<OptionSpec>& spec);
 

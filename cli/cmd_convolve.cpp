@@ -68,8 +68,8 @@ OutputSet parse_outputs(const std::vector<std::string>& items) {
 std::string convolve_help() {
     return "usage: fogmap convolve INPUT... -o DIR (--tsv T | --beta B --distance D) [options]\n\n"
            "Reads lat-long HDR environment maps and writes, into DIR, the map seen through fog\n"
-           "(fogged.exr = e^-Tsv L + L conv PSF), its airlight, and the irradiance and Phong-prefiltered\n"
-           "lighting of the fogged map, with sh.json and report.json. Several inputs go into one\n"
+           "(fogged.exr = e^-Tsv L + L conv PSF), its airlight, and the irradiance and a prefiltered\n"
+           "map of the fogged lighting per lobe of --lobes, with sh.json and report.json. Several inputs go into one\n"
            "subfolder each, named after the input.\n\n"
            "options:\n" + format_options(convolve_options());
 }
@@ -197,13 +197,8 @@ int run_convolve_command(const std::vector<std::string>& args) {
     // checked here, before any work, they are said as the flags that set them.
     try {
         (void)plan_job(o);
-    } catch (const Error& e) {
-        if (e.kind() != Error::Kind::InvalidArgument) throw;
-        std::string message = e.what();
-        const size_t end = message.find_first_of(": ");
-        std::replace(message.begin(), message.begin() + static_cast<long>(std::min(end, message.size())), '_', '-');
-        if (a.has("phong") && message.rfind("lobes:", 0) == 0) message.replace(0, 5, "phong");  // the shorthand's own name
-        throw_invalid("--" + message);
+    } catch (...) {
+        rethrow_naming_flags(convolve_options(), a.has("phong") ? std::map<std::string, std::string>{{"lobes", "phong"}} : std::map<std::string, std::string>{});
     }
     apply_threads_option(a);
     const bool quiet = a.has("quiet");
@@ -231,7 +226,12 @@ int run_convolve_command(const std::vector<std::string>& args) {
                 if (stage == "done") std::fputc('\n', stderr);
                 std::fflush(stderr);
             };
-        const ConvolveResult r = run_convolve(job);
+        ConvolveResult r;
+        try {
+            r = run_convolve(job);
+        } catch (...) {
+            rethrow_naming_flags(convolve_options());
+        }
         if (!quiet) {
             std::fprintf(stderr, "fogmap: %s -> %s/ (%.2f s):", in.c_str(), job.output_dir.c_str(), r.seconds_total);
             for (const auto& out : r.outputs) std::fprintf(stderr, " %s", out.file.c_str());

@@ -97,7 +97,12 @@ int run_transfer_command(const std::vector<std::string>& args) {
             if (what != last) last = what, tenth = -1;
             if (t > tenth) tenth = t, std::fprintf(stderr, "fogmap transfer: %s %d%%\n", what, 10 * t);
         });
-    const Transfer t = compute_transfer(mesh, o);
+    Transfer t;
+    try {
+        t = compute_transfer(mesh, o);
+    } catch (...) {
+        rethrow_naming_flags(transfer_options());
+    }
     set_work_progress(nullptr);
     if (!quiet && tty) std::fputc('\n', stderr);
     write_transfer(*out, mesh, t);

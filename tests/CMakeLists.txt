@@ -80,8 +80,19 @@ if(FOGMAP_BUILD_VIEWER)
     FOGMAP_EXE="$<TARGET_FILE:fogmap>"
     FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
   add_dependencies(fogview_tests fogview fogmap)
-  add_test(NAME fogview.screenshots COMMAND ${XVFB_RUN} -a -s "-screen 0 640x480x24" $<TARGET_FILE:fogview_tests>)
-  set_tests_properties(fogview.screenshots PROPERTIES TIMEOUT 600 LABELS slow COST 1000)
+  # Each case is its own ctest test (ctest spreads them), sharing one X
+  # server and one set of maps made once: the fixture "fogview".
+  find_program(XVFB Xvfb REQUIRED)
+  set(fogview_fixture ${CMAKE_CURRENT_BINARY_DIR}/fogview-fixture)
+  add_test(NAME fogview.display_start COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/xvfb_fixture.sh start ${fogview_fixture})
+  add_test(NAME fogview.display_stop COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/xvfb_fixture.sh stop ${fogview_fixture})
+  add_test(NAME fogview.maps COMMAND ${CMAKE_COMMAND} -E env FOGVIEW_FIXTURE_DIR=${fogview_fixture}
+    $<TARGET_FILE:fogview_tests> --gtest_filter=FogviewFixture.*)
+  set_tests_properties(fogview.display_start fogview.maps PROPERTIES FIXTURES_SETUP fogview LABELS slow)
+  set_tests_properties(fogview.display_stop PROPERTIES FIXTURES_CLEANUP fogview LABELS slow)
+  set_tests_properties(fogview.maps PROPERTIES COST 1000 TIMEOUT 300)
+  gtest_discover_tests(fogview_tests TEST_FILTER "Fogview.*" DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS slow TIMEOUT 300 FIXTURES_REQUIRED fogview ENVIRONMENT FOGVIEW_FIXTURE_DIR=${fogview_fixture})
 endif()
 
 # The installed tree: headers, libraries, CMake and pkg-config packages, data;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sys/stat.h>
 #include <limits>
 #include <numbers>
@@ -30,41 +31,59 @@ constexpr double kPi = std::numbers::pi;
 
 namespace {
 
+// The folders most tests share. Under CTest they are made once, by the
+// fixture test FogviewFixture.MakeMaps, in $FOGVIEW_FIXTURE_DIR, and every
+// test (each its own process) reads them; run alone, a test makes them in
+// its own scratch folder. A folder is complete when its report.json is there
+// (the job's commit moves the set into place at once).
+fs::path fixture_folder(const std::string& name, const std::function<void(ConvolveOptions&)>& set) {
+    const char* shared = std::getenv("FOGVIEW_FIXTURE_DIR");
+    const fs::path d = shared && *shared ? fs::path(shared) / name : test::scratch_dir(name);
+    if (fs::exists(d / "report.json")) return d;
+    ConvolveOptions o;
+    o.input = FOGMAP_SAMPLE_MAP;
+    o.output_dir = d.string();
+    set(o);
+    o.outputs.insert(OutputKind::Report);
+    run_convolve(o);
+    return d;
+}
+
 const fs::path& maps_dir() {
-    // One fogmap run shared by the tests: the sample map with basis maps.
-    static const fs::path dir = [] {
-        const fs::path d = test::scratch_dir("fogview");
-        ConvolveOptions o;
-        o.input = FOGMAP_SAMPLE_MAP;
-        o.output_dir = d.string();
+    // The sample map with basis and run-time maps.
+    static const fs::path dir = fixture_folder("fogview", [](ConvolveOptions& o) {
         o.tsv = 0.8;
         o.outputs = {OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Basis, OutputKind::Runtime};
         o.lobes = phong_lobes({16, 64});  // two lobes keep the folder (and each fogview start) small
-        run_convolve(o);
-        return d;
-    }();
+    });
     return dir;
 }
 
 // The exact maps at another Tsv (2), what the run-time basis must reproduce there.
 constexpr double kOtherTsv = 2.0;
 const fs::path& exact_at_other_tsv() {
-    static const fs::path dir = [] {
-        const fs::path d = test::scratch_dir("fogview-tsv2");
-        ConvolveOptions o;
-        o.input = FOGMAP_SAMPLE_MAP;
-        o.output_dir = d.string();
+    static const fs::path dir = fixture_folder("fogview-tsv2", [](ConvolveOptions& o) {
         o.tsv = kOtherTsv;
         o.outputs = {OutputKind::Fogged, OutputKind::Irradiance};
-        run_convolve(o);
-        return d;
-    }();
+    });
     return dir;
 }
 
+// Under CTest the X server is the fixture's (tests/xvfb_fixture.sh wrote its display number).
+const bool display_from_fixture = [] {
+    const char* shared = std::getenv("FOGVIEW_FIXTURE_DIR");
+    if (!shared || !*shared) return false;
+    std::ifstream in(fs::path(shared) / "display");
+    int display = -1;
+    if (!(in >> display)) return false;
+    setenv("DISPLAY", (":" + std::to_string(display)).c_str(), 1);
+    return true;
+}();
+
 // Pixel (x, y) of an EXR screenshot of `args` (w x h).
 std::array<double, 3> screenshot_pixel(const std::string& args, int w, int h, int x, int y) {
-    const fs::path shot = maps_dir() / ("shot_" + std::to_string(std::hash<std::string>{}(args + std::to_string(w) + "x" + std::to_string(h))) + ".exr");
+    static const fs::path shots = test::scratch_dir("fogview-shots");  // this process's own, not the shared folder
+    const fs::path shot = shots / ("shot_" + std::to_string(std::hash<std::string>{}(args + std::to_string(w) + "x" + std::to_string(h))) + ".exr");
     const std::string cmd = std::string(FOGVIEW_EXE) + " " + args + " --size " + std::to_string(w) + "x" + std::to_string(h) + " --screenshot " + shot.string();
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
     const fogmap::Image img = test::read_rgb(shot.string());
@@ -89,6 +108,15 @@ fogmap::Image load(const fs::path& p) { return test::read_rgb(p.string()); }
 
 }  // namespace
 
+// The CTest fixture: makes the shared folders once, before the other tests
+// (anew each time: an earlier build's maps are not this one's).
+TEST(FogviewFixture, MakeMaps) {
+    if (const char* shared = std::getenv("FOGVIEW_FIXTURE_DIR"); shared && *shared)
+        for (const char* name : {"fogview", "fogview-tsv2"}) fs::remove_all(fs::path(shared) / name);
+    EXPECT_TRUE(fs::exists(maps_dir() / "runtime.json"));
+    EXPECT_TRUE(fs::exists(exact_at_other_tsv() / "fogged.exr"));
+}
+
 // The background at the view centre equals fogged.exr in that direction (1%).
 TEST(Fogview, BackgroundMatchesFoggedMap) {
     const auto fogged = load(maps_dir() / "fogged.exr");
@@ -112,6 +140,32 @@ TEST(Fogview, DiffuseSphereShowsIrradianceOverPi) {
     fogview::sample_latlong(irradiance, n, e);
     const auto got = centre_pixel(maps_dir().string() + " --camera 25,10,6 --target -4.4,0,0 --env-distance inf");
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c] / (e[c] / kPi), 1.0, 0.02) << c;
+}
+
+// Any registry lobe is a sphere: fogview takes the maps from report.json
+// (vmf_kappa200.exr has no Phong name) and orders them by sharpness (vMF
+// kappa 200 reads as Phong 198: after Phong 64). Head-on, the centre pixel
+// of a pure-specular sphere reflects the view ray back: it shows its lobe's
+// map at the normal (2%, as the diffuse sphere).
+TEST(Fogview, RegistryLobesAreSpheresFromTheReport) {
+    const fs::path dir = test::scratch_dir("fogview-lobes");
+    ConvolveOptions o;
+    o.input = FOGMAP_SAMPLE_MAP;
+    o.output_dir = dir.string();
+    o.tsv = 0.5;
+    o.outputs = {OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Report};
+    o.lobes = {"cosine", "vmf:kappa=200", "phong:s=64"};
+    run_convolve(o);
+    const std::pair<const char*, const char*> spheres[] = {{"specular_s0064.exr", "-2.2"}, {"vmf_kappa200.exr", "0"}};
+    for (const auto& [file, x] : spheres) {
+        const auto map = load(dir / file);
+        double d[3], e[3];
+        forward(25.0, 10.0, d);
+        const double n[3] = {-d[0], -d[1], -d[2]};
+        fogview::sample_latlong(map, n, e);
+        const auto got = centre_pixel(dir.string() + " --camera 25,10,6 --target " + x + ",0,0 --env-distance inf");
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c] / e[c], 1.0, 0.02) << file << " channel " << c;
+    }
 }
 
 namespace {

@@ -176,7 +176,10 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
     };
     // Truth: fogged = e^-T L + PSF (x) L; the lobes see fogged.exr as constant per pixel.
     const int w = map.width, h = map.height;
-    Image air = tsv > 0 ? reference::brute_force_convolution(map, psf, w, h) : Image{w, h, PixelBuffer(map.rgb.size(), 0.0f)};
+    // The cell weights of each kernel on each pair of grids are made once and
+    // serve every map (they do not depend on the map).
+    static reference::WeightCache weights;
+    Image air = tsv > 0 ? reference::brute_force_convolution(map, psf, w, h, &weights, "psf:tsv=" + std::to_string(tsv)) : Image{w, h, PixelBuffer(map.rgb.size(), 0.0f)};
     Image fogged = air;
     for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(std::exp(-tsv)) * map.rgb[i];
     int failures = 0;
@@ -197,7 +200,8 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
     if (tsv > 0) check("airlight.exr", air);
     check("fogged.exr", fogged);
     Image irradiance_truth;
-    for (const auto& [stem, lobe] : lobes) {
+    for (size_t i = 0; i < lobes.size(); ++i) {
+        const auto& [stem, lobe] = lobes[i];
         const Image got = test::read_rgb((fs::path(o.output_dir) / (stem + ".exr")).string());
         // Phong s = 1 is (2/(2 pi)) cos = the clamped cosine over pi: the irradiance's truth over pi.
         if (stem == "specular_s0001" && irradiance_truth.width == got.width && irradiance_truth.height == got.height) {
@@ -211,7 +215,7 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
         // function on its own grid, each pixel a block.
         const int finer = std::max(1, got.width / w);
         EXPECT_EQ(got.width % w == 0 || got.width < w, true) << stem << " " << got.width;
-        const Image truth = reference::brute_force_convolution(finer > 1 ? replicate_pixels(fogged, finer) : fogged, lobe, got.width, got.height);
+        const Image truth = reference::brute_force_convolution(finer > 1 ? replicate_pixels(fogged, finer) : fogged, lobe, got.width, got.height, &weights, specs[i]);
         if (stem == "irradiance") irradiance_truth = truth;
         check(stem + ".exr", truth);
     }

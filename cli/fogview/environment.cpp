@@ -79,7 +79,8 @@ EnvironmentMaps load_output_folder(const std::string& dir_name) {
     if (fs::exists(report_path)) {
         std::ifstream in(report_path);
         try {
-            for (const auto& out : nlohmann::json::parse(in).at("outputs")) {
+            const auto report = nlohmann::json::parse(in);  // named: a loop over parse(in).at(...) would read a destroyed temporary
+            for (const auto& out : report.at("outputs")) {
                 const std::string file = out.at("file").get<std::string>();
                 if (!out.contains("lobe") || file.find('/') != std::string::npos || file == "irradiance.exr") continue;
                 const std::string spec = out.at("lobe").get<std::string>();

@@ -231,9 +231,9 @@ std::vector<double> RuntimeBasis::background_weights(double tsv) const {
 
 RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
     if (!(o.tsv_min > 0.0 && o.tsv_max >= o.tsv_min && o.tsv_max <= 700.0))
-        throw_invalid("--tsv-range: expected 0 < A <= B <= 700, got " + std::to_string(o.tsv_min) + ":" + std::to_string(o.tsv_max));
-    if (!(o.tvp_max > 0.0)) throw_invalid("--tvp-range: the largest Tvp must be > 0 (or inf)");
-    if (!(o.tolerance > 0.0 && o.tolerance < 1.0)) throw_invalid("--tolerance must lie in (0, 1)");
+        throw_invalid("tsv_range: expected 0 < A <= B <= 700, got " + std::to_string(o.tsv_min) + ":" + std::to_string(o.tsv_max));
+    if (!(o.tvp_max > 0.0)) throw_invalid("tvp_range: the largest Tvp must be > 0 (or inf)");
+    if (!(o.tolerance > 0.0 && o.tolerance < 1.0)) throw_invalid("tolerance must lie in (0, 1)");
     if (!(o.min_angle > 0.0 && o.min_angle < 0.5)) throw_invalid("runtime basis: min_angle must lie in (0, 0.5)");
     if (o.max_rank < 1 || o.max_rank > 256) throw_invalid("runtime basis: max_rank must lie in [1, 256]");
 

@@ -54,7 +54,7 @@ std::string executable_dir() {
 
 OCIO::ConstConfigRcPtr load_config(const ColorOptions& color, std::string& used) {
     std::string path = color.ocio_config;
-    std::string named = "--ocio-config";  // where the path came from, for the message
+    std::string named = "ocio_config";  // where the path came from, for the message
     if (path.empty()) {
         const char* env = std::getenv("OCIO");
         path = (env && *env) ? env : bundled_ocio_config();
@@ -272,7 +272,7 @@ Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& i
     const bool is_float = spec.format.basetype == OIIO::TypeDesc::FLOAT || spec.format.basetype == OIIO::TypeDesc::HALF ||
                           spec.format.basetype == OIIO::TypeDesc::DOUBLE;
     std::string source = color.colorspace;
-    info.colorspace_source = "--colorspace";
+    info.colorspace_source = "option colorspace";
     if (source.empty()) {
         const std::string from_file = spec.get_string_attribute("oiio:ColorSpace");
         if (!from_file.empty() && config->getColorSpace(from_file.c_str())) {
@@ -285,7 +285,7 @@ Image read_image(const std::string& path, const ColorOptions& color, ReadInfo& i
         }
     }
     if (!config->getColorSpace(source.c_str()))
-        fail(Error::Kind::InvalidArgument, "--colorspace: '" + source + "' is not in the OCIO config " + info.config);
+        fail(Error::Kind::InvalidArgument, "colorspace: '" + source + "' is not in the OCIO config " + info.config);
     info.colorspace = config->getCanonicalName(source.c_str());
     const std::string linear = config->getCanonicalName(OCIO::ROLE_SCENE_LINEAR);
     if (info.colorspace != linear) {
@@ -309,7 +309,7 @@ Imf::Compression exr_compression(const std::string& name) {
         {"dwaa", Imf::DWAA_COMPRESSION}, {"dwab", Imf::DWAB_COMPRESSION}};
     for (const auto& [n, c] : table)
         if (name == n) return c;
-    fail(Error::Kind::InvalidArgument, "--compression: unknown EXR compression '" + name + "'");
+    fail(Error::Kind::InvalidArgument, "compression: unknown EXR compression '" + name + "'");
 }
 
 // The last step of every atomic write: the finished temporary file takes

@@ -17,7 +17,7 @@ struct ColorOptions {
 
 struct ReadInfo {
     std::string colorspace;     // the colour space the pixels were converted from
-    std::string colorspace_source;  // "--colorspace", "metadata" or "default for <type>"
+    std::string colorspace_source;  // "option colorspace", "metadata" or "default for <type>"
     std::string config;         // the OCIO config used
     std::string format;         // file format name
     std::vector<std::string> warnings;

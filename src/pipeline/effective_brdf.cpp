@@ -41,7 +41,7 @@ BrdfSlices brdf_slices(const TabulatedBrdf& brdf, int theta_o_count, int width) 
 }
 
 BrdfSlices effective_slices(const BrdfSlices& slices, double tsp) {
-    if (!(tsp > 0) || !std::isfinite(tsp)) throw_invalid("--tsp must be finite and > 0");
+    if (!(tsp > 0) || !std::isfinite(tsp)) throw_invalid("tsp must be finite and > 0");
     BrdfSlices out;
     out.theta_o_count = slices.theta_o_count;
     const int height = slices.slices.front().height;

@@ -152,11 +152,11 @@ int rays_for_error(int bands, double error, double* achieved) {
 }
 
 Transfer compute_transfer(const TriangleMesh& mesh, const TransferOptions& o) {
-    if (o.bands < 1 || o.bands > 16) throw_invalid("--bands must lie in [1, 16]");
-    if (o.bounces < 0 || o.bounces > 8) throw_invalid("--bounces must lie in [0, 8]");
-    if (!(o.albedo >= 0 && o.albedo <= 1)) throw_invalid("--albedo must lie in [0, 1]");
-    if (o.rays == 0 && !(o.error > 0 && o.error < 1)) throw_invalid("--error must lie in (0, 1)");
-    if (o.rays < 0 || o.rays > 1 << 20) throw_invalid("--rays must lie in [1, 1048576]");
+    if (o.bands < 1 || o.bands > 16) throw_invalid("bands must lie in [1, 16]");
+    if (o.bounces < 0 || o.bounces > 8) throw_invalid("bounces must lie in [0, 8]");
+    if (!(o.albedo >= 0 && o.albedo <= 1)) throw_invalid("albedo must lie in [0, 1]");
+    if (o.rays == 0 && !(o.error > 0 && o.error < 1)) throw_invalid("error must lie in (0, 1)");
+    if (o.rays < 0 || o.rays > 1 << 20) throw_invalid("rays must lie in [1, 1048576]");
     const auto t0 = std::chrono::steady_clock::now();
     Transfer out;
     out.bands = o.bands, out.bounces = o.bounces, out.albedo = o.albedo;

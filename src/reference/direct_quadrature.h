@@ -13,8 +13,12 @@
 #include <array>
 #include <cmath>
 #include <functional>
-#include <utility>
+#include <map>
+#include <mutex>
 #include <numbers>
+#include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "core/image.h"
@@ -146,19 +150,32 @@ inline std::vector<double> row_weights(const Image& in, const RefKernel& k, int 
     return weight;
 }
 
-// sum over cells of weight * L, the map shifted by `shift` input columns.
-inline std::array<double, 3> weighted_sum(const Image& in, const std::vector<double>& weight, int shift) {
+// sum over cells of weight * L, the map shifted by `shift` input columns;
+// `mirrored`: the weights of the row mirrored in the equator, read upside
+// down (a zonal kernel on a grid symmetric about the equator).
+inline std::array<double, 3> weighted_sum(const Image& in, const std::vector<double>& weight, int shift, bool mirrored = false) {
     const int w = in.width, h = in.height;
     std::array<double, 3> acc{0, 0, 0};
-    for (int y = 0; y < h; ++y)
+    for (int y = 0; y < h; ++y) {
+        const double* row = &weight[static_cast<size_t>(mirrored ? h - 1 - y : y) * w];
         for (int x = 0; x < w; ++x) {
-            const double wt = weight[static_cast<size_t>(y) * w + x];
+            const double wt = row[x];
             const float* p = &in.rgb[3 * (static_cast<size_t>(y) * w + (x + shift) % w)];
             for (int c = 0; c < 3; ++c) acc[c] += wt * p[c];
         }
+    }
     return acc;
 }
 }  // namespace detail
+
+// The cell weights of one kernel on one pair of grids, kept for every map
+// convolved with them (they do not depend on the map): key them by
+// something that names the kernel ("phong:s=64"), one cache per kernel
+// definition.
+struct WeightCache {
+    std::map<std::tuple<std::string, int, int, int, int>, std::vector<std::vector<double>>> rows;  // (key, out_w, out_h, in_w, in_h) -> weights of rows 0..(out_h+1)/2-1
+    std::mutex mutex;
+};
 
 // The truth at chosen pixels (x, y) of an out_w x out_h grid whose width
 // divides the input's: one set of cell weights per output row holding a
@@ -179,14 +196,30 @@ inline std::vector<std::array<double, 3>> direct_at_pixels(const Image& in, cons
     return values;
 }
 
-// The truth on an out_w x out_h grid whose width divides the input's.
-inline Image brute_force_convolution(const Image& in, const RefKernel& k, int out_w, int out_h) {
+// The truth on an out_w x out_h grid whose width divides the input's. Only
+// the northern rows' weights are made: a southern row is its mirror image's
+// read upside down. With a cache and a key, weights made for an earlier map
+// are used again.
+inline Image brute_force_convolution(const Image& in, const RefKernel& k, int out_w, int out_h, WeightCache* cache = nullptr, const std::string& key = "") {
     const int step = in.width / out_w;
+    const int north = (out_h + 1) / 2;
+    std::vector<std::vector<double>> made;
+    std::vector<std::vector<double>>* weights = &made;
+    std::unique_lock<std::mutex> lock;
+    if (cache && !key.empty()) {
+        lock = std::unique_lock<std::mutex>(cache->mutex);
+        weights = &cache->rows[{key, out_w, out_h, in.width, in.height}];
+    }
+    if (weights->empty()) {
+        weights->resize(north);
+        fogmap::parallel_for(north, [&](int yo) { (*weights)[yo] = detail::row_weights(in, k, out_w, out_h, yo); });
+    }
     Image out{out_w, out_h, PixelBuffer(static_cast<size_t>(out_w) * out_h * 3)};
     fogmap::parallel_for(out_h, [&](int yo) {
-        const std::vector<double> weight = detail::row_weights(in, k, out_w, out_h, yo);
+        const bool mirrored = yo >= north;
+        const std::vector<double>& weight = (*weights)[mirrored ? out_h - 1 - yo : yo];
         for (int xo = 0; xo < out_w; ++xo) {
-            const std::array<double, 3> v = detail::weighted_sum(in, weight, xo * step);
+            const std::array<double, 3> v = detail::weighted_sum(in, weight, xo * step, mirrored);
             for (int c = 0; c < 3; ++c) out.rgb[3 * (static_cast<size_t>(yo) * out_w + xo) + c] = static_cast<float>(v[c]);
         }
     });
