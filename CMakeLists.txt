@@ -159,9 +159,13 @@ if(FOGMAP_BUILD_VIEWER)
   pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
   pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
   find_package(glm REQUIRED)
-  add_executable(fogview cli/fogview/main.cpp cli/fogview/options.cpp cli/fogview/renderer.cpp cli/fogview/environment.cpp cli/fogview/brdf_material.cpp cli/fogview/scene.cpp cli/fogview/display_transform.cpp cli/args.cpp)
+  # What fogview loads (its maps, the tabulated material): compiled once for
+  # the viewer and its tests.
+  add_library(fogview_maps STATIC cli/fogview/environment.cpp cli/fogview/brdf_material.cpp)
+  target_link_libraries(fogview_maps PUBLIC fogmap_pipeline fogmap_prt PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
+  add_executable(fogview cli/fogview/main.cpp cli/fogview/options.cpp cli/fogview/renderer.cpp cli/fogview/scene.cpp cli/fogview/display_transform.cpp cli/args.cpp)
   target_include_directories(fogview PRIVATE /usr/include/imgui/backends)
-  target_link_libraries(fogview PRIVATE fogmap_pipeline fogmap_prt PkgConfig::OIIO PkgConfig::OCIO PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::IMGUI glm::glm nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:fogmap_warnings>)
+  target_link_libraries(fogview PRIVATE fogview_maps fogmap_pipeline fogmap_prt PkgConfig::OIIO PkgConfig::OCIO PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::IMGUI glm::glm nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:fogmap_warnings>)
 endif()
 
 # --- install: executables, man pages, data, and the library as a CMake and

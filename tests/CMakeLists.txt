@@ -73,8 +73,8 @@ add_test(NAME docs.man_page_lists_every_option COMMAND ${CMAKE_COMMAND}
 # fogview's screenshots against the CPU, in a virtual X server.
 if(FOGMAP_BUILD_VIEWER)
   find_program(XVFB_RUN xvfb-run REQUIRED)
-  add_executable(fogview_tests test_fogview.cpp ${PROJECT_SOURCE_DIR}/cli/fogview/environment.cpp ${PROJECT_SOURCE_DIR}/cli/fogview/brdf_material.cpp)
-  target_link_libraries(fogview_tests PRIVATE fogmap_pipeline fogmap_prt fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
+  add_executable(fogview_tests test_fogview.cpp)
+  target_link_libraries(fogview_tests PRIVATE fogview_maps fogmap_pipeline fogmap_prt fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
   target_compile_definitions(fogview_tests PRIVATE
     FOGVIEW_EXE="$<TARGET_FILE:fogview>"
     FOGMAP_EXE="$<TARGET_FILE:fogmap>"

@@ -36,12 +36,42 @@ namespace {
 // test (each its own process) reads them; run alone, a test makes them in
 // its own scratch folder. A folder is complete when its report.json is there
 // (the job's commit moves the set into place at once).
-fs::path fixture_folder(const std::string& name, const std::function<void(ConvolveOptions&)>& set) {
+fs::path shared_or_scratch(const std::string& name) {
     const char* shared = std::getenv("FOGVIEW_FIXTURE_DIR");
-    const fs::path d = shared && *shared ? fs::path(shared) / name : test::scratch_dir(name);
+    return shared && *shared ? fs::path(shared) / name : test::scratch_dir(name);
+}
+
+// The input of the shared folders: the sample map box-filtered to 512x256
+// (its sun a 2x2 block), a quarter of the pixels for every map a fogview
+// start loads; the tests compare fogview with the CPU on these maps.
+const std::string& fixture_input() {
+    static const std::string path = [] {
+        const fs::path p = shared_or_scratch("input") / "city512.exr";
+        if (fs::exists(p)) return p.string();
+        const Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
+        const int f = 2, w = city.width / f, h = city.height / f;
+        Image small{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3, 0.0f)};
+        for (int y = 0; y < city.height; ++y)
+            for (int x = 0; x < city.width; ++x)
+                for (int c = 0; c < 3; ++c)
+                    small.rgb[3 * (static_cast<size_t>(y / f) * w + x / f) + c] += city.rgb[3 * (static_cast<size_t>(y) * city.width + x) + c] / (f * f);
+        fs::create_directories(p.parent_path());
+        const fs::path temp = p.string() + ".tmp.exr";
+        auto out = OIIO::ImageOutput::create(temp.string());
+        OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::FLOAT);
+        if (!out || !out->open(temp.string(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, small.rgb.data()) || !out->close())
+            ADD_FAILURE() << "cannot write " << temp;
+        fs::rename(temp, p);
+        return p.string();
+    }();
+    return path;
+}
+
+fs::path fixture_folder(const std::string& name, const std::function<void(ConvolveOptions&)>& set) {
+    const fs::path d = shared_or_scratch(name);
     if (fs::exists(d / "report.json")) return d;
     ConvolveOptions o;
-    o.input = FOGMAP_SAMPLE_MAP;
+    o.input = fixture_input();
     o.output_dir = d.string();
     set(o);
     o.outputs.insert(OutputKind::Report);
@@ -112,7 +142,7 @@ fogmap::Image load(const fs::path& p) { return test::read_rgb(p.string()); }
 // (anew each time: an earlier build's maps are not this one's).
 TEST(FogviewFixture, MakeMaps) {
     if (const char* shared = std::getenv("FOGVIEW_FIXTURE_DIR"); shared && *shared)
-        for (const char* name : {"fogview", "fogview-tsv2"}) fs::remove_all(fs::path(shared) / name);
+        for (const char* name : {"fogview", "fogview-tsv2", "input"}) fs::remove_all(fs::path(shared) / name);
     EXPECT_TRUE(fs::exists(maps_dir() / "runtime.json"));
     EXPECT_TRUE(fs::exists(exact_at_other_tsv() / "fogged.exr"));
 }
@@ -150,7 +180,7 @@ TEST(Fogview, DiffuseSphereShowsIrradianceOverPi) {
 TEST(Fogview, RegistryLobesAreSpheresFromTheReport) {
     const fs::path dir = test::scratch_dir("fogview-lobes");
     ConvolveOptions o;
-    o.input = FOGMAP_SAMPLE_MAP;
+    o.input = fixture_input();
     o.output_dir = dir.string();
     o.tsv = 0.5;
     o.outputs = {OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Report};
@@ -270,7 +300,7 @@ TEST(Fogview, RankOneToggleShowsThePapersFactorisation) {
 // force (2%: the bound; the basis itself is within 1e-3).
 TEST(Fogview, SpherePixelAtDepthMatchesCpu) {
     const auto irradiance = load(exact_at_other_tsv() / "irradiance.exr");
-    const auto input = load(FOGMAP_SAMPLE_MAP);
+    const auto input = load(fixture_input());
     double d[3], e[3];
     forward(25.0, 10.0, d);
     const double n[3] = {-d[0], -d[1], -d[2]};  // the ray meets the diffuse sphere head-on, 5 units out
@@ -462,7 +492,7 @@ TEST(Fogview, ScenePixelMatchesCpu) {
     double d[3];
     forward(0, 60, d);
     const double tvp = 0.8 * 4.0 / 10.0;  // Tsv 0.8, 4 units out, environment at 10
-    const auto la = depth_airlight_quadrature(load(FOGMAP_SAMPLE_MAP), d, 0.8, tvp);
+    const auto la = depth_airlight_quadrature(load(fixture_input()), d, 0.8, tvp);
     const auto full = centre_pixel(scene + " --env-distance 10");
     const double expected = std::exp(-tvp) * lit[1] + la[1];
     EXPECT_NEAR(full[1] / expected, 1.0, 0.02);

@@ -140,13 +140,21 @@ inline double cell_truth(const RefKernel& k, const V3& o, double u0, double u1, 
 namespace detail {
 // Each input cell's weight for output row yo of an out_w x out_h grid, at
 // its column 0 (the grid is invariant under rotation by whole input
-// columns, so column xo is these weights shifted by xo * W / out_w).
+// columns, so column xo is these weights shifted by xo * W / out_w). The
+// output pixel's meridian is a mirror of the grid: cell x and cell
+// step - 1 - x (mod W), step = W / out_w, have one weight, made once.
 inline std::vector<double> row_weights(const Image& in, const RefKernel& k, int out_w, int out_h, int yo) {
-    const int w = in.width, h = in.height;
+    const int w = in.width, h = in.height, step = w / out_w;
     const V3 o = dir(u_of(yo + 0.5, out_h), lon_of(0.5, out_w));
     std::vector<double> weight(static_cast<size_t>(w) * h);
     for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) weight[static_cast<size_t>(y) * w + x] = cell_truth(k, o, u_of(y + 1, h), u_of(y, h), lon_of(x + 1, w), lon_of(x, w));
+        for (int x = 0; x < w; ++x) {
+            const int mirror = ((step - 1 - x) % w + w) % w;
+            if (mirror < x) continue;  // made with its mirror
+            const double v = cell_truth(k, o, u_of(y + 1, h), u_of(y, h), lon_of(x + 1, w), lon_of(x, w));
+            weight[static_cast<size_t>(y) * w + x] = v;
+            weight[static_cast<size_t>(y) * w + mirror] = v;
+        }
     return weight;
 }
 
@@ -155,12 +163,15 @@ inline std::vector<double> row_weights(const Image& in, const RefKernel& k, int 
 // down (a zonal kernel on a grid symmetric about the equator).
 inline std::array<double, 3> weighted_sum(const Image& in, const std::vector<double>& weight, int shift, bool mirrored = false) {
     const int w = in.width, h = in.height;
+    shift %= w;
     std::array<double, 3> acc{0, 0, 0};
     for (int y = 0; y < h; ++y) {
         const double* row = &weight[static_cast<size_t>(mirrored ? h - 1 - y : y) * w];
+        const float* pixels = &in.rgb[3 * static_cast<size_t>(y) * w];
+        // Cells x < w - shift read pixel x + shift; the rest wrap to x + shift - w.
         for (int x = 0; x < w; ++x) {
             const double wt = row[x];
-            const float* p = &in.rgb[3 * (static_cast<size_t>(y) * w + (x + shift) % w)];
+            const float* p = pixels + 3 * (x < w - shift ? x + shift : x + shift - w);
             for (int c = 0; c < 3; ++c) acc[c] += wt * p[c];
         }
     }
