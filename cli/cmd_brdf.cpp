@@ -143,7 +143,7 @@ int run_brdf_command(const std::vector<std::string>& args) {
         if (!is_generated && fs::exists(p) && fs::equivalent(p, input)) throw_invalid(input + ": the input would be overwritten by the output");
     prepare_output_folder(dir);
     if (!quiet && isatty(STDERR_FILENO))
-        set_work_progress([](const char* what, double f) { std::fprintf(stderr, "\rfogmap brdf: %-16s %3d%%", what, static_cast<int>(std::lround(100 * f))); });
+        set_work_progress([](const std::string& what, double f) { std::fprintf(stderr, "\rfogmap brdf: %-16s %3d%%", what.c_str(), static_cast<int>(std::lround(100 * f))); });
 
     const BrdfSlices slices = brdf_slices(brdf, theta_o, width);
     std::vector<std::string> warnings;

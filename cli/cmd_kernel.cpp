@@ -204,8 +204,8 @@ int run_kernel(const std::vector<std::string>& args) {
 
     // A band of thousands takes a while: show how far it is, on a terminal.
     if (isatty(STDERR_FILENO))
-        set_work_progress([](const char* what, double f) {
-            std::fprintf(stderr, "\rfogmap kernel: %s %3d%%%s", what, static_cast<int>(100 * f), f >= 1.0 ? "\n" : "");
+        set_work_progress([](const std::string& what, double f) {
+            std::fprintf(stderr, "\rfogmap kernel: %s %3d%%%s", what.c_str(), static_cast<int>(100 * f), f >= 1.0 ? "\n" : "");
         });
     std::string model;  // the PSF model, for --kernel psf
     ZonalKernel kernel = [&] {

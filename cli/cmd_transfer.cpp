@@ -86,16 +86,16 @@ int run_transfer_command(const std::vector<std::string>& args) {
                      o.bounces ? "es" : "", total);
     }
     if (!quiet)
-        set_work_progress([tty, last = std::string(), tenth = -1, shown = std::chrono::steady_clock::time_point()](const char* what, double f) mutable {
+        set_work_progress([tty, last = std::string(), tenth = -1, shown = std::chrono::steady_clock::time_point()](const std::string& what, double f) mutable {
             if (tty) {
                 const auto now = std::chrono::steady_clock::now();
                 if (f < 1.0 && now - shown < std::chrono::milliseconds(100)) return;
                 shown = now;
-                return void(std::fprintf(stderr, "\rfogmap transfer: %-16s %5.1f%%", what, 100 * f));
+                return void(std::fprintf(stderr, "\rfogmap transfer: %-16s %5.1f%%", what.c_str(), 100 * f));
             }
             const int t = static_cast<int>(10 * f);
             if (what != last) last = what, tenth = -1;
-            if (t > tenth) tenth = t, std::fprintf(stderr, "fogmap transfer: %s %d%%\n", what, 10 * t);
+            if (t > tenth) tenth = t, std::fprintf(stderr, "fogmap transfer: %s %d%%\n", what.c_str(), 10 * t);
         });
     Transfer t;
     try {

@@ -526,13 +526,13 @@ TEST(Fogview, FullDiskScreenshotFailsWithoutAFile) {
     const fs::path dir = test::scratch_dir("fogview-full");
     for (const char* name : {"shot.png", "shot.exr"}) {
         const fs::path shot = dir / name;
-        const test::Outcome r = test::spawn(FOGVIEW_EXE, {"--mode", "points", "--size", "320x180", "--screenshot", shot.string()}, {8 * 1024});
+        const test::Outcome r = test::spawn(FOGVIEW_EXE, {maps_dir().string(), "--size", "320x180", "--screenshot", shot.string()}, {8 * 1024});
         EXPECT_EQ(r.exit_code, 5) << name << ": " << r.stderr_text;
         EXPECT_NE(r.stderr_text.find(shot.string()), std::string::npos) << r.stderr_text;
         EXPECT_TRUE(fs::is_empty(dir)) << name;
     }
     // Unlimited, the same command writes the file.
-    const test::Outcome ok = test::spawn(FOGVIEW_EXE, {"--mode", "points", "--size", "320x180", "--screenshot", (dir / "shot.png").string()});
+    const test::Outcome ok = test::spawn(FOGVIEW_EXE, {maps_dir().string(), "--size", "320x180", "--screenshot", (dir / "shot.png").string()});
     EXPECT_EQ(ok.exit_code, 0) << ok.stderr_text;
     EXPECT_GT(fs::file_size(dir / "shot.png"), 8u * 1024);
 }

@@ -6,11 +6,11 @@
 namespace fogmap {
 namespace {
 std::mutex g_mutex;
-std::function<void(const char*, double)> g_observer;
+Progress g_observer;
 std::atomic<bool> g_wanted{false};
 }  // namespace
 
-void set_work_progress(std::function<void(const char* what, double fraction)> observer) {
+void set_work_progress(Progress observer) {
     std::lock_guard<std::mutex> lock(g_mutex);
     g_observer = std::move(observer);
     g_wanted = static_cast<bool>(g_observer);
@@ -18,10 +18,10 @@ void set_work_progress(std::function<void(const char* what, double fraction)> ob
 
 bool work_progress_wanted() { return g_wanted.load(std::memory_order_relaxed); }
 
-void report_work_progress(const char* what, double fraction) {
+void report_work_progress(const std::string& stage, double fraction) {
     if (!work_progress_wanted()) return;
     std::lock_guard<std::mutex> lock(g_mutex);
-    if (g_observer) g_observer(what, fraction);
+    if (g_observer) g_observer(stage, fraction);
 }
 
 }  // namespace fogmap

@@ -184,9 +184,7 @@ private:
         return std::any_of(plan_.begin(), plan_.end(), [&](const Producer& p) { return p.kind == kind; });
     }
     bool wants(OutputKind kind) const { return o_.outputs.count(kind) > 0; }
-    void progress(const std::string& stage, double f) const {
-        if (o_.progress) o_.progress(stage, f);
-    }
+    void progress(const std::string& stage, double f) const { report(o_.progress, stage, f); }
     // At the input's size: the image itself unless the run works on a replicated grid.
     const Image& at_input_size(const Image& image) {
         if (replicate_ == 1) return image;
@@ -350,7 +348,7 @@ void ConvolveJob::produce_airlight(const Producer& p) {
         return;
     }
     const auto t_air = Clock::now();
-    AirlightResult air = airlight_split(input_, *psf_, full_lmax_, {[&](double f) { progress("airlight", f); }}, o_.tolerance);
+    AirlightResult air = airlight_split(input_, *psf_, full_lmax_, o_.progress, o_.tolerance);
     const double air_seconds = seconds_since(t_air);
     Image fogged = std::move(air.image);
     auto emit_air = [&](const PlannedOutput& out, const Image& image) {

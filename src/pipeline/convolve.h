@@ -21,6 +21,7 @@
 
 #include "core/image.h"
 #include "core/kernel.h"
+#include "core/progress.h"
 #include "core/psf.h"
 #include "core/zonal.h"
 #include "io/image_io.h"
@@ -87,8 +88,9 @@ struct ConvolveOptions {
     NonFinitePolicy nonfinite = NonFinitePolicy::Error;
     bool keep_negative = false;
     size_t max_pixels = kDefaultMaxPixels;  // larger inputs are refused before they are read
-    // The run's progress: stage ("read", "airlight", a file stem, ...) and its fraction done; may be empty.
-    std::function<void(const std::string& stage, double fraction)> progress;
+    // The run's progress (core/progress.h): stages read, analysis, airlight,
+    // irradiance, specular, runtime, done; may be empty.
+    Progress progress;
 };
 
 struct OutputRecord {

@@ -224,7 +224,7 @@ AirlightSplitPlan::AirlightSplitPlan(const ZonalKernel& psf, int lmax, int heigh
     near_.far = ZonalKernel("far", {}, far, {}, KernelFeatures{0.0, -1.0, gb, kPi});
 }
 
-AirlightResult AirlightSplitPlan::apply(const Image& input, const SplitProgress& progress) const {
+AirlightResult AirlightSplitPlan::apply(const Image& input, const Progress& progress) const {
     AirlightResult r;
     r.lmax = lmax_;
     r.near_radius = near_radius_;
@@ -233,7 +233,7 @@ AirlightResult AirlightSplitPlan::apply(const Image& input, const SplitProgress&
         r.image = Image{input.width, input.height, PixelBuffer(input.rgb.size(), 0.0f)};
         return r;
     }
-    progress(0.2);
+    report(progress, "airlight", 0.2);
     // One channel at a time, so that a single channel's coefficients (134 MB
     // at 16384x8192) are held, not six sets; analysis and synthesis stream
     // rings from and into the float images (no double copy of the map).
@@ -243,22 +243,22 @@ AirlightResult AirlightSplitPlan::apply(const Image& input, const SplitProgress&
         ShCoefficients far = analyse_channel_cells(input, c, lmax_, RingRule::CellsMidpoint);
         sh_multiply_in_place(far, lambda_);
         synthesize_channel(far, c, far_image);
-        progress(0.2 + 0.1 * (c + 1));
+        report(progress, "airlight", 0.2 + 0.1 * (c + 1));
     }
     stencil_accumulate(input, psf_, near_, far_image);
     r.image = std::move(far_image);
-    progress(1.0);
+    report(progress, "airlight", 1.0);
     return r;
 }
 
-AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress, double tolerance) {
+AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const Progress& progress, double tolerance) {
     const AirlightSplitPlan plan(psf, lmax, input.height, tolerance);
-    progress(0.2);
+    report(progress, "airlight", 0.2);
     return plan.apply(input, progress);
 }
 
 PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
-                                const SplitProgress& progress, const MapAnalysis* whole_map) {
+                                const Progress& progress, const MapAnalysis* whole_map) {
     PrefilterResult result;
     double mean[3];
     sphere_mean(map, mean);
@@ -272,7 +272,7 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
         near.radius = std::min(kPi, lobe.features().support + 2.0 * kPi / map.height);
         result.image = stencil_convolve(map, lobe, near);
         result.method = "stencil";
-        progress(1.0);
+        report(progress, "prefilter", 1.0);
         return result;
     }
 
@@ -364,7 +364,7 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
         const bool measured = bands.size() > 1;
         result.error_estimate = measured ? error : -1.0;
         result.met = measured ? error <= tolerance : top >= needed;
-        progress(1.0);
+        report(progress, "prefilter", 1.0);
         return result;
     }
     return result;  // not reached: the last threshold always returns

@@ -23,16 +23,11 @@
 #include "pixel/direct.h"
 #include "core/image.h"
 #include "core/kernel.h"
+#include "core/progress.h"
 #include "sh/sh_transform.h"
 
 namespace fogmap {
 
-struct SplitProgress {
-    std::function<void(double fraction)> report;  // may be empty
-    void operator()(double f) const {
-        if (report) report(f);
-    }
-};
 
 struct AirlightResult {
     Image image;
@@ -56,14 +51,15 @@ constexpr double kPrefilterFloor = 1e-4;
 // image). A `tolerance` (the per-pixel bound X) below the default width's
 // far-field error (6-7e-4) widens the near field until the far kernel is
 // within X of K (far_error says what it reached).
-AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const SplitProgress& progress = {}, double tolerance = 1e-3);
+// Progress: stage "airlight".
+AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const Progress& progress = {}, double tolerance = 1e-3);
 
 // The same for many maps of one height and one kernel: the kernel's far
 // multipliers and near table are made once (most of the cost on small maps).
 class AirlightSplitPlan {
 public:
     AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height, double tolerance = 1e-3);
-    AirlightResult apply(const Image& input, const SplitProgress& progress = {}) const;
+    AirlightResult apply(const Image& input, const Progress& progress = {}) const;
 
 private:
     ZonalKernel psf_;
@@ -98,12 +94,13 @@ MapAnalysis analyse_map(const Image& map, int lmax);
 // (-1 when it never does: a kink, or a lobe narrower than the cap).
 int whole_map_band(const ZonalKernel& lobe, double tolerance, int cap);
 
+// Progress: stage "prefilter".
 // The lobe convolution of `map` on the smallest grid of at least
 // min_height rows that carries the band it needs. `whole_map`, if given,
 // is analyse_map(map, L) for some L: lobes whose band fits in it skip their
 // own analysis.
 PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
-                                const SplitProgress& progress = {}, const MapAnalysis* whole_map = nullptr);
+                                const Progress& progress = {}, const MapAnalysis* whole_map = nullptr);
 
 // The rows below which a map is worked on at a finer grid: fewer carry too
 // few bands for the bound (measured against direct quadrature: 16x8 was up
