@@ -102,14 +102,15 @@ add_test(NAME install.consumer COMMAND ${CMAKE_COMMAND}
   -DBUILD=${PROJECT_BINARY_DIR} -DPREFIX=${install_prefix} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer
   -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DGENERATOR=${CMAKE_GENERATOR} -DCXX=${CMAKE_CXX_COMPILER}
   -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
-set_tests_properties(install.consumer PROPERTIES FIXTURES_SETUP installed TIMEOUT 300 LABELS slow)
+set_tests_properties(install.consumer PROPERTIES FIXTURES_SETUP installed TIMEOUT 300 LABELS slow COST 2000)
 
 # fogmap bench --quick, run from the installed tree (it finds its sample map
 # and OCIO config under PREFIX/share/fogmap), checks its own claims (error
 # falls with lmax, the fast airlight bound, exact beats npsf away from Tsv = 1,
 # split within its bound) and exits 7 if one fails.
 add_test(NAME bench.quick COMMAND ${install_prefix}/bin/fogmap bench --quick -q -o ${CMAKE_CURRENT_BINARY_DIR}/bench-quick)
-set_tests_properties(bench.quick PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED installed LABELS slow)
+# COST: started as soon as its fixture is done, not last (a fresh tree has no timings yet).
+set_tests_properties(bench.quick PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED installed LABELS slow COST 1500)
 
 # The build configures without the viewer and without the tests.
 add_test(NAME build.configures_without_viewer_and_tests COMMAND ${CMAKE_COMMAND}
@@ -128,7 +129,7 @@ add_executable(fogmap_prt_tests test_prt.cpp)
 target_link_libraries(fogmap_prt_tests PRIVATE fogmap_prt fogmap_pipeline fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
 target_compile_definitions(fogmap_prt_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr"
   FOGMAP_TEST_MESH="/usr/share/assimp/models/Collada/teapots.DAE")  # Debian assimp-testmodels (scripts/install-deps.sh)
-gtest_discover_tests(fogmap_prt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS slow)
+gtest_discover_tests(fogmap_prt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS slow COST 50)
 
 # Tabulated BRDFs and the effective BRDF (paper section 6.3).
 add_executable(fogmap_brdf_tests test_brdf.cpp)
