@@ -435,6 +435,24 @@ TEST(Hardening, RerunLeavesNoStaleOutputs) {
     for (const char* tsp : {"1,2", "5"})
         ASSERT_EQ(test::spawn(kFogmap, {"brdf", "lambert:kd=0.5", "-o", brdf.string(), "--tsp", tsp, "--width", "16", "--theta-o", "2", "-q"}).exit_code, 0);
     EXPECT_EQ(entries(brdf), (std::vector<std::string>{"brdf.json", "effective_t5.exr", "slices.exr"}));
+
+    // The earlier set is what its report.json lists (a lobe's file too), but
+    // never the run's own input, nor a path that climbs out of the folder.
+    const fs::path lobes = dir / "lobes";
+    ASSERT_EQ(test::spawn(kFogmap, {"convolve", input, "-o", lobes.string(), "--tsv", "0.5", "--lobes", "cosine,vmf:kappa=50", "-q"}).exit_code, 0);
+    ASSERT_TRUE(fs::exists(lobes / "vmf_kappa50.exr"));
+    const fs::path inside = lobes / "map.exr";
+    fs::copy_file(input, inside);
+    std::ofstream(dir / "outside.txt") << "not the set's";
+    {
+        std::string report = read_text(lobes / "report.json");
+        const std::string files = "\"files\": [";
+        report.insert(report.find(files) + files.size(), "{\"file\": \"map.exr\", \"bytes\": 1}, {\"file\": \"../outside.txt\", \"bytes\": 1}, ");
+        std::ofstream(lobes / "report.json") << report;
+    }
+    ASSERT_EQ(test::spawn(kFogmap, {"convolve", inside.string(), "-o", lobes.string(), "--tsv", "0.5", "--lobes", "cosine", "-q"}).exit_code, 0);
+    EXPECT_EQ(entries(lobes), (std::vector<std::string>{"airlight.exr", "fogged.exr", "irradiance.exr", "map.exr", "report.json", "sh.json"}));
+    EXPECT_TRUE(fs::exists(dir / "outside.txt"));
 }
 
 // A file shorter than its header's pixels can be at its codec's largest

@@ -140,7 +140,8 @@ void check_options(const ConvolveOptions& o) {
 // The files of the set already in `folder`: those its report.json lists,
 // and, for folders written before report.json listed them, fogmap's own
 // names at the top and whatever basis/ and runtime/ hold (nothing else).
-std::set<std::string> earlier_set(const fs::path& folder) {
+// The run's input is never among them, wherever it lies.
+std::set<std::string> earlier_set(const fs::path& folder, const std::string& input) {
     std::set<std::string> files;
     std::error_code ec;
     if (std::ifstream in(folder / "report.json"); in) {
@@ -161,6 +162,11 @@ std::set<std::string> earlier_set(const fs::path& folder) {
         if ((name == "basis" || name == "runtime") && it->is_directory(e) && !it->is_symlink(e))
             for (fs::directory_iterator f(it->path(), e), fend; !e && f != fend; f.increment(e))
                 if (std::error_code r; f->is_regular_file(r)) files.insert(name + "/" + f->path().filename().string());
+    }
+    if (!input.empty()) {
+        const fs::path in = fs::weakly_canonical(input, ec);
+        for (auto it = files.begin(); it != files.end();)
+            it = fs::weakly_canonical(folder / *it, ec) == in ? files.erase(it) : std::next(it);
     }
     return files;
 }
@@ -672,7 +678,7 @@ ConvolveResult ConvolveJob::run(Image input, const ReadInfo& info, double read_s
     seconds_["read"] = read_seconds;
 
     prepare_output_folder(o_.output_dir);
-    staging_.emplace(o_.output_dir, earlier_set(o_.output_dir));
+    staging_.emplace(o_.output_dir, earlier_set(o_.output_dir, o_.input));
 
     analyse();
     make_kernels(info);
