@@ -165,13 +165,13 @@ TEST(Hardening, HeaderAloneDoesNotDecideMemory) {
     const auto t0 = std::chrono::steady_clock::now();
     const test::Outcome r = convolve(path.string(), dir / "out");
     EXPECT_EQ(r.exit_code, 4) << r.stderr_text;
-    EXPECT_NE(r.stderr_text.find(path.string() + ": is 32768x16384 (536870912 pixels), more than --max-pixels 134217728"), std::string::npos) << r.stderr_text;
+    EXPECT_NE(r.stderr_text.find(path.string() + ": is 32768x16384 (536870912 pixels), more than max_pixels 134217728 (fogmap convolve --max-pixels)"), std::string::npos) << r.stderr_text;
     EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0);
     // --max-pixels lowers the limit.
     const std::string small = test::write_latlong(dir, "small.exr", 64, 32, [](const double*) { return 1.0; });
     const test::Outcome limited = convolve(small, dir / "out2", {"--max-pixels", "1000"});
     EXPECT_EQ(limited.exit_code, 4);
-    EXPECT_NE(limited.stderr_text.find("more than --max-pixels 1000"), std::string::npos) << limited.stderr_text;
+    EXPECT_NE(limited.stderr_text.find("more than max_pixels 1000"), std::string::npos) << limited.stderr_text;
 }
 
 // Channels are taken by name: Y,A is grey (alpha ignored, with a warning);

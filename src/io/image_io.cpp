@@ -60,7 +60,7 @@ OCIO::ConstConfigRcPtr load_config(const ColorOptions& color, std::string& used)
         path = (env && *env) ? env : bundled_ocio_config();
         named = (env && *env) ? "$OCIO" : "the bundled OCIO config";
     }
-    if (path.empty()) fail(Error::Kind::InvalidArgument, "no OCIO config: set $OCIO or pass --ocio-config FILE");
+    if (path.empty()) fail(Error::Kind::InvalidArgument, "no OCIO config: set $OCIO or the ocio_config option (fogmap --ocio-config FILE)");
     try {
         used = path;
         return OCIO::Config::CreateFromFile(path.c_str());
@@ -222,7 +222,7 @@ std::unique_ptr<OIIO::ImageInput> open_checked(const std::string& path, ReadInfo
     const size_t pixels = static_cast<size_t>(spec.width) * spec.height;
     const std::string size = std::to_string(spec.width) + "x" + std::to_string(spec.height);
     if (pixels > max_pixels)
-        fail(Error::Kind::BadInput, path + ": is " + size + " (" + std::to_string(pixels) + " pixels), more than --max-pixels " + std::to_string(max_pixels));
+        fail(Error::Kind::BadInput, path + ": is " + size + " (" + std::to_string(pixels) + " pixels), more than max_pixels " + std::to_string(max_pixels) + " (fogmap convolve --max-pixels)");
     const double needed = static_cast<double>(pixels) * (4.0 * spec.nchannels + 12.0);
     if (const size_t free = available_memory(); free > 0 && needed > static_cast<double>(free))
         fail(Error::Kind::BadInput, path + ": is " + size + "; reading it needs " + gigabytes(needed) + " of memory and " + gigabytes(free) + " is available");

@@ -72,7 +72,7 @@ std::string slice_resolution_warning(const BrdfSlices& slices) {
             }
         if (n && sum / n < 0.5 * peak) {
             char buf[200];
-            std::snprintf(buf, sizeof buf, "the lobe at theta_o %.1f degrees is narrower than the %dx%d grid's pixels: raise --width", slices.theta_o_node(j) * 180 / std::numbers::pi,
+            std::snprintf(buf, sizeof buf, "the lobe at theta_o %.1f degrees is narrower than the %dx%d grid's pixels: raise the slice width (fogmap brdf --width)", slices.theta_o_node(j) * 180 / std::numbers::pi,
                           s.width, s.height);
             return buf;
         }
