@@ -149,7 +149,7 @@ foreach(item ocio city.exr)
 endforeach()
 
 # --- the fogmap executable ---------------------------------------------------
-add_executable(fogmap cli/fogmap_main.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp cli/cmd_bench.cpp cli/cmd_brdf.cpp cli/cmd_transfer.cpp)
+add_executable(fogmap cli/fogmap_main.cpp cli/wait_policy.cpp cli/args.cpp cli/cmd_kernel.cpp cli/cmd_convolve.cpp cli/cmd_bench.cpp cli/cmd_brdf.cpp cli/cmd_transfer.cpp)
 target_link_libraries(fogmap PRIVATE fogmap_pipeline fogmap_prt fogmap_bench nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
 
 # --- fogview: the OpenGL viewer ----------------------------------------------
@@ -163,7 +163,7 @@ if(FOGMAP_BUILD_VIEWER)
   # the viewer and its tests.
   add_library(fogview_maps STATIC cli/fogview/environment.cpp cli/fogview/brdf_material.cpp)
   target_link_libraries(fogview_maps PUBLIC fogmap_pipeline fogmap_prt PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
-  add_executable(fogview cli/fogview/main.cpp cli/fogview/options.cpp cli/fogview/renderer.cpp cli/fogview/scene.cpp cli/fogview/display_transform.cpp cli/args.cpp)
+  add_executable(fogview cli/fogview/main.cpp cli/wait_policy.cpp cli/fogview/options.cpp cli/fogview/renderer.cpp cli/fogview/scene.cpp cli/fogview/display_transform.cpp cli/args.cpp)
   target_include_directories(fogview PRIVATE /usr/include/imgui/backends)
   target_link_libraries(fogview PRIVATE fogview_maps fogmap_pipeline fogmap_prt PkgConfig::OIIO PkgConfig::OCIO PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::IMGUI glm::glm nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:fogmap_warnings>)
 endif()

@@ -28,3 +28,13 @@ if(VIEWER)
   run_expect(2 "--lights: expected X,Y,Z,I;... finite" ${VIEWER} --mode points --lights 0,2,2,inf)
 endif()
 file(REMOVE_RECURSE ${WORK})
+
+# The programs' OpenMP threads sleep between regions unless the user says
+# otherwise (cli/wait_policy.cpp): libgomp's own report of its settings.
+set(no_policy ${CMAKE_COMMAND} -E env --unset=OMP_WAIT_POLICY --unset=GOMP_SPINCOUNT OMP_DISPLAY_ENV=verbose)
+run_expect(0 "GOMP_SPINCOUNT = '0'" ${no_policy} ${FOGMAP} kernel --list)
+run_expect(0 "OMP_WAIT_POLICY = 'ACTIVE'.*GOMP_SPINCOUNT = '30000000000'" ${no_policy} OMP_WAIT_POLICY=active ${FOGMAP} kernel --list)
+run_expect(0 "GOMP_SPINCOUNT = '1000'" ${no_policy} GOMP_SPINCOUNT=1000 ${FOGMAP} kernel --list)
+if(VIEWER)
+  run_expect(0 "GOMP_SPINCOUNT = '0'" ${no_policy} ${VIEWER} --help)
+endif()
