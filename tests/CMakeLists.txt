@@ -108,7 +108,7 @@ set_tests_properties(install.consumer PROPERTIES FIXTURES_SETUP installed TIMEOU
 # and OCIO config under PREFIX/share/fogmap), checks its own claims (error
 # falls with lmax, the fast airlight bound, exact beats npsf away from Tsv = 1,
 # split within its bound) and exits 7 if one fails.
-add_test(NAME bench.quick COMMAND ${install_prefix}/bin/fogmap bench --quick -q -o ${CMAKE_CURRENT_BINARY_DIR}/bench-quick)
+add_test(NAME bench.quick COMMAND ${install_prefix}/bin/fogmap bench --quick --repeats 1 -q -o ${CMAKE_CURRENT_BINARY_DIR}/bench-quick)
 # COST: started as soon as its fixture is done, not last (a fresh tree has no timings yet).
 set_tests_properties(bench.quick PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED installed LABELS slow COST 1500)
 

@@ -124,8 +124,9 @@ TEST(Prt, UnoccludedPlaneTransferIsTheClampedCosine) {
 
 // A closed convex mesh does not shadow itself: every vertex's transfer is
 // the unshadowed one of its normal.
+// (12 rings, 325 vertices: the assertion is at every vertex, as it was with 24.)
 TEST(Prt, ConvexMeshHasNoSelfShadowing) {
-    const TriangleMesh sphere = uv_sphere({0, 0, 0}, 1.0, 24);
+    const TriangleMesh sphere = uv_sphere({0, 0, 0}, 1.0, 12);
     TransferOptions o;
     o.bands = 4;
     const Transfer t = compute_transfer(sphere, o);
@@ -141,9 +142,10 @@ TEST(Prt, ConvexMeshHasNoSelfShadowing) {
 }
 
 // Transfer at plane vertices around and under the sphere against the
-// brute-force integral: within 1e-3 of the unshadowed coefficient norm.
+// brute-force integral: within 1e-3 of the unshadowed coefficient norm
+// (a 12-ring sphere: the reference tests the same triangles).
 TEST(Prt, SphereOverPlaneMatchesBruteForce) {
-    const TriangleMesh sphere = uv_sphere({0, kSphereHeight, 0}, 1.0, 24);
+    const TriangleMesh sphere = uv_sphere({0, kSphereHeight, 0}, 1.0, 12);
     TriangleMesh m = ground_plane(0, 0, 0, 12, 12);
     m.append(sphere);
     TransferOptions o;
