@@ -48,19 +48,9 @@ const std::string& fixture_input() {
     static const std::string path = [] {
         const fs::path p = shared_or_scratch("input") / "city512.exr";
         if (fs::exists(p)) return p.string();
-        const Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
-        const int f = 2, w = city.width / f, h = city.height / f;
-        Image small{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3, 0.0f)};
-        for (int y = 0; y < city.height; ++y)
-            for (int x = 0; x < city.width; ++x)
-                for (int c = 0; c < 3; ++c)
-                    small.rgb[3 * (static_cast<size_t>(y / f) * w + x / f) + c] += city.rgb[3 * (static_cast<size_t>(y) * city.width + x) + c] / (f * f);
         fs::create_directories(p.parent_path());
-        const fs::path temp = p.string() + ".tmp.exr";
-        auto out = OIIO::ImageOutput::create(temp.string());
-        OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::FLOAT);
-        if (!out || !out->open(temp.string(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, small.rgb.data()) || !out->close())
-            ADD_FAILURE() << "cannot write " << temp;
+        const fs::path temp = p.string() + ".tmp.exr";  // renamed into place: no reader sees half a file
+        if (!test::write_rgb(temp.string(), test::box_filtered(test::read_rgb(FOGMAP_SAMPLE_MAP), 2))) ADD_FAILURE() << "cannot write " << temp;
         fs::rename(temp, p);
         return p.string();
     }();
@@ -567,9 +557,7 @@ TEST(Fogview, DamagedInputsAndSpecialTargetsAreRefused) {
     {
         fogmap::Image fogged = load(dir / "fogged.exr");
         fogged.rgb[3 * 100 + 1] = std::nanf("");
-        auto out = OIIO::ImageOutput::create((dir / "fogged.exr").string());
-        OIIO::ImageSpec spec(fogged.width, fogged.height, 3, OIIO::TypeDesc::FLOAT);
-        ASSERT_TRUE(out->open((dir / "fogged.exr").string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, fogged.rgb.data()) && out->close());
+        ASSERT_TRUE(test::write_rgb((dir / "fogged.exr").string(), fogged));
     }
     const fs::path shot = dir / "shot.png";
     const test::Outcome nan_map = test::spawn(FOGVIEW_EXE, {dir.string(), "--size", "33x33", "--screenshot", shot.string()});

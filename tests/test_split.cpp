@@ -88,21 +88,12 @@ std::map<std::string, Image> test_maps() {
     // A sharp horizon: bright sky over a dark ground.
     maps["horizon"] = make_map([](const Vec3& d) { return d.y > 0 ? 1.0 : 0.03; });
     // city.exr, box-filtered to 128x64.
-    Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
-    Image small{kW, kH, PixelBuffer(kW * kH * 3, 0.0f)};
-    const int f = city.width / kW;
-    for (int y = 0; y < city.height; ++y)
-        for (int x = 0; x < city.width; ++x)
-            for (int c = 0; c < 3; ++c) small.rgb[3 * ((y / f) * kW + x / f) + c] += city.rgb[3 * (static_cast<size_t>(y) * city.width + x) + c] / (f * f);
-    maps["city"] = small;
+    const Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
+    maps["city"] = test::box_filtered(city, city.width / kW);
     return maps;
 }
 
-void write_exr(const std::string& path, const Image& im) {
-    auto out = OIIO::ImageOutput::create(path);
-    OIIO::ImageSpec spec(im.width, im.height, 3, OIIO::TypeDesc::FLOAT);
-    ASSERT_TRUE(out && out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, im.rgb.data()) && out->close());
-}
+void write_exr(const std::string& path, const Image& im) { ASSERT_TRUE(test::write_rgb(path, im)) << path; }
 
 struct Stats {
     double max = 0, p99 = 0, median = 0;

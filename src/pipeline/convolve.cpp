@@ -104,8 +104,9 @@ PixelRepairs repair_pixels(Image& image, const ConvolveOptions& o, const std::st
     return r;
 }
 
-// A lobe of the run: its kernel spec and the stem of its files.
+// A lobe of the run: its kernel (built once), spec and the stem of its files.
 struct Lobe {
+    ZonalKernel kernel;
     std::string spec, stem;
     bool cosine = false;  // the clamped cosine: its map is the irradiance
     OutputKind kind() const { return cosine ? OutputKind::Irradiance : OutputKind::Specular; }
@@ -122,7 +123,7 @@ std::vector<Lobe> run_lobes(const ConvolveOptions& o) {
                 throw_invalid(std::string("lobes: ") + e.what());
             }
         }();
-        Lobe lobe{kernel.spec(), lobe_stem(kernel), kernel.name() == "cosine"};
+        Lobe lobe{kernel, kernel.spec(), lobe_stem(kernel), kernel.name() == "cosine"};
         for (const Lobe& other : out)
             if (other.stem == lobe.stem) throw_invalid("lobes: " + lobe.stem + " is asked for twice (" + other.spec + ", " + lobe.spec + ")");
         out.push_back(std::move(lobe));
@@ -189,8 +190,11 @@ private:
     bool has(ProducerKind kind) const {
         return std::any_of(plan_.begin(), plan_.end(), [&](const Producer& p) { return p.kind == kind; });
     }
-    bool wants(OutputKind kind) const { return o_.outputs.count(kind) > 0; }
     void progress(const std::string& stage, double f) const { report(o_.progress, stage, f); }
+    // The kernel of a lobe producer (its spec is one of lobes_').
+    const ZonalKernel& kernel_of(const Producer& p) const {
+        return std::find_if(lobes_.begin(), lobes_.end(), [&](const Lobe& l) { return l.spec == p.lobe; })->kernel;
+    }
     // At the input's size: the image itself unless the run works on a replicated grid.
     const Image& at_input_size(const Image& image) {
         if (replicate_ == 1) return image;
@@ -379,7 +383,7 @@ void ConvolveJob::produce_airlight(const Producer& p) {
 
 void ConvolveJob::produce_lobe(const Producer& p, int index, int count) {
     const PlannedOutput& out = p.outputs.at(0);
-    const ZonalKernel lobe = make_kernel(p.lobe);
+    const ZonalKernel& lobe = kernel_of(p);
     progress(out.kind == OutputKind::Irradiance ? "irradiance" : "specular", static_cast<double>(index) / count);
     if (!split_) {
         // The fogged lambda times the lobe's, through SH alone.
@@ -415,10 +419,8 @@ void ConvolveJob::produce_lobe(const Producer& p, int index, int count) {
         if (fogged_analysis_.lmax < 0) {
             int band = -1;
             for (const Producer& q : plan_)
-                if (q.kind == ProducerKind::Lobe) {
-                    const ZonalKernel k = make_kernel(q.lobe);
-                    if (k.features().core == 0.0) band = std::max(band, whole_map_band(k, o_.tolerance, full_lmax_));
-                }
+                if (q.kind == ProducerKind::Lobe && kernel_of(q).features().core == 0.0)
+                    band = std::max(band, whole_map_band(kernel_of(q), o_.tolerance, full_lmax_));
             if (band >= 0) fogged_analysis_ = analyse_map(fogged_map_, band);
         }
         r = prefilter_split(fogged_map_, lobe, o_.tolerance, full_lmax_, o_.min_prefilter_height, {}, &fogged_analysis_);
@@ -453,7 +455,7 @@ void ConvolveJob::produce_basis(const Producer& p) {
     emit(planned(), input_at_size(), full, 0.0);
     emit(planned(), filtered(npsf_lambda_, input_width_, input_height_, full), full, truncation_error(npsf_lambda_, power_, full, o_.window));
     for (const Lobe& lobe : lobes_) {
-        const std::vector<double> lambda = make_kernel(lobe.spec).multipliers(analysis_lmax_);
+        const std::vector<double> lambda = lobe.kernel.multipliers(analysis_lmax_);
         const int l = band_for(product(fogged_lambda_, lambda));
         const int h = grid_height(l, input_height_);
         emit(planned(), filtered(lambda, 2 * h, h, l), l, truncation_error(lambda, power_, l, o_.window));
@@ -490,8 +492,6 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     };
     std::vector<std::pair<std::string, RuntimeFilterFiles>> files;  // in the order runtime.json lists them
     emit_runtime("runtime/background_L.exr", input_at_size(), full_lmax_, 0.0);
-    std::vector<ZonalKernel> kernels;
-    for (const Lobe& lobe : lobes_) kernels.push_back(make_kernel(lobe.spec));
     // The prefiltered maps of L set each lobe's size; the basis maps' follow it.
     std::vector<std::vector<int>> made_height(lobes_.size());  // per lobe: L's, then each B_k's
     double worst_map_error = 0.0;  // the basis maps' own error estimates
@@ -499,15 +499,16 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     // Lobe i of L (k < 0) or of B_k (the map at the input's size, as written), on at least `height` rows: made, written, its height noted.
     auto make_lobe_map = [&](size_t i, int k, const Image& source, int height) {
         const std::string& stem = lobes_[i].stem;
-        if (kernels[i].features().core > 0.0) {
-            const AirlightResult r = airlight_split(working_grid(source), kernels[i], full_lmax_, {}, o_.tolerance);
+        const ZonalKernel& kernel = lobes_[i].kernel;
+        if (kernel.features().core > 0.0) {
+            const AirlightResult r = airlight_split(working_grid(source), kernel, full_lmax_, {}, o_.tolerance);
             if (k >= 0) worst_map_error = std::max(worst_map_error, r.far_error), maps_met &= r.far_error <= o_.tolerance;
             const Image image = at_input_size(r.image);
             made_height[i].push_back(image.height);
             emit_runtime(k < 0 ? "runtime/" + stem + "_L.exr" : name(stem, k), image, r.lmax, r.far_error);
             return;
         }
-        const PrefilterResult r = prefilter_split(working_grid(source), kernels[i], o_.tolerance, full_lmax_, height);
+        const PrefilterResult r = prefilter_split(working_grid(source), kernel, o_.tolerance, full_lmax_, height);
         if (k >= 0) worst_map_error = std::max(worst_map_error, r.error_estimate), maps_met &= r.met;
         made_height[i].push_back(r.image.height);
         emit_runtime(k < 0 ? "runtime/" + stem + "_L.exr" : name(stem, k), r.image, r.lmax, r.error_estimate);
@@ -841,16 +842,20 @@ std::vector<Producer> plan_job(const ConvolveOptions& o) {
     return plan;
 }
 
-std::vector<PlannedOutput> plan_outputs(const ConvolveOptions& o) {
+namespace {
+std::vector<PlannedOutput> files_of(const std::vector<Producer>& plan) {
     std::vector<PlannedOutput> files;
-    for (const Producer& p : plan_job(o)) files.insert(files.end(), p.outputs.begin(), p.outputs.end());
+    for (const Producer& p : plan) files.insert(files.end(), p.outputs.begin(), p.outputs.end());
     return files;
 }
+}  // namespace
+
+std::vector<PlannedOutput> plan_outputs(const ConvolveOptions& o) { return files_of(plan_job(o)); }
 
 ConvolveResult run_convolve(const ConvolveOptions& o) {
     const auto t_start = Clock::now();
     std::vector<Producer> plan = plan_job(o);
-    check_plan_against_input(o, plan_outputs(o));
+    check_plan_against_input(o, files_of(plan));
     const auto t = Clock::now();
     if (o.progress) o.progress("read", 0.0);
     ReadInfo info;
