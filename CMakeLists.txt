@@ -35,7 +35,7 @@ configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/fogmap_version.h @
 # that crosses a layer the wrong way ("pipeline/convolve.h" in a core file)
 # fails the build. Headers are found as "core/kernel.h" there, or in
 # include/fogmap/ installed.
-#   core -> sh, io, reference -> pixel -> pipeline, prt -> bench -> cli
+#   core -> sh, io, reference -> pixel -> engine -> pipeline, prt -> bench -> cli
 function(fogmap_layer target layer)  # ARGN: the layers it may include, below it
   set(view ${CMAKE_BINARY_DIR}/layers/${layer})
   file(REMOVE_RECURSE ${view})
@@ -113,10 +113,17 @@ add_library(fogmap_pixel SHARED src/pixel/direct.cpp src/pixel/split.cpp)
 fogmap_layer(fogmap_pixel pixel sh core)
 target_link_libraries(fogmap_pixel PUBLIC fogmap_core fogmap_sh PRIVATE OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
 
+# fogmap::engine: what real-time engines load: cube maps in the GL
+# convention, the GGX mip chain filtered at their texels, the DFG table,
+# and the KTX2 container (docs/design.md section 17).
+add_library(fogmap_engine SHARED src/engine/cube.cpp src/engine/direction_filter.cpp)
+fogmap_layer(fogmap_engine engine pixel sh core)
+target_link_libraries(fogmap_engine PUBLIC fogmap_core fogmap_sh fogmap_pixel PRIVATE OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
+
 # fogmap::pipeline: the convolve job as producers, its staging and reports.
 add_library(fogmap_pipeline SHARED src/pipeline/staging.cpp src/pipeline/convolve.cpp src/pipeline/runtime_output.cpp src/pipeline/effective_brdf.cpp)
-fogmap_layer(fogmap_pipeline pipeline pixel io sh core)
-target_link_libraries(fogmap_pipeline PUBLIC fogmap_core fogmap_sh fogmap_io fogmap_pixel PRIVATE nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
+fogmap_layer(fogmap_pipeline pipeline engine pixel io sh core)
+target_link_libraries(fogmap_pipeline PUBLIC fogmap_core fogmap_sh fogmap_io fogmap_pixel fogmap_engine PRIVATE nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::prt: precomputed radiance transfer (Embree ray casting, assimp meshes).
 find_package(embree 3 REQUIRED)
@@ -125,7 +132,7 @@ add_library(fogmap_prt SHARED src/prt/mesh.cpp src/prt/transfer.cpp)
 fogmap_layer(fogmap_prt prt io sh core)
 target_link_libraries(fogmap_prt PUBLIC fogmap_core fogmap_sh fogmap_io PRIVATE embree assimp::assimp $<BUILD_INTERFACE:fogmap_warnings>)
 
-foreach(layer core sh io pixel pipeline prt)
+foreach(layer core sh io pixel engine pipeline prt)
   set_target_properties(fogmap_${layer} PROPERTIES EXPORT_NAME ${layer} VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
   add_library(fogmap::${layer} ALIAS fogmap_${layer})
 endforeach()
@@ -137,7 +144,7 @@ add_library(fogmap::fogmap ALIAS fogmap_all)
 
 # The bench: speed against error, with its own references (not installed as a library).
 add_library(fogmap_bench STATIC src/bench/bench.cpp src/bench/bench_convolve.cpp)
-fogmap_layer(fogmap_bench bench pipeline pixel io sh reference core)
+fogmap_layer(fogmap_bench bench pipeline engine pixel io sh reference core)
 target_link_libraries(fogmap_bench PUBLIC fogmap_pipeline fogmap_reference PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
 
 # The data (OCIO config, sample map) as the executables look for it: in
@@ -179,10 +186,10 @@ endif()
 install(DIRECTORY data/ocio DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
 install(FILES data/city.exr data/README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
-install(TARGETS fogmap_core fogmap_sh fogmap_io fogmap_pixel fogmap_pipeline fogmap_prt fogmap_all EXPORT fogmapTargets
+install(TARGETS fogmap_core fogmap_sh fogmap_io fogmap_pixel fogmap_engine fogmap_pipeline fogmap_prt fogmap_all EXPORT fogmapTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 # Public headers only: core/fft.h (FFTW plans) is the layers' own.
-install(DIRECTORY src/core src/sh src/io src/pixel src/pipeline src/prt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fogmap
+install(DIRECTORY src/core src/sh src/io src/pixel src/engine src/pipeline src/prt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fogmap
         FILES_MATCHING PATTERN "*.h" PATTERN kernels EXCLUDE PATTERN fft.h EXCLUDE)
 install(FILES src/fogmap.h ${CMAKE_BINARY_DIR}/generated/fogmap_version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fogmap)
 include(CMakePackageConfigHelpers)

@@ -21,5 +21,9 @@ expect_compile(pixel sh/sh_transform.h TRUE)
 expect_compile(pixel io/image_io.h FALSE)       # pixel-space numerics do no I/O
 expect_compile(pixel pipeline/convolve.h FALSE)
 expect_compile(pipeline pixel/split.h TRUE)
+expect_compile(engine pixel/split.h TRUE)
+expect_compile(engine io/image_io.h FALSE)       # the engine layer makes bytes, the pipeline writes files
+expect_compile(pipeline engine/cube.h TRUE)
+expect_compile(pixel engine/cube.h FALSE)
 expect_compile(pipeline prt/transfer.h FALSE)
 expect_compile(prt pipeline/convolve.h FALSE)

@@ -21,6 +21,10 @@ struct KernelFeatures {
     double width = 0.0;      // angular scale of the narrowest feature at gamma = 0 (0: none)
     double support = 0.0;    // K(gamma) = 0 (or below 1e-12 of its peak) beyond this angle
     double clamped_cosine = 0.0;  // > 0: K(gamma) is exactly this times max(cos gamma, 0)
+    // A narrow peak over a tail that falls as a power of gamma out to the
+    // support's end (GGX): a stencil over the support would cover half the
+    // sphere, so a lobe too narrow for the SH band is split as the airlight is.
+    bool heavy_tail = false;
 };
 
 class ZonalKernel {
@@ -70,7 +74,8 @@ struct KernelInfo {
 // Every kernel: psf (exact airlight PSF, eq. 20), depth (its finite-Dvp
 // form, the airlight in front of a surface), psf-factored (eq. 22),
 // npsf (eq. 21), cosine (clamped cosine, irradiance), phong (normalised
-// lobe), vmf (von Mises-Fisher lobe), in the order of kernels/list.h.
+// lobe), vmf (von Mises-Fisher lobe), ggx (the split-sum GGX lobe), in the
+// order of kernels/list.h.
 const std::vector<KernelInfo>& kernel_registry();
 
 // Builds a kernel from "name" or "name:key=value,...". Throws Error
@@ -85,6 +90,10 @@ ZonalKernel npsf_kernel();
 ZonalKernel cosine_kernel();
 ZonalKernel phong_kernel(double exponent);
 ZonalKernel vmf_kernel(double kappa);
+// The GGX split-sum lobe of perceptual roughness r (alpha = r^2), n = v = r.
+ZonalKernel ggx_kernel(double roughness);
+// Its N: 1 / integral D_ggx(gamma/2) max(cos gamma, 0) d omega.
+double ggx_lobe_normalisation(double alpha);
 
 // A fast, accurate K(gamma) for the airlight kernels: gamma K(gamma), which is
 // bounded and smooth in log gamma, tabulated on 2048 nodes of log gamma in

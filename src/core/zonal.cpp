@@ -20,18 +20,19 @@ void check_lmax(int lmax) {
 }
 }  // namespace
 
-std::vector<double> zonal_multipliers(const std::function<double(double)>& kernel_times_sin, int lmax) {
+std::vector<double> zonal_multipliers(const std::function<double(double)>& kernel_times_sin, int lmax, double upper) {
     check_lmax(lmax);
+    if (!(upper > 0.0 && upper <= kPi)) throw_invalid("zonal_multipliers: upper limit must lie in (0, pi]");
     // Panel edges: uniform panels of one wavelength of P_lmax (at most pi/16),
     // the first of them split geometrically towards 0.
     // A 20-point rule integrates two wavelengths of cos((l + 1/2) g) to
     // ~1e-16 (degree-39 polynomial), so panels span two wavelengths of P_lmax.
-    const double width = std::min(kPi / 16, 4.0 * kPi / (lmax + 1.0));
+    const double width = std::min({kPi / 16, 4.0 * kPi / (lmax + 1.0), upper});
     std::vector<double> edges;
     edges.push_back(0.0);
     for (int k = 48; k >= 1; --k) edges.push_back(width * std::ldexp(1.0, -k));
-    const int uniform = static_cast<int>(std::ceil(kPi / width));
-    for (int p = 1; p <= uniform; ++p) edges.push_back(std::min(kPi, kPi * p / uniform));
+    const int uniform = static_cast<int>(std::ceil(upper / width));
+    for (int p = 1; p <= uniform; ++p) edges.push_back(std::min(upper, upper * p / uniform));
 
     // Fixed chunks of panels, each summed on its own and reduced in order:
     // the same bits at any thread count.

@@ -12,7 +12,9 @@ namespace fogmap {
 // Composite 20-point Gauss-Legendre: one panel per wavelength of P_lmax and
 // geometric panels towards gamma = 0, where a 1/gamma kernel gives a
 // gamma log(gamma) term in K sin gamma. Relative error ~1e-10 for the PSF.
-std::vector<double> zonal_multipliers(const std::function<double(double)>& kernel_times_sin, int lmax);
+// A kernel that vanishes beyond `upper` (a clamped lobe: pi/2) is
+// integrated over [0, upper] only, so that its kink there is a panel edge.
+std::vector<double> zonal_multipliers(const std::function<double(double)>& kernel_times_sin, int lmax, double upper = 3.141592653589793);
 
 std::vector<double> zonal_psf_exact(double tsv, int lmax);
 std::vector<double> zonal_npsf(int lmax);

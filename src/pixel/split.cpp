@@ -180,56 +180,65 @@ void sphere_mean(const Image& image, double mean[3]) {
     for (int c = 0; c < 3; ++c) mean[c] = sum[c] / (4.0 * kPi);
 }
 
-AirlightSplitPlan::AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height, double tolerance) : psf_(psf), lmax_(lmax) {
-    zero_ = psf.multipliers(0)[0] == 0.0;  // Tsv = 0 (beta = 0), or no path: exactly no airlight
-    if (zero_) return;
+FarSplit make_far_split(const ZonalKernel& kernel, int lmax, int height, double tolerance) {
+    FarSplit split;
+    split.zero = kernel.multipliers(0)[0] == 0.0;  // Tsv = 0 (beta = 0), or no path: exactly no airlight
+    if (split.zero) return split;
     // Transition end gamma_b = 19 / (L + 1): 12 pixels when L = H/2. With it
     // the far kernel's band-limited form is within 6e-4 of K beyond 1.5 gamma_b
     // (measured for Tsv 0.1-10, H 64-4096; the bench and tests check it).
     // A tolerance below that widens the transition (a larger stencil) until
     // the far kernel is within the tolerance, or gamma_b reaches 64/(L+1)
     // (a far kernel within X of K has put pixels within 0.15 X: the bench).
+    // The error is relative to K + 1e-3 Lambda_0 / (4 pi), the bound's scale
+    // for a point source, which a kernel that reaches 0 (GGX at the horizon) needs.
     const std::vector<double> taper = flat_top(lmax);
     const std::vector<double> ones(lmax + 1, 1.0);
+    const double floor = 1e-3 * kernel.multipliers(0)[0] / (4.0 * kPi);
+    const double end = std::min(kPi, kernel.features().support);
     double gb = 0.0;
     for (double width = 19.0;; width *= 1.25) {
         gb = std::min(kPi, width / (lmax + 1.0));
-        auto far_times_sin = [&](double g) { return psf.value(g) * std::sin(g) * smooth_step(g / gb); };
-        lambda_ = zonal_multipliers(far_times_sin, lmax);
-        for (int l = 0; l <= lmax; ++l) lambda_[l] *= taper[l];
-        near_radius_ = std::min(kPi, 1.5 * gb);
+        auto far_times_sin = [&](double g) { return kernel.value(g) * std::sin(g) * smooth_step(g / gb); };
+        split.lambda = zonal_multipliers(far_times_sin, lmax, end);
+        for (int l = 0; l <= lmax; ++l) split.lambda[l] *= taper[l];
+        split.near.radius = std::min(kPi, 1.5 * gb);
         // What the far field still misses beyond the near disc, relative to K.
-        far_error_ = 0.0;
-        for (double g = near_radius_; g < kPi; g += kPi / (8.0 * (lmax + 1))) {
-            const double k = psf.value(g);
-            if (k > 0.0) far_error_ = std::max(far_error_, std::abs(zonal_reconstruct(lambda_, ones, g) - k) / k);
+        split.far_error = 0.0;
+        for (double g = split.near.radius; g < kPi; g += kPi / (8.0 * (lmax + 1))) {
+            const double k = kernel.value(g);
+            if (k > 0.0 || kernel.features().heavy_tail)
+                split.far_error = std::max(split.far_error, std::abs(zonal_reconstruct(split.lambda, ones, g) - k) / (k + floor));
         }
-        if (far_error_ <= tolerance || width * 1.25 > kWidestTransition || gb >= kPi) break;
+        if (split.far_error <= tolerance || width * 1.25 > kWidestTransition || gb >= kPi) break;
     }
 
     // K_far,L on a fine grid over the near disc (it is band-limited at L:
     // linear interpolation at 64 nodes per wavelength is exact to ~1e-4 of its
     // curvature term, far below what the stencil needs).
     const int nodes = 4096;
-    const double step = (near_radius_ + 4.0 * kPi / height) / (nodes - 1);
+    const double step = (split.near.radius + 4.0 * kPi / height) / (nodes - 1);
     auto table = std::make_shared<std::vector<double>>(nodes);
-    for (int i = 0; i < nodes; ++i) (*table)[i] = zonal_reconstruct(lambda_, ones, i * step);
+    for (int i = 0; i < nodes; ++i) (*table)[i] = zonal_reconstruct(split.lambda, ones, i * step);
     auto far = [table, step, nodes](double g) {
         const double t = g / step;
         const int i = std::min(static_cast<int>(t), nodes - 2);
         return (*table)[i] + (t - i) * ((*table)[i + 1] - (*table)[i]);
     };
     // Its scale is gamma_b: the cell rules resolve it as they would a lobe that wide.
-    near_.radius = near_radius_;
-    near_.far = ZonalKernel("far", {}, far, {}, KernelFeatures{0.0, -1.0, gb, kPi});
+    split.near.far = ZonalKernel("far", {}, far, {}, KernelFeatures{0.0, -1.0, gb, kPi});
+    return split;
 }
+
+AirlightSplitPlan::AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height, double tolerance)
+    : psf_(psf), lmax_(lmax), split_(make_far_split(psf, lmax, height, tolerance)) {}
 
 AirlightResult AirlightSplitPlan::apply(const Image& input, const Progress& progress) const {
     AirlightResult r;
     r.lmax = lmax_;
-    r.near_radius = near_radius_;
-    r.far_error = far_error_;
-    if (zero_) {
+    r.near_radius = split_.near.radius;
+    r.far_error = split_.far_error;
+    if (split_.zero) {
         r.image = Image{input.width, input.height, PixelBuffer(input.rgb.size(), 0.0f)};
         return r;
     }
@@ -241,11 +250,11 @@ AirlightResult AirlightSplitPlan::apply(const Image& input, const Progress& prog
     for (int c = 0; c < 3; ++c) {
         // One node per row (the far kernel is smooth over its 12-pixel scale; docs/design.md section 4).
         ShCoefficients far = analyse_channel_cells(input, c, lmax_, RingRule::CellsMidpoint);
-        sh_multiply_in_place(far, lambda_);
+        sh_multiply_in_place(far, split_.lambda);
         synthesize_channel(far, c, far_image);
         report(progress, "airlight", 0.2 + 0.1 * (c + 1));
     }
-    stencil_accumulate(input, psf_, near_, far_image);
+    stencil_accumulate(input, psf_, split_.near, far_image);
     r.image = std::move(far_image);
     report(progress, "airlight", 1.0);
     return r;
@@ -258,7 +267,7 @@ AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lm
 }
 
 PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
-                                const Progress& progress, const MapAnalysis* whole_map) {
+                                const Progress& progress, const MapAnalysis* whole_map, std::vector<BrightPixel>* bright_out) {
     PrefilterResult result;
     double mean[3];
     sphere_mean(map, mean);
@@ -353,7 +362,8 @@ PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, doubl
             if (grid_rows(bands[i + 1], min_height, map.height) == h) carried = std::move(next);
         }
         if (chosen == bands.back() && bands.size() > 1 && error > 0.5 * tolerance && !last) continue;  // try a lower tau
-        scatter_bright(bright, map.width, map.height, lobe, out);
+        if (bright_out) *bright_out = bright;
+        else scatter_bright(bright, map.width, map.height, lobe, out);
         result.image = std::move(out);
         result.lmax = chosen;
         result.method = "split";

@@ -54,6 +54,18 @@ constexpr double kPrefilterFloor = 1e-4;
 // Progress: stage "airlight".
 AirlightResult airlight_split(const Image& input, const ZonalKernel& psf, int lmax, const Progress& progress = {}, double tolerance = 1e-3);
 
+// The split of a kernel into a smooth far part K s, through SH at band
+// lmax (flat-top taper), and the near field within near.radius, exact in
+// pixel space less what the far part gave there (near.far). For a kernel
+// with a 1/gamma core (the airlight) or a narrow peak over a heavy tail (GGX).
+struct FarSplit {
+    bool zero = false;            // a kernel of no energy: nothing to do
+    std::vector<double> lambda;   // the far part's multipliers, tapered
+    NearField near;
+    double far_error = 0.0;       // max |K_far,L - K| / (K + 1e-3 Lambda_0 / 4 pi) beyond near.radius
+};
+FarSplit make_far_split(const ZonalKernel& kernel, int lmax, int height, double tolerance);
+
 // The same for many maps of one height and one kernel: the kernel's far
 // multipliers and near table are made once (most of the cost on small maps).
 class AirlightSplitPlan {
@@ -64,10 +76,7 @@ public:
 private:
     ZonalKernel psf_;
     int lmax_;
-    bool zero_ = false;
-    double near_radius_ = 0.0, far_error_ = 0.0;
-    std::vector<double> lambda_;
-    NearField near_;
+    FarSplit split_;
 };
 
 struct PrefilterResult {
@@ -99,8 +108,11 @@ int whole_map_band(const ZonalKernel& lobe, double tolerance, int cap);
 // min_height rows that carries the band it needs. `whole_map`, if given,
 // is analyse_map(map, L) for some L: lobes whose band fits in it skip their
 // own analysis.
+// `bright_out`, if given, receives the bright pixels instead of their being
+// scattered onto the image (for outputs sampled elsewhere: cube texels).
 PrefilterResult prefilter_split(const Image& map, const ZonalKernel& lobe, double tolerance, int cap, int min_height,
-                                const Progress& progress = {}, const MapAnalysis* whole_map = nullptr);
+                                const Progress& progress = {}, const MapAnalysis* whole_map = nullptr,
+                                std::vector<BrightPixel>* bright_out = nullptr);
 
 // The rows below which a map is worked on at a finer grid: fewer carry too
 // few bands for the bound (measured against direct quadrature: 16x8 was up

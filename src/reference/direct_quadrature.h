@@ -31,6 +31,9 @@ struct RefKernel {
     double core = 0.0;                // K ~ core / gamma at 0
     double width = 1.0;               // narrowest feature (rad), sets the sub-sampling
     double kink = -1.0;               // angle of a kink in K (pi/2 for a clamped lobe), -1 if none
+    // The feature scale at gamma where it grows away from the axis (a power
+    // tail: GGX), in place of `width` there; empty: `width` everywhere.
+    std::function<double(double)> width_at;
 };
 
 namespace detail {
@@ -111,14 +114,15 @@ inline double cell_truth(const RefKernel& k, const V3& o, double u0, double u1, 
     const double d = ang(o, c);
     const bool contains = k.core > 0 && d < size && in_cell(o, u0, u1, lon0, lon1);
     const bool at_kink = k.kink >= 0.0 && std::abs(d - k.kink) < size;
+    const double width = k.width_at ? k.width_at(std::max(d - size, 0.0)) : k.width;
     // Small against its distance to o and the kernel's narrowest feature:
     // the midpoint rule (error about (size / scale)^2 / 24 of the cell's
     // curvature term, below 4e-5 here).
-    if (!at_kink && d > 32.0 * size && 32.0 * size < k.width) return k.k(d) * (u1 - u0) * (lon1 - lon0);
+    if (!at_kink && d > 32.0 * size && 32.0 * size < width) return k.k(d) * (u1 - u0) * (lon1 - lon0);
     // n x n sub-cells, each with a 2 x 2 Gauss rule (error ~ (sub-cell / scale)^4):
     // enough that each spans a small part of the distance to o and of the
     // kernel's narrowest feature.
-    const double scale = std::min(k.width, std::max(d - size, 0.25 * size));
+    const double scale = std::min(width, std::max(d - size, 0.25 * size));
     const int n = std::clamp(static_cast<int>(std::ceil(4.0 * size / scale)), 1, 64);
     // A cell the kink crosses: a smooth rule errs by O(sub-cell^2) on the
     // sub-cells it cuts, so those are cut in four, 6 levels deep.
@@ -252,6 +256,59 @@ inline RefKernel phong(double s) {
     k.width = std::min(1.0, 1.0 / std::sqrt(std::max(s, 1.0)));
     if (s < 2) k.kink = detail::kPi / 2;  // cos^s is C^1 at the horizon for s >= 2
     return k;
+}
+
+// The GGX split-sum lobe from its definition, N D(gamma/2) max(cos gamma, 0)
+// with D = alpha^2 / (pi (1 + (alpha^2 - 1) cos^2(gamma/2))^2), alpha =
+// roughness^2. N from the closed form of integral D (n.l) d omega =
+// 4 alpha^2 integral_{1/2}^1 (2t - 1) / (1 + a t)^2 dt, a = alpha^2 - 1
+// (t = cos^2 of the half angle), = (4 alpha^2 / a^2) [2 ln(u1/u0) + (1 + alpha^2)(1/u1 - 1/u0)],
+// u0 = (1 + alpha^2) / 2, u1 = alpha^2; by Simpson's rule in t where a -> 0 cancels it.
+inline double ggx_normalisation(double alpha) {
+    const double a2 = alpha * alpha, a = a2 - 1.0;
+    double integral = 0.0;
+    if (std::abs(a) > 0.05) {
+        const double u0 = 0.5 * (1.0 + a2), u1 = a2;
+        integral = 4.0 * a2 / (a * a) * (2.0 * std::log(u1 / u0) + (1.0 + a2) * (1.0 / u1 - 1.0 / u0));
+    } else {
+        const int n = 20000;
+        auto f = [&](double t) { return (2.0 * t - 1.0) / ((1.0 + a * t) * (1.0 + a * t)); };
+        double sum = f(0.5) + f(1.0);
+        for (int i = 1; i < n; ++i) sum += (i % 2 ? 4.0 : 2.0) * f(0.5 + 0.5 * i / n);
+        integral = 4.0 * a2 * sum * (0.5 / n) / 3.0;
+    }
+    return 1.0 / integral;
+}
+
+inline RefKernel ggx(double roughness) {
+    const double alpha = roughness * roughness, norm = ggx_normalisation(alpha);
+    RefKernel k;
+    k.k = [alpha, norm](double g) {
+        if (!(std::cos(g) > 0)) return 0.0;
+        const double c = std::cos(0.5 * g);
+        const double den = 1.0 + (alpha * alpha - 1.0) * c * c;
+        return norm * alpha * alpha / (detail::kPi * den * den) * std::cos(g);
+    };
+    k.kink = detail::kPi / 2;
+    // (alpha^2 + gamma^2/4)^-2 changes by its own size over sqrt(alpha^2 + gamma^2/4) / 2.
+    k.width = 0.5 * alpha;
+    k.width_at = [alpha](double g) { return 0.5 * std::sqrt(alpha * alpha + 0.25 * g * g); };
+    return k;
+}
+
+// The truth at any direction o: every input pixel's cell integral.
+inline std::array<double, 3> direct_at_direction(const Image& in, const RefKernel& k, double ox, double oy, double oz) {
+    const int w = in.width, h = in.height;
+    const detail::V3 o{ox, oy, oz};
+    std::array<double, 3> acc{0, 0, 0};
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const float* p = &in.rgb[3 * (static_cast<size_t>(y) * w + x)];
+            if (p[0] == 0.0f && p[1] == 0.0f && p[2] == 0.0f) continue;
+            const double v = detail::cell_truth(k, o, detail::u_of(y + 1, h), detail::u_of(y, h), detail::lon_of(x + 1, w), detail::lon_of(x, w));
+            for (int c = 0; c < 3; ++c) acc[c] += v * p[c];
+        }
+    return acc;
 }
 
 }  // namespace fogmap::reference

@@ -1,0 +1,417 @@
+#include "engine/direction_filter.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <map>
+#include <numbers>
+
+#include "core/parallel.h"
+#include "core/quadrature.h"
+#include "sh/latlong_sh.h"
+
+namespace fogmap {
+namespace {
+constexpr double kPi = std::numbers::pi;
+
+// An element of the lat-long grid's symmetry group acting on a direction:
+// first y -> -y (flip), then `turns` quarter turns (x, z) -> (z, -x), then
+// x -> -x (mirror). Each step is exact in floating point (sign changes and
+// swaps), so weights made for the canonical image of a direction are those
+// of the direction itself.
+struct GridSymmetry {
+    bool flip = false, mirror = false;
+    int turns = 0;
+};
+
+Vec3 canonical(Vec3 d, GridSymmetry& g, bool turns_allowed) {
+    g = {};
+    if (d.y < 0.0) d.y = -d.y, g.flip = true;
+    if (turns_allowed)
+        while (!(d.z >= std::abs(d.x)) && g.turns < 4) d = {d.z, d.y, -d.x}, ++g.turns;
+    if (g.turns == 4) g.turns = 0;  // not reached for a unit vector; kept safe
+    if (d.x < 0.0) d.x = -d.x, g.mirror = true;
+    return d;
+}
+
+// The pixel that pixel (x, y) of the canonical direction's taps is for the
+// direction itself: the inverse of g, applied in reverse order.
+inline void inverse_pixel(const GridSymmetry& g, int width, int height, int& x, int& y) {
+    if (g.mirror) x = width - 1 - x;             // lon -> -lon
+    x = (x + g.turns * (width / 4)) % width;     // a quarter turn back: lon - pi/2
+    if (g.flip) y = height - 1 - y;
+}
+
+struct DirectionTap {
+    int x, y;
+    double weight;
+};
+
+// The cell weights integral_cell (K - K_far)(angle(d, omega)) d omega for
+// any direction d, fast: K - K_far is read from a table in the squared
+// chord q = |d - omega|^2 = 2 - 2 cos(gamma) (in which a zonal kernel is as
+// smooth as in cos gamma, and which a dot product gives), and each cell
+// takes the smallest Gauss rule its size allows against the kernel's local
+// scale sigma(gamma) = max(width, gamma / 4) (a peak of width w, a power
+// tail beyond it): n x n points err by ~(r / sigma)^(2n) / c_n, kept below
+// 1e-5 of the weight. Cells at the peak, at a kink or at the support's
+// edge take cell_integral (adaptive, ~1e-6).
+class DirectionWeights {
+public:
+    DirectionWeights(const LatLongGrid& g, const ZonalKernel& kernel, const NearField& near, double reach)
+        : g_(g), kernel_(&kernel), far_(near.far ? &*near.far : nullptr) {
+        const KernelFeatures& f = kernel.features();
+        width_ = f.width > 0.0 ? f.width : 1.0;
+        kink_ = f.kink;
+        support_ = f.support;
+        // Nodes: 16 per the peak's scale in q (2 width^2 near q = 0), at most 2^20.
+        q_max_ = 2.0 - 2.0 * std::cos(std::min(kPi, reach));
+        step_ = std::max(width_ * width_ / 8.0, q_max_ / (1 << 20));
+        const int n = static_cast<int>(std::ceil(q_max_ / step_)) + 4;
+        table_.resize(n);
+        for (int k = 0; k < n; ++k) {
+            const double q = std::min(k * step_, 4.0), gamma = 2.0 * std::asin(std::min(1.0, 0.5 * std::sqrt(q)));
+            table_[k] = kernel.value(gamma) - (far_ ? far_->value(gamma) : 0.0);
+        }
+        rows_.resize(g.height);
+        for (int y = 0; y < g.height; ++y) {
+            const Cell c = pixel_cell(g, 0, y);
+            Row& r = rows_[y];
+            r.radius = cell_radius(c, cell_point(0.5 * (c.u0 + c.u1), 0.5 * (c.lon0 + c.lon1)));
+            r.hu = 0.5 * (c.u1 - c.u0);
+            r.u1 = std::sin(g.lat_of_row_edge(y + 0.5));
+            r.c1 = std::cos(g.lat_of_row_edge(y + 0.5));
+            set(r.n2, c.u0, c.u1, kGauss2Nodes);
+            set(r.n3, c.u0, c.u1, kGauss3Nodes);
+            set(r.n4, c.u0, c.u1, kGauss4Nodes);
+        }
+        columns_.resize(g.width);
+        const double hl = kPi / g.width;
+        for (int x = 0; x < g.width; ++x) {
+            const double ml = g.lon_of_column_edge(x + 0.5);
+            Column& c = columns_[x];
+            c.s1 = std::sin(ml), c.c1 = std::cos(ml);
+            for (int j = 0; j < 2; ++j) c.s2[j] = std::sin(ml + hl * kGauss2Nodes[j]), c.c2[j] = std::cos(ml + hl * kGauss2Nodes[j]);
+            for (int j = 0; j < 3; ++j) c.s3[j] = std::sin(ml + hl * kGauss3Nodes[j]), c.c3[j] = std::cos(ml + hl * kGauss3Nodes[j]);
+            for (int j = 0; j < 4; ++j) c.s4[j] = std::sin(ml + hl * kGauss4Nodes[j]), c.c4[j] = std::cos(ml + hl * kGauss4Nodes[j]);
+        }
+        hl_ = hl;
+    }
+
+    double cos_to_centre(const Vec3& d, int x, int y) const {
+        const Row& r = rows_[y];
+        const Column& c = columns_[x];
+        return (d.x * c.s1 + d.z * c.c1) * r.c1 + d.y * r.u1;
+    }
+    // gamma: the angle from d to the cell's centre.
+    double weight(const Vec3& d, int x, int y, double gamma) const {
+        const Row& r = rows_[y];
+        const double rad = r.radius;
+        const bool at_kink = kink_ >= 0.0 && std::abs(gamma - kink_) < rad;
+        const bool at_edge = support_ < kPi && gamma + rad > support_;
+        // A bounded peak is smooth over half its width (GGX: (alpha^2 + gamma^2/4)^-2).
+        const double ratio = rad / std::max(0.5 * width_, 0.25 * (gamma - rad));
+        if (!(at_kink || at_edge) && gamma + rad < reach_of_table()) {
+            const Column& c = columns_[x];
+            if (ratio < 0.19) return rule<2>(d, r.n2, c.s2, c.c2, kGauss2Weights, r.hu);
+            if (ratio < 0.6) return rule<3>(d, r.n3, c.s3, c.c3, kGauss3Weights, r.hu);
+            if (ratio < 1.2) return rule<4>(d, r.n4, c.s4, c.c4, kGauss4Weights, r.hu);
+        }
+        const Cell cell = pixel_cell(g_, x, y);
+        double w = cell_integral(*kernel_, d, cell);
+        if (far_) w -= cell_integral(*far_, d, cell);
+        return w;
+    }
+
+private:
+    template <int N>
+    struct Nodes {
+        double u[N], c[N];
+    };
+    struct Row {
+        double radius, hu, u1, c1;  // u1, c1: sin and cos of the centre's latitude
+        Nodes<2> n2;
+        Nodes<3> n3;
+        Nodes<4> n4;
+    };
+    struct Column {
+        double s1, c1;  // of the centre's longitude
+        double s2[2], c2[2], s3[3], c3[3], s4[4], c4[4];
+    };
+    template <int N>
+    static void set(Nodes<N>& n, double u0, double u1, const double (&x)[N]) {
+        for (int i = 0; i < N; ++i) {
+            n.u[i] = 0.5 * (u0 + u1) + 0.5 * (u1 - u0) * x[i];
+            n.c[i] = std::sqrt(std::max(0.0, 1.0 - n.u[i] * n.u[i]));
+        }
+    }
+    double reach_of_table() const { return 2.0 * std::asin(std::min(1.0, 0.5 * std::sqrt(q_max_))); }
+    double lookup(double q) const {
+        const double t = q / step_;
+        const int i = std::clamp(static_cast<int>(t) - 1, 0, static_cast<int>(table_.size()) - 4);
+        const double x = t - i;
+        const double* f = &table_[i];
+        return -f[0] * (x - 1) * (x - 2) * (x - 3) / 6 + f[1] * x * (x - 2) * (x - 3) / 2 - f[2] * x * (x - 1) * (x - 3) / 2 + f[3] * x * (x - 1) * (x - 2) / 6;
+    }
+    template <int N>
+    double rule(const Vec3& d, const Nodes<N>& n, const double* s, const double* c, const double (&w)[N], double hu) const {
+        double sum = 0.0;
+        for (int i = 0; i < N; ++i) {
+            double row = 0.0;
+            for (int j = 0; j < N; ++j) {
+                const double cosg = d.x * s[j] * n.c[i] + d.y * n.u[i] + d.z * c[j] * n.c[i];
+                row += w[j] * lookup(std::max(0.0, 2.0 - 2.0 * cosg));
+            }
+            sum += w[i] * row;
+        }
+        return sum * hu * hl_;
+    }
+
+    LatLongGrid g_;
+    const ZonalKernel* kernel_;
+    const ZonalKernel* far_;
+    double width_ = 1.0, kink_ = -1.0, support_ = kPi, q_max_ = 0.0, step_ = 0.0, hl_ = 0.0;
+    std::vector<double> table_;
+    std::vector<Row> rows_;
+    std::vector<Column> columns_;
+};
+
+// Pixels whose centre lies within `radius` of d, with their weights.
+std::vector<DirectionTap> taps_at(const LatLongGrid& g, const DirectionWeights& weights, double radius, const Vec3& d) {
+    std::vector<DirectionTap> taps;
+    const double lat_d = std::asin(std::clamp(d.y, -1.0, 1.0)), lon_d = std::atan2(d.x, d.z);
+    for (int y = 0; y < g.height; ++y) {
+        const double lat = g.lat_of_row_edge(y + 0.5);
+        if (std::abs(lat - lat_d) > radius) continue;
+        const double reach = longitude_reach(lat_d, lat, radius);
+        if (reach < 0.0) continue;
+        int x0 = 0, x1 = g.width - 1;
+        if (reach < kPi) {
+            // Column x has centre longitude pi - 2 pi (x + 0.5) / W.
+            const double xc = (kPi - lon_d) * g.width / (2.0 * kPi) - 0.5, dx = reach * g.width / (2.0 * kPi);
+            x0 = static_cast<int>(std::ceil(xc - dx - 1e-9));
+            x1 = static_cast<int>(std::floor(xc + dx + 1e-9));
+            if (x1 - x0 + 1 >= g.width) x0 = 0, x1 = g.width - 1;
+        }
+        for (int xx = x0; xx <= x1; ++xx) {
+            const int x = ((xx % g.width) + g.width) % g.width;
+            const double w = weights.weight(d, x, y, std::acos(std::clamp(weights.cos_to_centre(d, x, y), -1.0, 1.0)));
+            if (w != 0.0) taps.push_back({x, y, w});
+        }
+    }
+    return taps;
+}
+
+// 4-point Lagrange weights at t in [0, 1) for nodes -1, 0, 1, 2.
+void lagrange_weights(double t, double w[4]) {
+    w[0] = -t * (t - 1) * (t - 2) / 6;
+    w[1] = (t + 1) * (t - 1) * (t - 2) / 2;
+    w[2] = -(t + 1) * t * (t - 2) / 2;
+    w[3] = (t + 1) * t * (t - 1) / 6;
+}
+
+// The rows a lobe's convolution needs for bicubic reading: 4-point Lagrange
+// errs by ~(h/w)^4 / 43 of a peak of half-width w (GGX: 1.29 alpha) sampled
+// every h; 10 rows per width keep that near 2e-6.
+int interpolation_rows(const ZonalKernel& lobe) {
+    const double w = lobe.features().width;
+    if (!(w > 0.0)) return 64;
+    return static_cast<int>(std::ceil(std::min(16384.0, 10.0 * kPi / w)));
+}
+// Each pixel of `map` as an fx x fy block: the same function on the sphere.
+Image replicated(const Image& map, int fx, int fy) {
+    const int w = map.width * fx, h = map.height * fy;
+    Image out{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3)};
+    parallel_for(h, [&](int y) {
+        const float* in = map.rgb.data() + 3 * static_cast<size_t>(y / fy) * map.width;
+        float* o = out.rgb.data() + 3 * static_cast<size_t>(y) * w;
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c) o[3 * x + c] = in[3 * (x / fx) + c];
+    });
+    return out;
+}
+
+struct FarChoice {
+    int factor = 1;
+    FarSplit split;
+};
+
+// The band of the far part: the input's (factor 1) or that of the map
+// replicated 2 or 4 times, whichever meets the tolerance at the least cost
+// by a model measured on this machine's kind (2 cores): the SH passes
+// ~2e-9 s per ring x band^2 (three channels, analysis and synthesis), the
+// near field ~2e-9 s per tap per direction.
+FarChoice choose_far_split(const Image& map, const ZonalKernel& lobe, int cap, double tolerance, size_t directions) {
+    FarChoice best;
+    double best_cost = INFINITY;
+    bool best_met = false;
+    for (int factor : {1, 2, 4}) {
+        if (map.pixels() * factor * factor > (size_t{1} << 26)) break;
+        const int lmax = factor * (cap + 1) - 1;
+        FarSplit split = make_far_split(lobe, lmax, factor * map.height, tolerance);
+        const double r = split.near.radius;
+        const double taps = std::min(1.0, 0.39 * r * r) * map.pixels();
+        const double cost = 3e-10 * factor * map.height * double(lmax) * lmax + 2e-9 * taps * directions;
+        const bool met = split.far_error <= tolerance;
+        const bool first = best.split.lambda.empty() && !best.split.zero;
+        if (first || (met && !best_met) || (met == best_met && (met ? cost < best_cost : split.far_error < best.split.far_error))) {
+            best.factor = factor;
+            best.split = std::move(split);
+            best_cost = cost;
+            best_met = met;
+        }
+    }
+    return best;
+}
+}  // namespace
+
+double interpolate_latlong(const Image& image, const Vec3& d, int c) {
+    const int w = image.width, h = image.height;
+    const double lat = std::asin(std::clamp(d.y, -1.0, 1.0)), lon = std::atan2(d.x, d.z);
+    const double fx = (kPi - lon) * w / (2.0 * kPi) - 0.5, fy = (kPi / 2 - lat) * h / kPi - 0.5;
+    const int ix = static_cast<int>(std::floor(fx)), iy = static_cast<int>(std::floor(fy));
+    double wx[4], wy[4];
+    lagrange_weights(fx - ix, wx);
+    lagrange_weights(fy - iy, wy);
+    double sum = 0.0;
+    for (int b = 0; b < 4; ++b) {
+        int y = iy - 1 + b, shift = 0;
+        if (y < 0) y = -1 - y, shift = w / 2;        // across the north pole
+        if (y >= h) y = 2 * h - 1 - y, shift = w / 2;  // across the south pole
+        double row = 0.0;
+        for (int a = 0; a < 4; ++a) {
+            const int x = (((ix - 1 + a + shift) % w) + w) % w;
+            row += wx[a] * image.rgb[3 * (static_cast<size_t>(y) * w + x) + c];
+        }
+        sum += wy[b] * row;
+    }
+    return sum;
+}
+
+void near_field_at_directions(const Image& map, const ZonalKernel& kernel, const NearField& near, const std::vector<Vec3>& dirs,
+                              std::vector<double>& acc, const Progress& progress) {
+    const LatLongGrid g{map.width, map.height};
+    const bool symmetric = map.width % 2 == 0;
+    const bool turns = map.width % 4 == 0;
+    // Directions by their canonical image (rounded, so that an orbit's
+    // members, whose canonical images differ in the last bits, meet).
+    std::map<std::array<long long, 3>, std::vector<size_t>> orbits;
+    std::vector<GridSymmetry> symmetry(dirs.size());
+    std::vector<Vec3> canon(dirs.size());
+    for (size_t i = 0; i < dirs.size(); ++i) {
+        canon[i] = symmetric ? canonical(dirs[i], symmetry[i], turns) : dirs[i];
+        auto key = [](double v) { return std::llround(v * 1e11); };
+        orbits[{key(canon[i].x), key(canon[i].y), key(canon[i].z)}].push_back(i);
+    }
+    std::vector<const std::vector<size_t>*> groups;
+    for (const auto& [key, members] : orbits) groups.push_back(&members);
+    const DirectionWeights weights(g, kernel, near, near.radius + 0.1);
+    std::atomic<size_t> done{0};
+    parallel_for(static_cast<int>(groups.size()), [&](int k) {
+        const std::vector<size_t>& members = *groups[k];
+        const std::vector<DirectionTap> taps = taps_at(g, weights, near.radius, canon[members.front()]);
+        for (size_t i : members) {
+            double sum[3] = {0, 0, 0};
+            for (const DirectionTap& t : taps) {
+                int x = t.x, y = t.y;
+                if (symmetric) inverse_pixel(symmetry[i], map.width, map.height, x, y);
+                const float* p = map.rgb.data() + 3 * (static_cast<size_t>(y) * map.width + x);
+                for (int c = 0; c < 3; ++c) sum[c] += t.weight * p[c];
+            }
+            for (int c = 0; c < 3; ++c) acc[3 * i + c] += sum[c];
+        }
+        const size_t n = done.fetch_add(1) + 1;
+        if (n % 256 == 0) report(progress, "cube", static_cast<double>(n) / groups.size());
+    });
+}
+
+void bright_at_directions(const std::vector<BrightPixel>& pixels, int width, int height, const ZonalKernel& kernel, const std::vector<Vec3>& dirs,
+                          std::vector<double>& acc) {
+    if (pixels.empty()) return;
+    const LatLongGrid g{width, height};
+    std::vector<Cell> cells;
+    for (const BrightPixel& p : pixels) cells.push_back(pixel_cell(g, p.x, p.y));
+    parallel_for(static_cast<int>(dirs.size()), [&](int i) {
+        double sum[3] = {0, 0, 0};
+        for (size_t b = 0; b < pixels.size(); ++b) {
+            const double w = cell_integral(kernel, dirs[i], cells[b]);
+            for (int c = 0; c < 3; ++c) sum[c] += w * pixels[b].rgb[c];
+        }
+        for (int c = 0; c < 3; ++c) acc[3 * static_cast<size_t>(i) + c] += sum[c];
+    });
+}
+
+DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& lobe, const std::vector<Vec3>& dirs, double tolerance, int cap,
+                                           const Progress& progress) {
+    DirectionFilterResult result;
+    std::vector<double> acc(3 * dirs.size(), 0.0);
+    const KernelFeatures& f = lobe.features();
+    const std::vector<double> spectrum = lobe.multipliers(std::max(8 * cap, 64));
+    int needed = static_cast<int>(spectrum.size()) - 1;
+    while (needed > 0 && std::abs(spectrum[needed]) < 1e-3 * tolerance * spectrum[0]) --needed;
+
+    // A heavy-tailed lobe whose peak is narrower than a quarter of the far
+    // transition 19 / (L + 1) (pixel/split.h): the peak in pixel space, the
+    // tail through SH. A wider one is carried by the band: the split.
+    if (needed > cap && f.heavy_tail && 4.0 * f.width * (cap + 1) < 19.0) {
+        // The tail through SH at band L on a grid of 2 (L + 1) rows: the far
+        // kernel is smooth over its transition, so its image is read there
+        // by bicubic interpolation. L is the input's band or 2 or 4 times
+        // it (the map replicated, the same function on the sphere): a
+        // higher band shrinks the near disc, whose taps every direction pays.
+        const FarChoice choice = choose_far_split(map, lobe, cap, tolerance, dirs.size());
+        const FarSplit& split = choice.split;
+        const int lmax = choice.factor * (cap + 1) - 1;
+        result.method = "near-far";
+        result.lmax = lmax;
+        result.near_radius = split.near.radius;
+        result.error_estimate = split.far_error;
+        result.met = split.far_error <= tolerance;
+        if (!split.zero) {
+            const int rows = 2 * (lmax + 1);
+            Image far{2 * rows, rows, PixelBuffer(static_cast<size_t>(4) * rows * rows * 3, 0.0f)};
+            {
+                // Rows for the band's cell rule; columns only as many as the band needs (W >= 2 L + 2).
+                const Image source = choice.factor > 1 ? replicated(map, std::max(1, choice.factor / 2), choice.factor) : Image{};
+                const Image& analysed = choice.factor > 1 ? source : map;
+                for (int c = 0; c < 3; ++c) {
+                    ShCoefficients a = analyse_channel_cells(analysed, c, lmax, RingRule::Cells);
+                    sh_multiply_in_place(a, split.lambda);
+                    synthesize_channel(a, c, far);
+                }
+            }
+            report(progress, "cube", 0.1);
+            parallel_for(static_cast<int>(dirs.size()), [&](int i) {
+                for (int c = 0; c < 3; ++c) acc[3 * static_cast<size_t>(i) + c] = interpolate_latlong(far, dirs[i], c);
+            });
+            near_field_at_directions(map, lobe, split.near, dirs, acc, progress);
+        }
+    } else if (needed > cap && f.kink < 0.0) {
+        // Compact and narrower than the band: exact sums over its support.
+        NearField near;
+        near.radius = std::min(kPi, f.support + 2.0 * kPi / map.height);
+        near_field_at_directions(map, lobe, near, dirs, acc, progress);
+        result.method = "stencil";
+    } else {
+        std::vector<BrightPixel> bright;
+        const PrefilterResult r = prefilter_split(map, lobe, tolerance, cap, interpolation_rows(lobe), {}, nullptr, &bright);
+        report(progress, "cube", 0.5);
+        parallel_for(static_cast<int>(dirs.size()), [&](int i) {
+            for (int c = 0; c < 3; ++c) acc[3 * static_cast<size_t>(i) + c] = interpolate_latlong(r.image, dirs[i], c);
+        });
+        bright_at_directions(bright, map.width, map.height, lobe, dirs, acc);
+        result.method = "split";
+        result.lmax = r.lmax;
+        result.bright_pixels = bright.size();
+        result.error_estimate = r.error_estimate;
+        result.met = r.met;
+    }
+    // A non-negative lobe on a non-negative map gives no negative light;
+    // interpolation and the far field's taper may dip below 0 by rounding.
+    result.rgb.resize(acc.size());
+    for (size_t q = 0; q < acc.size(); ++q) result.rgb[q] = static_cast<float>(std::max(acc[q], 0.0));
+    report(progress, "cube", 1.0);
+    return result;
+}
+
+}  // namespace fogmap
