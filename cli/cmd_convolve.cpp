@@ -27,7 +27,14 @@ const std::vector<OptionSpec>& convolve_options() {
         {"beta", "B", "scattering coefficient (with --distance, instead of --tsv)"},
         {"distance", "D", "distance to the environment (with --beta)"},
         {"psf", "MODEL", "exact (default: the exact PSF for this Tsv) or npsf (the paper's factorisation, eq. 22)"},
-        {"outputs", "LIST", "comma list of attenuated,airlight,fogged,irradiance,specular,basis,runtime,sh,report (default all but attenuated,basis,runtime)"},
+        {"outputs", "LIST", "comma list of attenuated,airlight,fogged,irradiance,specular,basis,runtime,sh,ibl,ibl-irradiance,dfg,report (default airlight,fogged,irradiance,specular,sh,report)"},
+        {"engine", "", "add the engine set to --outputs: ibl (ibl.ktx2), ibl-irradiance (ibl_irradiance.ktx2), dfg (dfg.exr, dfg_multiscatter.exr), sh"},
+        {"cube-size", "N", "ibl: base size of the GGX chain's cube, a power of two (default: nearest a quarter of the input's width, 16..2048)"},
+        {"cube-min-size", "N", "ibl: smallest level of the chain (default 16, as cmgen)"},
+        {"roughness-mapping", "NAME", "ibl: level i of N holds roughness r with i/(N-1) = r(2-r) (filament, default) or = r (linear, the glTF IBL sampler)"},
+        {"irradiance-cube-size", "N", "ibl-irradiance: face size of the E/pi cube (default 32)"},
+        {"ktx-format", "NAME", "ibl, ibl-irradiance: texels rgba16f (default) or rgba32f"},
+        {"dfg-size", "N", "dfg: table size (default 128)"},
         {"tsv-range", "A:B", "runtime: the Tsv range of the run-time basis, 0 < A <= B <= 20 (default 0.05:10)"},
         {"tvp-range", "0:C", "runtime: objects up to optical depth C are fitted, C > 0 or inf (default 0:inf)"},
         {"lobes", "SPEC,...", "kernels of the prefiltered maps, any of fogmap kernel --list (default cosine,phong:s=1,...,phong:s=1024)"},
@@ -110,6 +117,25 @@ int run_convolve_command(const std::vector<std::string>& args) {
         else throw_invalid("--psf: expected exact or npsf, got '" + *v + "'");
     }
     if (a.has("outputs")) o.outputs = parse_outputs(a.string_list("outputs"));
+    if (a.has("engine")) o.outputs.insert({OutputKind::Ibl, OutputKind::IblIrradiance, OutputKind::Dfg, OutputKind::Sh, OutputKind::Report});
+    if (auto v = a.integer("cube-size")) o.cube_size = *v;
+    if (auto v = a.integer("cube-min-size")) o.cube_min_size = *v;
+    if (auto v = a.integer("irradiance-cube-size")) o.irradiance_cube_size = *v;
+    if (auto v = a.integer("dfg-size")) o.dfg_size = *v;
+    if (auto v = a.value("roughness-mapping")) {
+        try {
+            o.roughness_mapping = parse_roughness_mapping(*v);
+        } catch (const Error& e) {
+            throw_invalid(std::string("--") + e.what());
+        }
+    }
+    if (auto v = a.value("ktx-format")) {
+        try {
+            o.ktx_format = parse_ktx_format(*v);
+        } catch (const Error& e) {
+            throw_invalid(std::string("--") + e.what());
+        }
+    }
     if (a.has("phong") && a.has("lobes")) throw_invalid("give either --lobes or its shorthand --phong, not both");
     if (a.has("phong")) {
         const std::vector<double> exponents = a.number_list("phong");

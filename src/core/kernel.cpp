@@ -33,6 +33,7 @@ ZonalKernel::ZonalKernel(std::string name, std::vector<std::pair<std::string, do
 ZonalKernel scaled_kernel(const ZonalKernel& kernel, double factor, std::string name, std::vector<std::pair<std::string, double>> params) {
     KernelFeatures f = kernel.features();
     f.core *= factor;
+    f.clamped_cosine *= factor;
     return ZonalKernel(std::move(name), std::move(params), [kernel, factor](double g) { return factor * kernel.value(g); },
                        [kernel, factor](int lmax) {
                            std::vector<double> lambda = kernel.multipliers(lmax);

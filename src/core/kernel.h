@@ -54,7 +54,7 @@ private:
 };
 
 // `factor` times `kernel`, under a new name and parameters: value,
-// multipliers and the 1/gamma core scaled, the shape features kept.
+// multipliers, the 1/gamma core and a clamped cosine's factor scaled, the shape features kept.
 ZonalKernel scaled_kernel(const ZonalKernel& kernel, double factor, std::string name, std::vector<std::pair<std::string, double>> params);
 
 // One entry of the registry. A kernel lives in one file of src/core/kernels/

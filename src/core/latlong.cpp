@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <vector>
 
@@ -108,25 +109,16 @@ double cell_integral(const ZonalKernel& kernel, const Vec3& axis, const Cell& ce
     return integrate(kernel, axis, cell, 0);
 }
 
-double cell_clamped_cosine(const Vec3& n, const Cell& c) {
-    // On the line of latitude u: n . omega = A + B cos(lon - phi), A = n_y u,
-    // B = R sqrt(1 - u^2), R = |(n_x, n_z)|, phi = atan2(n_x, n_z); its
-    // positive part integrates in closed form over [lon0, lon1].
-    const double r = std::hypot(n.x, n.z), phi = std::atan2(n.x, n.z);
-    auto along = [&](double u) {
-        const double a = n.y * u, b = r * std::sqrt(std::max(0.0, 1.0 - u * u));
-        auto piece = [&](double l0, double l1) { return l1 > l0 ? a * (l1 - l0) + b * (std::sin(l1 - phi) - std::sin(l0 - phi)) : 0.0; };
-        if (b <= std::abs(a)) return a > 0.0 ? piece(c.lon0, c.lon1) : 0.0;
-        const double alpha = std::acos(std::clamp(-a / b, -1.0, 1.0));  // positive for |lon - phi| < alpha
-        double sum = 0.0;
-        for (int k = -2; k <= 2; ++k) sum += piece(std::max(c.lon0, phi - alpha + 2 * kPi * k), std::min(c.lon1, phi + alpha + 2 * kPi * k));
-        return sum;
-    };
-    // Breakpoints in u: where the horizon crosses a meridian edge, and its
-    // extreme latitudes +-R (where it touches a parallel; there the width
-    // of the lit part goes as a square root, as B does at a pole, so those
-    // pieces are integrated in s with u = u_t -+ s^2, which makes the
-    // integrand smooth).
+namespace {
+// integral over u in [c.u0, c.u1] of along(u), where along(u) is an
+// integral over the part of the latitude line u lit by n (n . omega > 0):
+// 8-point Gauss in u on the pieces between the breakpoints where the
+// horizon of n crosses a meridian edge or touches a parallel (there the
+// lit width goes as a square root, as it does at a pole, so those pieces
+// are integrated in s with u = u_t -+ s^2, which makes the integrand smooth).
+template <class Along>
+double across_horizon(const Vec3& n, const Cell& c, const Along& along) {
+    const double r = std::hypot(n.x, n.z);
     std::vector<double> breaks{c.u0, c.u1};
     for (double l : {c.lon0, c.lon1}) {
         const double q = n.x * std::sin(l) + n.z * std::cos(l);  // n_y u + sqrt(1 - u^2) q = 0
@@ -161,6 +153,53 @@ double cell_clamped_cosine(const Vec3& n, const Cell& c) {
         total += piece;
     }
     return total;
+}
+
+// On the line of latitude u: n . omega = A + B cos(lon - phi), A = n_y u,
+// B = R sqrt(1 - u^2), R = |(n_x, n_z)|, phi = atan2(n_x, n_z). Calls
+// piece(l0, l1) for each interval of [c.lon0, c.lon1] where it is positive.
+template <class Piece>
+void lit_intervals(const Vec3& n, const Cell& c, double u, const Piece& piece) {
+    const double r = std::hypot(n.x, n.z), phi = std::atan2(n.x, n.z);
+    const double a = n.y * u, b = r * std::sqrt(std::max(0.0, 1.0 - u * u));
+    if (b <= std::abs(a)) {
+        if (a > 0.0) piece(c.lon0, c.lon1);
+        return;
+    }
+    const double alpha = std::acos(std::clamp(-a / b, -1.0, 1.0));  // positive for |lon - phi| < alpha
+    for (int k = -2; k <= 2; ++k) {
+        const double l0 = std::max(c.lon0, phi - alpha + 2 * kPi * k), l1 = std::min(c.lon1, phi + alpha + 2 * kPi * k);
+        if (l1 > l0) piece(l0, l1);
+    }
+}
+}  // namespace
+
+double cell_clamped_cosine(const Vec3& n, const Cell& c) {
+    // The positive part of A + B cos(lon - phi) integrates in closed form.
+    const double phi = std::atan2(n.x, n.z), r = std::hypot(n.x, n.z);
+    return across_horizon(n, c, [&](double u) {
+        const double a = n.y * u, b = r * std::sqrt(std::max(0.0, 1.0 - u * u));
+        double sum = 0.0;
+        lit_intervals(n, c, u, [&](double l0, double l1) { sum += a * (l1 - l0) + b * (std::sin(l1 - phi) - std::sin(l0 - phi)); });
+        return sum;
+    });
+}
+
+double cell_clamped_lobe(const Vec3& n, const Cell& c, const std::function<double(double)>& g) {
+    // Along each lit interval t = n . omega vanishes linearly at the ends
+    // and g is smooth: 8-point Gauss in longitude.
+    return across_horizon(n, c, [&](double u) {
+        const double cu = std::sqrt(std::max(0.0, 1.0 - u * u));
+        double sum = 0.0;
+        lit_intervals(n, c, u, [&](double l0, double l1) {
+            for (int k = 0; k < 8; ++k) {
+                const double lon = 0.5 * (l0 + l1) + 0.5 * (l1 - l0) * kGauss8Nodes[k];
+                const double t = n.x * std::sin(lon) * cu + n.y * u + n.z * std::cos(lon) * cu;
+                if (t > 0.0) sum += 0.5 * (l1 - l0) * kGauss8Weights[k] * g(t) * t;
+            }
+        });
+        return sum;
+    });
 }
 
 Vec3 cell_vector_integral(const Cell& c) {

@@ -64,9 +64,14 @@ public:
         width_ = f.width > 0.0 ? f.width : 1.0;
         kink_ = f.kink;
         support_ = f.support;
-        // Nodes: 16 per the peak's scale in q (2 width^2 near q = 0), at most 2^20.
+        horizon_ = f.heavy_tail && f.kink == kPi / 2 && f.support == kPi / 2;
+        // Nodes: 16 per the peak's scale in q (2 width^2 near q = 0), at
+        // least 4096 and at most 2^20. A clamped lobe's table ends at its
+        // horizon (q = 2), so no cubic reads across the kink: cells that
+        // reach it take the horizon rule below.
         q_max_ = 2.0 - 2.0 * std::cos(std::min(kPi, reach));
-        step_ = std::max(width_ * width_ / 8.0, q_max_ / (1 << 20));
+        if (horizon_) q_max_ = std::min(q_max_, 2.0);
+        step_ = std::clamp(width_ * width_ / 8.0, q_max_ / (1 << 20), q_max_ / 4096);
         const int n = static_cast<int>(std::ceil(q_max_ / step_)) + 4;
         table_.resize(n);
         for (int k = 0; k < n; ++k) {
@@ -77,7 +82,7 @@ public:
         for (int y = 0; y < g.height; ++y) {
             const Cell c = pixel_cell(g, 0, y);
             Row& r = rows_[y];
-            r.radius = cell_radius(c, cell_point(0.5 * (c.u0 + c.u1), 0.5 * (c.lon0 + c.lon1)));
+            r.radius = fogmap::cell_radius(c, cell_point(0.5 * (c.u0 + c.u1), 0.5 * (c.lon0 + c.lon1)));
             r.hu = 0.5 * (c.u1 - c.u0);
             r.u1 = std::sin(g.lat_of_row_edge(y + 0.5));
             r.c1 = std::cos(g.lat_of_row_edge(y + 0.5));
@@ -98,6 +103,7 @@ public:
         hl_ = hl;
     }
 
+    double cell_radius(int y) const { return rows_[y].radius; }
     double cos_to_centre(const Vec3& d, int x, int y) const {
         const Row& r = rows_[y];
         const Column& c = columns_[x];
@@ -118,6 +124,13 @@ public:
             if (ratio < 1.2) return rule<4>(d, r.n4, c.s4, c.c4, kGauss4Weights, r.hu);
         }
         const Cell cell = pixel_cell(g_, x, y);
+        if (horizon_ && (at_kink || at_edge) && !far_) {
+            // K = g(t) t+ with t = cos gamma and g smooth (GGX's N D(gamma/2)).
+            return cell_clamped_lobe(d, cell, [this](double t) {
+                const double gamma = std::acos(std::clamp(t, 1e-12, 1.0));
+                return kernel_->value(gamma) / std::cos(gamma);
+            });
+        }
         double w = cell_integral(*kernel_, d, cell);
         if (far_) w -= cell_integral(*far_, d, cell);
         return w;
@@ -171,6 +184,7 @@ private:
     const ZonalKernel* kernel_;
     const ZonalKernel* far_;
     double width_ = 1.0, kink_ = -1.0, support_ = kPi, q_max_ = 0.0, step_ = 0.0, hl_ = 0.0;
+    bool horizon_ = false;  // K is a smooth factor times max(cos gamma, 0), zero beyond the horizon
     std::vector<double> table_;
     std::vector<Row> rows_;
     std::vector<Column> columns_;
@@ -202,6 +216,11 @@ std::vector<DirectionTap> taps_at(const LatLongGrid& g, const DirectionWeights& 
     return taps;
 }
 
+// A kink (the horizon of a clamped lobe) in the remainder's image is read
+// by bicubic interpolation with an error ~ (slope jump) h / 8: at least
+// this many rows (the input's, if fewer) keep it within the bound.
+constexpr int kKinkRows = 256;
+
 // 4-point Lagrange weights at t in [0, 1) for nodes -1, 0, 1, 2.
 void lagrange_weights(double t, double w[4]) {
     w[0] = -t * (t - 1) * (t - 2) / 6;
@@ -213,10 +232,9 @@ void lagrange_weights(double t, double w[4]) {
 // The rows a lobe's convolution needs for bicubic reading: 4-point Lagrange
 // errs by ~(h/w)^4 / 43 of a peak of half-width w (GGX: 1.29 alpha) sampled
 // every h; 10 rows per width keep that near 2e-6.
-int interpolation_rows(const ZonalKernel& lobe) {
+int interpolation_rows(const ZonalKernel& lobe, int rows) {
     const double w = lobe.features().width;
-    if (!(w > 0.0)) return 64;
-    return static_cast<int>(std::ceil(std::min(16384.0, 10.0 * kPi / w)));
+    return std::max(rows, w > 0.0 ? static_cast<int>(std::ceil(std::min(16384.0, 10.0 * kPi / w))) : 0);
 }
 // Each pixel of `map` as an fx x fy block: the same function on the sphere.
 Image replicated(const Image& map, int fx, int fy) {
@@ -329,13 +347,15 @@ void bright_at_directions(const std::vector<BrightPixel>& pixels, int width, int
                           std::vector<double>& acc) {
     if (pixels.empty()) return;
     const LatLongGrid g{width, height};
-    std::vector<Cell> cells;
-    for (const BrightPixel& p : pixels) cells.push_back(pixel_cell(g, p.x, p.y));
+    const DirectionWeights weights(g, kernel, NearField{}, std::min(kPi, kernel.features().support + 0.1));
+    const double support = kernel.features().support;
     parallel_for(static_cast<int>(dirs.size()), [&](int i) {
         double sum[3] = {0, 0, 0};
-        for (size_t b = 0; b < pixels.size(); ++b) {
-            const double w = cell_integral(kernel, dirs[i], cells[b]);
-            for (int c = 0; c < 3; ++c) sum[c] += w * pixels[b].rgb[c];
+        for (const BrightPixel& p : pixels) {
+            const double gamma = std::acos(std::clamp(weights.cos_to_centre(dirs[i], p.x, p.y), -1.0, 1.0));
+            if (gamma - weights.cell_radius(p.y) > support) continue;
+            const double w = weights.weight(dirs[i], p.x, p.y, gamma);
+            for (int c = 0; c < 3; ++c) sum[c] += w * p.rgb[c];
         }
         for (int c = 0; c < 3; ++c) acc[3 * static_cast<size_t>(i) + c] += sum[c];
     });
@@ -350,10 +370,9 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
     int needed = static_cast<int>(spectrum.size()) - 1;
     while (needed > 0 && std::abs(spectrum[needed]) < 1e-3 * tolerance * spectrum[0]) --needed;
 
-    // A heavy-tailed lobe whose peak is narrower than a quarter of the far
-    // transition 19 / (L + 1) (pixel/split.h): the peak in pixel space, the
-    // tail through SH. A wider one is carried by the band: the split.
-    if (needed > cap && f.heavy_tail && 4.0 * f.width * (cap + 1) < 19.0) {
+    // A heavy-tailed lobe narrower than the band (pixel/split.h): the peak
+    // in pixel space, the tail through SH. A wider one: the split.
+    if (splits_near_far(lobe, tolerance, cap)) {
         // The tail through SH at band L on a grid of 2 (L + 1) rows: the far
         // kernel is smooth over its transition, so its image is read there
         // by bicubic interpolation. L is the input's band or 2 or 4 times
@@ -394,7 +413,7 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
         result.method = "stencil";
     } else {
         std::vector<BrightPixel> bright;
-        const PrefilterResult r = prefilter_split(map, lobe, tolerance, cap, interpolation_rows(lobe), {}, nullptr, &bright);
+        const PrefilterResult r = prefilter_split(map, lobe, tolerance, cap, interpolation_rows(lobe, kKinkRows), {}, nullptr, &bright);
         report(progress, "cube", 0.5);
         parallel_for(static_cast<int>(dirs.size()), [&](int i) {
             for (int c = 0; c < 3; ++c) acc[3 * static_cast<size_t>(i) + c] = interpolate_latlong(r.image, dirs[i], c);

@@ -16,6 +16,7 @@
 
 #include "core/error.h"
 #include "core/runtime_basis.h"
+#include "engine/dfg.h"
 #include "fogmap_version.h"
 #include "pipeline/runtime_output.h"
 #include "pixel/split.h"
@@ -136,6 +137,15 @@ void check_options(const ConvolveOptions& o) {
     if (!(o.tolerance > 0.0 && o.tolerance < 1.0)) throw_invalid("tolerance must lie in (0, 1), got " + shortest(o.tolerance));
     if (!(o.energy_tolerance > 0.0 && o.energy_tolerance < 1.0)) throw_invalid("energy_tolerance must lie in (0, 1), got " + shortest(o.energy_tolerance));
     if (o.outputs.empty()) throw_invalid("outputs: name at least one output");
+    const bool engine = o.outputs.count(OutputKind::Ibl) || o.outputs.count(OutputKind::IblIrradiance);
+    if (engine && o.method != Method::Split) throw_invalid("outputs: ibl and ibl-irradiance are made by the split method only (method sh cannot hold the bound at a cube's texels)");
+    auto power_of_two = [](int n) { return n > 0 && (n & (n - 1)) == 0; };
+    if (o.cube_size != 0 && (!power_of_two(o.cube_size) || o.cube_size > 4096))
+        throw_invalid("cube_size must be a power of two up to 4096 (0: from the input), got " + std::to_string(o.cube_size));
+    if (!power_of_two(o.cube_min_size)) throw_invalid("cube_min_size must be a power of two, got " + std::to_string(o.cube_min_size));
+    if (!power_of_two(o.irradiance_cube_size) || o.irradiance_cube_size > 1024)
+        throw_invalid("irradiance_cube_size must be a power of two up to 1024, got " + std::to_string(o.irradiance_cube_size));
+    if (o.dfg_size < 8 || o.dfg_size > 1024) throw_invalid("dfg_size must lie in [8, 1024], got " + std::to_string(o.dfg_size));
 }
 
 // The files of the set already in `folder`: those its report.json lists,
@@ -154,7 +164,8 @@ std::set<std::string> earlier_set(const fs::path& folder, const std::string& inp
             // Not one of ours, or damaged: only the names below.
         }
     }
-    static const std::set<std::string> fixed = {"attenuated.exr", "airlight.exr", "fogged.exr", "irradiance.exr", "runtime.json", "sh.json", "report.json"};
+    static const std::set<std::string> fixed = {"attenuated.exr", "airlight.exr", "fogged.exr", "irradiance.exr", "runtime.json", "sh.json", "report.json",
+                                                "ibl.ktx2", "ibl_irradiance.ktx2", "dfg.exr", "dfg_multiscatter.exr"};
     for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
         const std::string name = it->path().filename().string();
         std::error_code e;
@@ -224,7 +235,11 @@ private:
     void produce_basis(const Producer& p);
     void produce_runtime(const Producer& p);
     void produce_sh(const Producer& p);
+    void produce_ibl(const Producer& p);
+    void produce_dfg(const Producer& p);
     void produce_report(const Producer& p, const ReadInfo& info);
+    // Records a file a producer wrote itself (not through emit).
+    OutputRecord& record_written(OutputRecord record);
 
     const ConvolveOptions& o_;
     std::vector<Producer> plan_;
@@ -377,7 +392,7 @@ void ConvolveJob::produce_airlight(const Producer& p) {
     if (airlight) emit_air(*airlight, at_input_size(fogged));
     for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(attenuation_) * input_.rgb[i];
     if (fogged_out) emit_air(*fogged_out, at_input_size(fogged));
-    if (has(ProducerKind::Lobe)) fogged_map_ = replicate_ > 1 ? working_grid(at_input_size(fogged)) : std::move(fogged);
+    if (has(ProducerKind::Lobe) || has(ProducerKind::Ibl)) fogged_map_ = replicate_ > 1 ? working_grid(at_input_size(fogged)) : std::move(fogged);
     if (!has(ProducerKind::Basis) && !has(ProducerKind::Runtime)) input_ = Image{};  // no later producer reads the input itself
 }
 
@@ -395,9 +410,9 @@ void ConvolveJob::produce_lobe(const Producer& p, int index, int count) {
         return;
     }
     const auto t_lobe = Clock::now();
-    if (lobe.features().core > 0.0) {
-        // A kernel with the airlight's 1/gamma core (psf, depth, npsf): the
-        // airlight's split, on the fogged map.
+    if (lobe.features().core > 0.0 || splits_near_far(lobe, o_.tolerance, full_lmax_)) {
+        // A kernel with the airlight's 1/gamma core (psf, depth, npsf), or a
+        // narrow peak over a heavy tail (GGX): the airlight's split, on the fogged map.
         const AirlightResult r = airlight_split(fogged_map_, lobe, full_lmax_, {}, o_.tolerance);
         OutputRecord& rec = emit(out, at_input_size(r.image), r.lmax, r.far_error);
         rec.method = "split";
@@ -580,6 +595,113 @@ void ConvolveJob::produce_sh(const Producer& p) {
     write_text_file(staging_->path(p.outputs.at(0).file), sh.dump(2) + "\n");
 }
 
+OutputRecord& ConvolveJob::record_written(OutputRecord record) {
+    auto& outputs = result_.outputs;
+    outputs.erase(std::remove_if(outputs.begin(), outputs.end(), [&](const OutputRecord& r) { return r.file == record.file; }), outputs.end());
+    outputs.push_back(std::move(record));
+    return outputs.back();
+}
+
+// The engine cube maps of the fogged map (docs/design.md section 17), as KTX2.
+void ConvolveJob::produce_ibl(const Producer& p) {
+    const int base = o_.cube_size > 0 ? o_.cube_size : default_cube_size(input_width_);
+    const std::string conventions =
+        "cube faces +X -X +Y -Y +Z -Z (OpenGL/Vulkan), axes of the input lat-long map (+y up, longitude 0 = +z), radiance (E/pi for the irradiance cube); "
+        "level i: the GGX split-sum lobe (n = v = r) of perceptual roughness r_i, alpha = r_i^2, level 0 the map's mean over each texel";
+    for (const PlannedOutput& out : p.outputs) {
+        std::vector<IblLevel> levels;
+        std::vector<std::pair<std::string, std::string>> kv = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:tsv", shortest(o_.tsv)},
+                                                               {"fogmap:psf", to_string(o_.psf)}, {"fogmap:input", o_.input},
+                                                               {"fogmap:conventions", conventions}, {"fogmap:tolerance", shortest(o_.tolerance)}};
+        if (out.kind == OutputKind::Ibl) {
+            progress("cube", 0.0);
+            IblChainOptions c;
+            c.base_size = base;
+            c.smallest_size = std::min(o_.cube_min_size, base);
+            c.mapping = o_.roughness_mapping;
+            c.tolerance = o_.tolerance;
+            c.cap = full_lmax_;
+            levels = make_ibl_chain(fogged_map_, c, o_.progress);
+            std::string roughness;
+            for (const IblLevel& l : levels) roughness += (roughness.empty() ? "" : " ") + shortest(l.roughness);
+            kv.push_back({"fogmap:roughness", roughness});
+            kv.push_back({"fogmap:roughness_mapping", to_string(o_.roughness_mapping)});
+            kv.push_back({"fogmap:lobe", "ggx"});
+        } else {
+            progress("irradiance-cube", 0.0);
+            levels.push_back(make_irradiance_cube(fogged_map_, o_.irradiance_cube_size, o_.tolerance, full_lmax_));
+            kv.push_back({"fogmap:lobe", "cosine/pi"});
+        }
+        std::vector<CubeLevel> cubes;
+        OutputRecord rec;
+        rec.file = out.file;
+        rec.width = rec.height = levels.front().cube.size;
+        rec.lobe = out.kind == OutputKind::Ibl ? "ggx" : "cosine/pi";
+        rec.method = out.kind == OutputKind::Ibl ? "chain" : levels.front().filter.method;
+        rec.min_value = INFINITY, rec.max_value = -INFINITY;
+        for (IblLevel& l : levels) {
+            OutputRecord::Level e;
+            e.size = l.cube.size;
+            e.roughness = l.roughness;
+            e.method = l.filter.method;
+            e.lmax = l.filter.lmax;
+            e.error_estimate = l.filter.error_estimate;
+            e.bound_met = l.filter.met;
+            e.bright_pixels = l.filter.bright_pixels;
+            e.seconds = l.seconds;
+            rec.levels.push_back(e);
+            rec.lmax = std::max(rec.lmax, e.lmax);
+            rec.error_estimate = std::max(rec.error_estimate, e.error_estimate);
+            rec.bound_met = rec.bound_met && e.bound_met;
+            rec.seconds += e.seconds;
+            for (float v : l.cube.rgb) rec.min_value = std::min<double>(rec.min_value, v), rec.max_value = std::max<double>(rec.max_value, v);
+            if (!e.bound_met)
+                result_.warnings.push_back(out.file + ": level of size " + std::to_string(e.size) + " (roughness " + shortest(e.roughness) + "): estimated error " +
+                                           Json(e.error_estimate).dump() + " of the bound's scale, not tolerance " + Json(o_.tolerance).dump());
+            cubes.push_back(std::move(l.cube));
+        }
+        const auto t_write = Clock::now();
+        const Ktx2Bytes bytes = ktx2_cube(cubes, o_.ktx_format, kv);
+        write_file(staging_->path(out.file), bytes.bytes.data(), bytes.bytes.size());
+        clamped_half_ += bytes.clamped_half;
+        write_seconds_ += seconds_since(t_write);
+        record_written(std::move(rec));
+    }
+}
+
+// The environment-BRDF tables (engine/dfg.h): they depend on no input.
+void ConvolveJob::produce_dfg(const Producer& p) {
+    const auto t_values = Clock::now();
+    const std::vector<DfgValue> values = dfg_values(o_.dfg_size);
+    const double value_seconds = seconds_since(t_values);
+    for (const PlannedOutput& out : p.outputs) {
+        const auto t = Clock::now();
+        const DfgLayout layout = out.file == "dfg.exr" ? DfgLayout::Split : DfgLayout::Multiscatter;
+        const std::vector<float> rg = dfg_table(values, layout);
+        Image table{o_.dfg_size, o_.dfg_size, PixelBuffer(static_cast<size_t>(o_.dfg_size) * o_.dfg_size * 3, 0.0f)};
+        for (size_t i = 0; i < table.pixels(); ++i) table.rgb[3 * i] = rg[2 * i], table.rgb[3 * i + 1] = rg[2 * i + 1];
+        OutputRecord rec;
+        rec.file = out.file;
+        rec.width = rec.height = o_.dfg_size;
+        rec.method = "quadrature";
+        rec.seconds = seconds_since(t) + value_seconds / static_cast<double>(p.outputs.size());
+        std::tie(rec.min_value, rec.max_value) = value_range(table);
+        Metadata m;
+        m.strings = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:output", "dfg"},
+                     {"fogmap:layout", layout == DfgLayout::Split ? "R = A, G = B: specular = F0 A + B" : "R = B, G = A + B: specular = mix(R, G, F0) (Filament)"},
+                     {"fogmap:axes", "x = n.v, y = perceptual roughness (row 0 = 1/(2 size)), texel centres (i + 1/2) / size"},
+                     {"fogmap:brdf", "GGX, height-correlated Smith, Schlick Fresnel"}};
+        WriteOptions write;
+        write.half = false;
+        write.compression = "zip";
+        write.latlong = false;
+        const auto t_write = Clock::now();
+        write_exr(staging_->path(out.file), table, m, write);
+        write_seconds_ += seconds_since(t_write);
+        record_written(std::move(rec));
+    }
+}
+
 void ConvolveJob::produce_report(const Producer& p, const ReadInfo& info) {
     Json report;
     report["fogmap_version"] = FOGMAP_VERSION;
@@ -631,6 +753,15 @@ void ConvolveJob::produce_report(const Producer& p, const ReadInfo& info) {
                 e["bright_pixels"] = r.bright_pixels;
                 e["seconds"] = r.seconds;
             }
+        }
+        if (!r.levels.empty()) {
+            Json levels = Json::array();
+            for (const OutputRecord::Level& l : r.levels)
+                levels.push_back({{"size", l.size}, {"roughness", l.roughness}, {"method", l.method}, {"lmax", l.lmax},
+                                  {"error_estimate", l.error_estimate >= 0 ? Json(l.error_estimate) : Json(nullptr)},
+                                  {"error_bound", l.bound_met && l.method != "footprint" ? Json(o_.tolerance) : Json(nullptr)},
+                                  {"bright_pixels", l.bright_pixels}, {"seconds", l.seconds}});
+            e["levels"] = levels;
         }
         outputs.push_back(e);
     }
@@ -697,8 +828,11 @@ ConvolveResult ConvolveJob::run(Image input, const ReadInfo& info, double read_s
             case ProducerKind::Airlight: progress("airlight", 0.0), produce_airlight(p); break;
             case ProducerKind::Lobe:
                 produce_lobe(p, lobes_done++, lobe_count);
-                if (lobes_done == lobe_count) fogged_map_ = Image{}, fogged_analysis_ = MapAnalysis{}, cosine_result_.reset();
+                if (lobes_done == lobe_count) fogged_analysis_ = MapAnalysis{}, cosine_result_.reset();
+                if (lobes_done == lobe_count && !has(ProducerKind::Ibl)) fogged_map_ = Image{};
                 break;
+            case ProducerKind::Ibl: produce_ibl(p), fogged_map_ = Image{}; break;
+            case ProducerKind::Dfg: produce_dfg(p); break;
             case ProducerKind::Basis: produce_basis(p); break;
             case ProducerKind::Runtime: produce_runtime(p); break;
             case ProducerKind::Sh: produce_sh(p); break;
@@ -708,6 +842,8 @@ ConvolveResult ConvolveJob::run(Image input, const ReadInfo& info, double read_s
         if (p.kind == ProducerKind::Attenuated || p.kind == ProducerKind::Airlight) airlight_seconds += compute;
         if (p.kind == ProducerKind::Lobe || p.kind == ProducerKind::Basis) prefilter_seconds += compute;
         if (p.kind == ProducerKind::Runtime) seconds_["runtime"] = compute;
+        if (p.kind == ProducerKind::Ibl) seconds_["cube"] = compute;
+        if (p.kind == ProducerKind::Dfg) seconds_["dfg"] = compute;
         if (p.kind == ProducerKind::Sh) write_seconds_ += compute;  // sh.json is a write
     }
     seconds_["airlight"] = airlight_seconds;
@@ -745,7 +881,8 @@ const char* to_string(Method method) { return method == Method::Split ? "split" 
 
 const std::vector<OutputKind>& all_output_kinds() {
     static const std::vector<OutputKind> kinds = {OutputKind::Attenuated, OutputKind::Airlight, OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular,
-                                                  OutputKind::Basis,      OutputKind::Runtime,  OutputKind::Sh,     OutputKind::Report};
+                                                  OutputKind::Basis,      OutputKind::Runtime,  OutputKind::Sh,     OutputKind::Ibl,
+                                                  OutputKind::IblIrradiance, OutputKind::Dfg, OutputKind::Report};
     return kinds;
 }
 
@@ -759,6 +896,9 @@ const char* to_string(OutputKind kind) {
         case OutputKind::Basis: return "basis";
         case OutputKind::Runtime: return "runtime";
         case OutputKind::Sh: return "sh";
+        case OutputKind::Ibl: return "ibl";
+        case OutputKind::IblIrradiance: return "ibl-irradiance";
+        case OutputKind::Dfg: return "dfg";
         case OutputKind::Report: return "report";
     }
     return "?";
@@ -778,6 +918,8 @@ const char* to_string(ProducerKind kind) {
         case ProducerKind::Basis: return "basis";
         case ProducerKind::Runtime: return "runtime";
         case ProducerKind::Sh: return "sh";
+        case ProducerKind::Ibl: return "ibl";
+        case ProducerKind::Dfg: return "dfg";
         case ProducerKind::Report: return "report";
     }
     return "?";
@@ -815,14 +957,19 @@ std::vector<Producer> plan_job(const ConvolveOptions& o) {
     std::vector<Producer> lobe_producers;
     for (const Lobe& lobe : lobes)
         if (wants(lobe.kind())) lobe_producers.push_back({ProducerKind::Lobe, lobe.spec, {{lobe.stem + ".exr", lobe.kind(), lobe.spec}}});
-    // The split method's lobes filter the fogged map the airlight producer makes.
-    if (wants(OutputKind::Airlight) || wants(OutputKind::Fogged) || (o.method == Method::Split && !lobe_producers.empty())) {
+    Producer ibl{ProducerKind::Ibl, "", {}};
+    if (wants(OutputKind::Ibl)) ibl.outputs.push_back({"ibl.ktx2", OutputKind::Ibl, "ggx"});
+    if (wants(OutputKind::IblIrradiance)) ibl.outputs.push_back({"ibl_irradiance.ktx2", OutputKind::IblIrradiance, "cosine/pi"});
+    // The split method's lobes and cubes filter the fogged map the airlight producer makes.
+    if (wants(OutputKind::Airlight) || wants(OutputKind::Fogged) || (o.method == Method::Split && (!lobe_producers.empty() || !ibl.outputs.empty()))) {
         Producer air{ProducerKind::Airlight, "", {}};
         if (wants(OutputKind::Airlight)) air.outputs.push_back({"airlight.exr", OutputKind::Airlight, ""});
         if (wants(OutputKind::Fogged)) air.outputs.push_back({"fogged.exr", OutputKind::Fogged, ""});
         plan.push_back(std::move(air));
     }
     plan.insert(plan.end(), lobe_producers.begin(), lobe_producers.end());
+    if (!ibl.outputs.empty()) plan.push_back(std::move(ibl));
+    if (wants(OutputKind::Dfg)) plan.push_back({ProducerKind::Dfg, "", {{"dfg.exr", OutputKind::Dfg, ""}, {"dfg_multiscatter.exr", OutputKind::Dfg, ""}}});
     if (wants(OutputKind::Basis)) {
         Producer basis{ProducerKind::Basis, "", {{"basis/L.exr", OutputKind::Basis, ""}, {"basis/npsf.exr", OutputKind::Basis, ""}}};
         for (const Lobe& lobe : lobes) {

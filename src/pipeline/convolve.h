@@ -11,6 +11,8 @@
 //   basis       basis/                    X[L], X[L conv NPSF] per filter (eq. 22)
 //   runtime     runtime/, runtime.json    the run-time basis (docs/design.md section 11)
 //   sh          sh.json                   low-order SH of fogged and irradiance
+//   ibl         ibl.ktx2, ibl_irradiance.ktx2   engine cube maps: the GGX mip chain and E/pi of fogged (KTX2)
+//   dfg         dfg.exr, dfg_multiscatter.exr   the split sum's environment-BRDF table
 //   report      report.json               what was made, its error and its cost
 #pragma once
 #include <cmath>
@@ -24,6 +26,8 @@
 #include "core/progress.h"
 #include "core/psf.h"
 #include "core/zonal.h"
+#include "engine/ibl_chain.h"
+#include "engine/ktx2.h"
 #include "io/image_io.h"
 
 namespace fogmap {
@@ -40,7 +44,9 @@ const char* to_string(Method method);
 
 // What a run can be asked for. Irradiance is the prefiltered map of the
 // clamped-cosine lobe, Specular that of every other lobe of `lobes`.
-enum class OutputKind { Attenuated, Airlight, Fogged, Irradiance, Specular, Basis, Runtime, Sh, Report };
+// Ibl is the GGX mip chain cube, IblIrradiance the E/pi cube, Dfg the
+// environment-BRDF tables (engine/ibl_chain.h, engine/dfg.h).
+enum class OutputKind { Attenuated, Airlight, Fogged, Irradiance, Specular, Basis, Runtime, Sh, Ibl, IblIrradiance, Dfg, Report };
 using OutputSet = std::set<OutputKind>;
 const char* to_string(OutputKind kind);
 // "attenuated" ... "report"; throws InvalidArgument naming the unknown name.
@@ -83,6 +89,15 @@ struct ConvolveOptions {
     // objects up to optical depth tvp_range_max (docs/design.md section 11).
     double tsv_range_min = 0.05, tsv_range_max = 10.0;
     double tvp_range_max = INFINITY;
+    // Engine outputs (docs/design.md section 17): the chain's base size (0:
+    // from the input, default_cube_size), its smallest level, the roughness
+    // of each level, the irradiance cube's size, the texel format, the DFG table's size.
+    int cube_size = 0;
+    int cube_min_size = 16;
+    RoughnessMapping roughness_mapping = RoughnessMapping::Filament;
+    int irradiance_cube_size = 32;
+    KtxFormat ktx_format = KtxFormat::Rgba16f;
+    int dfg_size = 128;
     WriteOptions write;
     ColorOptions color;
     NonFinitePolicy nonfinite = NonFinitePolicy::Error;
@@ -105,6 +120,18 @@ struct OutputRecord {
     size_t bright_pixels = 0;
     double seconds = 0.0;           // compute time of this output (not its writing)
     std::string lobe;               // the kernel spec of a prefiltered map
+    // A cube map: each level's roughness and what made it (report.json "levels").
+    struct Level {
+        int size = 0;
+        double roughness = 0.0;
+        std::string method;
+        int lmax = 0;
+        double error_estimate = -1.0;
+        bool bound_met = true;
+        size_t bright_pixels = 0;
+        double seconds = 0.0;
+    };
+    std::vector<Level> levels;
 };
 
 struct ConvolveResult {
@@ -123,7 +150,7 @@ struct PlannedOutput {
     std::string lobe;
 };
 
-enum class ProducerKind { Attenuated, Airlight, Lobe, Basis, Runtime, Sh, Report };
+enum class ProducerKind { Attenuated, Airlight, Lobe, Basis, Runtime, Sh, Ibl, Dfg, Report };
 const char* to_string(ProducerKind kind);
 
 struct Producer {

@@ -230,6 +230,12 @@ FarSplit make_far_split(const ZonalKernel& kernel, int lmax, int height, double 
     return split;
 }
 
+bool splits_near_far(const ZonalKernel& lobe, double tolerance, int cap) {
+    const KernelFeatures& f = lobe.features();
+    if (!f.heavy_tail) return false;
+    return needed_band(lobe.multipliers(std::max(8 * cap, 64)), tolerance) > cap && 4.0 * f.width * (cap + 1) < 19.0;
+}
+
 AirlightSplitPlan::AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height, double tolerance)
     : psf_(psf), lmax_(lmax), split_(make_far_split(psf, lmax, height, tolerance)) {}
 

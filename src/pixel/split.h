@@ -65,6 +65,10 @@ struct FarSplit {
     double far_error = 0.0;       // max |K_far,L - K| / (K + 1e-3 Lambda_0 / 4 pi) beyond near.radius
 };
 FarSplit make_far_split(const ZonalKernel& kernel, int lmax, int height, double tolerance);
+// Whether a bounded lobe is split that way rather than by prefilter_split:
+// a heavy tail (GGX) whose spectrum outruns band `cap` while its peak is
+// narrower than a quarter of the far transition 19 / (cap + 1).
+bool splits_near_far(const ZonalKernel& lobe, double tolerance, int cap);
 
 // The same for many maps of one height and one kernel: the kernel's far
 // multipliers and near table are made once (most of the cost on small maps).

@@ -10,7 +10,10 @@
 //     D(theta) = alpha^2 / (pi (alpha^2 cos^2 theta + sin^2 theta)^2),
 // and N makes integral K d omega = 1.
 #include <cmath>
+#include <memory>
+#include <mutex>
 #include <numbers>
+#include <vector>
 
 #include "core/error.h"
 #include "core/kernels/list_decl.h"
@@ -50,8 +53,21 @@ ZonalKernel ggx_kernel(double roughness) {
     f.heavy_tail = true;  // ~ alpha^2 / gamma^4 beyond the peak, out to the horizon
     if (roughness == 1.0) f.clamped_cosine = norm / kPi;  // D = 1 / pi: the clamped cosine over pi
     auto value = [alpha, norm](double g) { return g < kPi / 2 ? norm * ggx_distribution_of_gamma(g, alpha) * std::cos(g) : 0.0; };
+    // The multipliers to the highest band asked for so far, kept: a run asks
+    // for the same spectrum several times (the band it needs, the split's ladder).
+    struct Cache {
+        std::mutex mutex;
+        std::vector<double> lambda;
+    };
+    auto cache = std::make_shared<Cache>();
     return ZonalKernel("ggx", {{"roughness", roughness}}, value,
-                       [value](int lmax) { return zonal_multipliers([value](double g) { return value(g) * std::sin(g); }, lmax, kPi / 2); }, f);
+                       [value, cache](int lmax) {
+                           std::lock_guard<std::mutex> lock(cache->mutex);
+                           if (static_cast<int>(cache->lambda.size()) <= lmax)
+                               cache->lambda = zonal_multipliers([value](double g) { return value(g) * std::sin(g); }, lmax, kPi / 2);
+                           return std::vector<double>(cache->lambda.begin(), cache->lambda.begin() + lmax + 1);
+                       },
+                       f);
 }
 
 KernelInfo kernel_info_ggx() {
