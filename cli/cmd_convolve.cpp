@@ -28,7 +28,7 @@ const std::vector<OptionSpec>& convolve_options() {
         {"distance", "D", "distance to the environment (with --beta)"},
         {"psf", "MODEL", "exact (default: the exact PSF for this Tsv) or npsf (the paper's factorisation, eq. 22)"},
         {"outputs", "LIST", "comma list of attenuated,airlight,fogged,irradiance,specular,basis,runtime,sh,ibl,ibl-irradiance,dfg,report (default airlight,fogged,irradiance,specular,sh,report)"},
-        {"engine", "", "add the engine set to --outputs: ibl (ibl.ktx2), ibl-irradiance (ibl_irradiance.ktx2), dfg (dfg.exr, dfg_multiscatter.exr), sh"},
+        {"engine", "", "the engine set: ibl (ibl.ktx2), ibl-irradiance (ibl_irradiance.ktx2), dfg (dfg.exr, dfg_multiscatter.exr), sh, report (added to --outputs if given)"},
         {"cube-size", "N", "ibl: base size of the GGX chain's cube, a power of two (default: nearest a quarter of the input's width, 16..2048)"},
         {"cube-min-size", "N", "ibl: smallest level of the chain (default 16, as cmgen)"},
         {"roughness-mapping", "NAME", "ibl: level i of N holds roughness r with i/(N-1) = r(2-r) (filament, default) or = r (linear, the glTF IBL sampler)"},
@@ -117,7 +117,11 @@ int run_convolve_command(const std::vector<std::string>& args) {
         else throw_invalid("--psf: expected exact or npsf, got '" + *v + "'");
     }
     if (a.has("outputs")) o.outputs = parse_outputs(a.string_list("outputs"));
-    if (a.has("engine")) o.outputs.insert({OutputKind::Ibl, OutputKind::IblIrradiance, OutputKind::Dfg, OutputKind::Sh, OutputKind::Report});
+    if (a.has("engine")) {
+        const OutputSet engine = {OutputKind::Ibl, OutputKind::IblIrradiance, OutputKind::Dfg, OutputKind::Sh, OutputKind::Report};
+        if (a.has("outputs")) o.outputs.insert(engine.begin(), engine.end());
+        else o.outputs = engine;
+    }
     if (auto v = a.integer("cube-size")) o.cube_size = *v;
     if (auto v = a.integer("cube-min-size")) o.cube_min_size = *v;
     if (auto v = a.integer("irradiance-cube-size")) o.irradiance_cube_size = *v;

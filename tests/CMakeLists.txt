@@ -20,6 +20,11 @@ target_link_libraries(fogmap_tests PRIVATE fogmap_core fogmap_pixel fogmap_warni
 include(GoogleTest)
 gtest_discover_tests(fogmap_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS fast)
 
+# The engine layer's units (GGX, cubes, half, DFG, KTX2 layout).
+add_executable(fogmap_engine_tests test_engine.cpp)
+target_link_libraries(fogmap_engine_tests PRIVATE fogmap_engine fogmap_reference fogmap_warnings GTest::gtest GTest::gtest_main OpenEXR::OpenEXR)
+gtest_discover_tests(fogmap_engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS fast)
+
 # The command-line parser, as a unit.
 add_executable(fogmap_args_tests test_args.cpp ${PROJECT_SOURCE_DIR}/cli/args.cpp)
 target_include_directories(fogmap_args_tests PRIVATE ${PROJECT_SOURCE_DIR}/cli)

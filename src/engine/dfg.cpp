@@ -16,37 +16,64 @@ DfgValue dfg_integral(double nv, double roughness) {
     const double a = std::max(roughness * roughness, 1e-4), a2 = a * a;
     nv = std::clamp(nv, 1e-4, 1.0);
     const double sv = std::sqrt(std::max(0.0, 1.0 - nv * nv));  // v = (sv, 0, nv)
+    auto half_angle = [&](double xi, double& ch, double& sh) {
+        const double c2 = std::clamp((1.0 - xi) / (1.0 + (a2 - 1.0) * xi), 0.0, 1.0);
+        ch = std::sqrt(c2), sh = std::sqrt(1.0 - c2);
+    };
+    // n.l = 2 (v.h)(n.h) - n.v > 0 with v.h = sv sh cos phi + nv ch: cos phi > c*(xi).
+    auto cstar = [&](double xi) {
+        double ch, sh;
+        half_angle(xi, ch, sh);
+        if (!(ch > 0.0)) return 2.0;
+        const double num = nv / (2.0 * ch) - nv * ch, den = sv * sh;
+        return den > 0.0 ? num / den : (num < 0.0 ? -2.0 : 2.0);
+    };
+    // c* rises with xi: below xi_a every phi is lit, above xi_b none. The
+    // integrand in xi has kinks there, so they are panel edges (found by bisection).
+    auto crossing = [&](double level) {
+        double lo = 0.0, hi = 1.0;
+        if (cstar(lo) >= level) return 0.0;
+        if (cstar(hi) < level) return 1.0;
+        for (int k = 0; k < 60; ++k) {
+            const double mid = 0.5 * (lo + hi);
+            (cstar(mid) < level ? lo : hi) = mid;
+        }
+        return 0.5 * (lo + hi);
+    };
+    // In w with xi = sin^2 w (tan w = tan theta_h / alpha), which undoes
+    // xi's square-root crowding of theta_h towards xi = 1: 2 panels over
+    // [0, w_a], 6 over [w_a, w_b] graded towards both ends (edges at
+    // (1 - cos)/2), where the lit arc opens from pi and closes to 0 as
+    // square roots; 20 points each, and 20 in phi: within 2e-6 of 64 x 8
+    // panels and of a quadrature over l (tests/test_engine.cpp, Dfg).
+    const double w_a = std::asin(std::sqrt(crossing(-1.0))), w_b = std::asin(std::sqrt(crossing(1.0)));
+    std::vector<double> edges;
+    for (int p = 0; p <= 2; ++p) edges.push_back(w_a * p / 2.0);
+    for (int p = 1; p <= 6; ++p) edges.push_back(w_a + (w_b - w_a) * 0.5 * (1.0 - std::cos(kPi * p / 6.0)));
     const GaussRule& rule = gauss_legendre_20();
     double scale = 0.0, bias = 0.0;
-    // xi in 8 panels (finer towards xi = 1, where theta_h grows fastest),
-    // phi in one panel of its arc, 20 points each: within 1e-7 of 4 times
-    // as many panels (tests/test_engine.cpp).
-    constexpr int kXiPanels = 8, kPhiPanels = 1;
-    for (int p = 0; p < kXiPanels; ++p) {
-        const double x0 = 1.0 - std::pow(1.0 - static_cast<double>(p) / kXiPanels, 2.0);
-        const double x1 = 1.0 - std::pow(1.0 - static_cast<double>(p + 1) / kXiPanels, 2.0);
+    for (size_t e = 0; e + 1 < edges.size(); ++e) {
+        const double x0 = edges[e], x1 = edges[e + 1];
+        if (!(x1 > x0)) continue;
         for (size_t i = 0; i < rule.nodes.size(); ++i) {
-            const double xi = 0.5 * (x0 + x1) + 0.5 * (x1 - x0) * rule.nodes[i], wxi = 0.5 * (x1 - x0) * rule.weights[i];
-            const double c2 = (1.0 - xi) / (1.0 + (a2 - 1.0) * xi);
-            const double ch = std::sqrt(std::clamp(c2, 0.0, 1.0)), sh = std::sqrt(std::max(0.0, 1.0 - c2));
-            // n.l = 2 (v.h)(n.h) - n.v > 0, v.h = sv sh cos phi + nv ch: cos phi > c*.
-            const double cstar = sv * sh > 0.0 ? (nv / (2.0 * ch) - nv * ch) / (sv * sh) : (2.0 * nv * ch * ch > nv ? -2.0 : 2.0);
-            if (cstar >= 1.0) continue;
-            const double arc = cstar <= -1.0 ? kPi : std::acos(cstar);
+            const double w = 0.5 * (x0 + x1) + 0.5 * (x1 - x0) * rule.nodes[i];
+            const double xi = std::pow(std::sin(w), 2), wxi = 0.5 * (x1 - x0) * rule.weights[i] * std::sin(2.0 * w);
+            double ch, sh;
+            half_angle(xi, ch, sh);
+            const double c = cstar(xi);
+            if (c >= 1.0) continue;
+            const double arc = c <= -1.0 ? kPi : std::acos(c);
             double s = 0.0, b = 0.0;
-            for (int q = 0; q < kPhiPanels; ++q) {
-                const double p0 = arc * q / kPhiPanels, p1 = arc * (q + 1) / kPhiPanels;
-                for (size_t j = 0; j < rule.nodes.size(); ++j) {
-                    const double phi = 0.5 * (p0 + p1) + 0.5 * (p1 - p0) * rule.nodes[j], wphi = 0.5 * (p1 - p0) * rule.weights[j];
-                    const double vh = sv * sh * std::cos(phi) + nv * ch;
-                    const double nl = 2.0 * vh * ch - nv;
-                    if (!(nl > 0.0) || !(vh > 0.0)) continue;
-                    const double v = 0.5 / (nl * std::sqrt(nv * nv * (1.0 - a2) + a2) + nv * std::sqrt(nl * nl * (1.0 - a2) + a2));
-                    const double gvis = 4.0 * v * nl * vh / ch;
-                    const double fc = std::pow(1.0 - vh, 5.0);
-                    s += wphi * (1.0 - fc) * gvis;
-                    b += wphi * fc * gvis;
-                }
+            for (size_t j = 0; j < rule.nodes.size(); ++j) {
+                const double phi = 0.5 * arc * (1.0 + rule.nodes[j]), wphi = 0.5 * arc * rule.weights[j];
+                const double vh = sv * sh * std::cos(phi) + nv * ch;
+                const double nl = 2.0 * vh * ch - nv;
+                if (!(nl > 0.0) || !(vh > 0.0)) continue;
+                const double v = 0.5 / (nl * std::sqrt(nv * nv * (1.0 - a2) + a2) + nv * std::sqrt(nl * nl * (1.0 - a2) + a2));
+                const double gvis = 4.0 * v * nl * vh / ch;
+                const double fc = std::pow(1.0 - vh, 5.0);
+                s += wphi * (1.0 - fc) * gvis;
+                b += wphi * fc * gvis;
             }
             // phi over [-arc, arc] of 2 pi: twice the half-arc, over 2 pi.
             scale += wxi * s / kPi;

@@ -10,7 +10,8 @@
 // Computed by quadrature, not sampling: h in (xi, phi) with
 // cos^2 theta_h = (1 - xi) / (1 + (a^2 - 1) xi) (D's inverse CDF, which
 // makes the measure D (n.h) dh uniform in xi), phi over the arc where
-// n.l > 0 (found in closed form), Gauss-Legendre in both.
+// n.l > 0 (found in closed form), Gauss-Legendre in both, with panel edges
+// in xi where that arc starts to close and where it closes.
 #pragma once
 #include <vector>
 

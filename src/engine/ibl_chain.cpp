@@ -50,7 +50,27 @@ CubeLevel cube_footprint_mean(const Image& map, int size) {
     CubeLevel level;
     level.size = size;
     level.rgb.assign(static_cast<size_t>(kCubeFaces) * size * size * 3, 0.0f);
-    // A face-centre texel spans 2 / size radians, an input pixel pi / H.
+    const LatLongGrid grid{map.width, map.height};
+    auto pixel_of = [&](const Vec3& d, int& x, int& y) {
+        const double lon = std::atan2(d.x, d.z), lat = std::asin(std::clamp(d.y, -1.0, 1.0));
+        x = std::clamp(static_cast<int>(std::floor((kPi - lon) * map.width / (2.0 * kPi))), 0, map.width - 1);
+        y = std::clamp(static_cast<int>(std::floor((kPi / 2 - lat) * map.height / kPi)), 0, map.height - 1);
+    };
+    // The bright pixels (suns: luminance above 30 times the mean) are
+    // scattered, 16 x 16 parts of each to the texels their centres fall in,
+    // so their energy is kept exactly; the rest is gathered.
+    double mean[3] = {0, 0, 0};
+    for (int y = 0; y < map.height; ++y)
+        for (int x = 0; x < map.width; ++x)
+            for (int c = 0; c < 3; ++c) mean[c] += map.rgb[3 * (static_cast<size_t>(y) * map.width + x) + c] * grid.cell_solid_angle(y) / (4.0 * kPi);
+    const double threshold = 30.0 * luminance(mean[0], mean[1], mean[2]);
+    std::vector<char> bright(map.pixels(), 0);
+    for (size_t p = 0; p < map.pixels(); ++p)
+        bright[p] = threshold > 0.0 && luminance(map.rgb[3 * p], map.rgb[3 * p + 1], map.rgb[3 * p + 2]) > threshold;
+
+    // Gather: k x k points per texel weighted by their solid angle, k enough
+    // that a point is at most a third of an input pixel across (a face-centre
+    // texel spans 2 / size radians, an input pixel pi / H).
     const int k = std::clamp(static_cast<int>(std::ceil(3.0 * (2.0 / size) / (kPi / map.height))), 2, 64);
     parallel_for(kCubeFaces * size, [&](int row) {
         const int face = row / size, j = row % size;
@@ -60,18 +80,37 @@ CubeLevel cube_footprint_mean(const Image& map, int size) {
                 for (int a = 0; a < k; ++a) {
                     const double sc = 2.0 * (i + (a + 0.5) / k) / size - 1.0, tc = 2.0 * (j + (b + 0.5) / k) / size - 1.0;
                     const double w = std::pow(1.0 + sc * sc + tc * tc, -1.5);  // d omega / d(sc) d(tc)
-                    const Vec3 d = cube_face_direction(face, sc, tc);
-                    const double lon = std::atan2(d.x, d.z), lat = std::asin(std::clamp(d.y, -1.0, 1.0));
-                    const int x = std::clamp(static_cast<int>(std::floor((kPi - lon) * map.width / (2.0 * kPi))), 0, map.width - 1);
-                    const int y = std::clamp(static_cast<int>(std::floor((kPi / 2 - lat) * map.height / kPi)), 0, map.height - 1);
-                    const float* p = map.rgb.data() + 3 * (static_cast<size_t>(y) * map.width + x);
-                    for (int c = 0; c < 3; ++c) sum[c] += w * p[c];
+                    int x, y;
+                    pixel_of(cube_face_direction(face, sc, tc), x, y);
+                    const size_t p = static_cast<size_t>(y) * map.width + x;
                     weight += w;
+                    if (bright[p]) continue;
+                    for (int c = 0; c < 3; ++c) sum[c] += w * map.rgb[3 * p + c];
                 }
             float* o = level.rgb.data() + 3 * ((static_cast<size_t>(face) * size + j) * size + i);
             for (int c = 0; c < 3; ++c) o[c] = static_cast<float>(sum[c] / weight);
         }
     });
+    // Scatter: each part's energy L d omega into its texel, over the texel's solid angle.
+    constexpr int kParts = 16;
+    for (size_t p = 0; p < map.pixels(); ++p) {
+        if (!bright[p]) continue;
+        const int x = static_cast<int>(p % map.width), y = static_cast<int>(p / map.width);
+        const Cell cell = pixel_cell(grid, x, y);
+        const double part = (cell.u1 - cell.u0) * (cell.lon1 - cell.lon0) / (kParts * kParts);
+        for (int b = 0; b < kParts; ++b)
+            for (int a = 0; a < kParts; ++a) {
+                const Vec3 d = cell_point(cell.u0 + (b + 0.5) * (cell.u1 - cell.u0) / kParts, cell.lon0 + (a + 0.5) * (cell.lon1 - cell.lon0) / kParts);
+                int face;
+                double sc, tc;
+                cube_face_of(d, face, sc, tc);
+                const int i = std::clamp(static_cast<int>(std::floor(0.5 * (sc + 1.0) * size)), 0, size - 1);
+                const int j = std::clamp(static_cast<int>(std::floor(0.5 * (tc + 1.0) * size)), 0, size - 1);
+                float* o = level.rgb.data() + 3 * ((static_cast<size_t>(face) * size + j) * size + i);
+                const double omega = cube_texel_solid_angle(i, j, size);
+                for (int c = 0; c < 3; ++c) o[c] += static_cast<float>(map.rgb[3 * p + c] * part / omega);
+            }
+    }
     return level;
 }
 

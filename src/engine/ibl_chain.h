@@ -47,7 +47,9 @@ std::vector<IblLevel> make_ibl_chain(const Image& map, const IblChainOptions& op
 
 // Level 0: each texel the mean of the map over its footprint on the
 // sphere, by k x k sample points weighted by their solid angle, k enough
-// that a sample is at most a third of an input pixel across.
+// that a sample is at most a third of an input pixel across; the bright
+// pixels (above 30 times the mean luminance) scattered instead, in 16 x 16
+// parts, so that a sun keeps its energy exactly.
 CubeLevel cube_footprint_mean(const Image& map, int size);
 
 // The irradiance over pi (the radiance a white Lambertian surface reflects),
