@@ -25,6 +25,12 @@ add_executable(fogmap_engine_tests test_engine.cpp)
 target_link_libraries(fogmap_engine_tests PRIVATE fogmap_engine fogmap_reference fogmap_warnings GTest::gtest GTest::gtest_main OpenEXR::OpenEXR)
 gtest_discover_tests(fogmap_engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS fast)
 
+# The engine cubes against direct quadrature at every texel (slow: the truths).
+add_executable(fogmap_engine_accuracy_tests test_engine_accuracy.cpp)
+target_link_libraries(fogmap_engine_accuracy_tests PRIVATE fogmap_pipeline fogmap_reference fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO)
+target_compile_definitions(fogmap_engine_accuracy_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
+gtest_discover_tests(fogmap_engine_accuracy_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS slow COST 60)
+
 # The command-line parser, as a unit.
 add_executable(fogmap_args_tests test_args.cpp ${PROJECT_SOURCE_DIR}/cli/args.cpp)
 target_include_directories(fogmap_args_tests PRIVATE ${PROJECT_SOURCE_DIR}/cli)

@@ -19,6 +19,7 @@
 
 #include "reference/direct_quadrature.h"
 #include "core/latlong.h"
+#include "accuracy_maps.h"
 #include "image_files.h"
 #include "pipeline/convolve.h"
 #include "pixel/split.h"
@@ -55,66 +56,12 @@ reference::RefKernel reference_psf(double tsv) {
     return k;
 }
 
-// The maps: pixel values from a function of the cell, sub-sampled 8x8 so
-// that a sun smaller than a pixel gives its covered fraction.
-template <class F>
-Image make_map(F radiance) {
-    Image im{kW, kH, PixelBuffer(kW * kH * 3)};
-    for (int y = 0; y < kH; ++y)
-        for (int x = 0; x < kW; ++x) {
-            double sum = 0;
-            for (int i = 0; i < 8; ++i)
-                for (int j = 0; j < 8; ++j) {
-                    const double lon = kPi - 2 * kPi * (x + (j + 0.5) / 8) / kW, lat = kPi / 2 - kPi * (y + (i + 0.5) / 8) / kH;
-                    sum += radiance(direction(lon, lat));
-                }
-            for (int c = 0; c < 3; ++c) im.rgb[3 * (y * kW + x) + c] = static_cast<float>(sum / 64 * (c == 2 ? 1.2 : c == 0 ? 0.9 : 1.0));
-        }
-    return im;
-}
-
-std::map<std::string, Image> test_maps() {
-    std::map<std::string, Image> maps;
-    const Vec3 sun = direction(0.7, 0.12);  // a low sun
-    // One-pixel sun of 1e5 on black.
-    Image one{kW, kH, PixelBuffer(kW * kH * 3, 0.0f)};
-    for (int c = 0; c < 3; ++c) one.rgb[3 * (20 * kW + 45) + c] = 1e5f;
-    maps["one-pixel-sun"] = one;
-    // A 0.5 degree disc sun of 3e4 over a sky gradient and a dark ground.
-    maps["disc-sun"] = make_map([&](const Vec3& d) {
-        const double sky = d.y > 0 ? 0.3 + 0.7 * d.y : 0.02;
-        return sky + (angle_between(d, sun) < 0.25 * kPi / 180 ? 3e4 : 0.0);
-    });
-    // A sharp horizon: bright sky over a dark ground.
-    maps["horizon"] = make_map([](const Vec3& d) { return d.y > 0 ? 1.0 : 0.03; });
-    // city.exr, box-filtered to 128x64.
-    const Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
-    maps["city"] = test::box_filtered(city, city.width / kW);
-    return maps;
-}
+std::map<std::string, Image> test_maps() { return test::accuracy_maps(kW, FOGMAP_SAMPLE_MAP); }
 
 void write_exr(const std::string& path, const Image& im) { ASSERT_TRUE(test::write_rgb(path, im)) << path; }
 
-struct Stats {
-    double max = 0, p99 = 0, median = 0;
-};
-
-// Errors relative to the bound |truth| + 1e-3 mean(truth), per pixel and channel.
-Stats compare(const Image& got, const Image& truth) {
-    EXPECT_EQ(got.width, truth.width);
-    EXPECT_EQ(got.height, truth.height);
-    double mean[3] = {0, 0, 0};
-    const LatLongGrid g{truth.width, truth.height};
-    for (int y = 0; y < truth.height; ++y)
-        for (int x = 0; x < truth.width; ++x)
-            for (int c = 0; c < 3; ++c) mean[c] += truth.rgb[3 * (y * truth.width + x) + c] * g.cell_solid_angle(y) / (4 * kPi);
-    std::vector<double> e;
-    for (size_t i = 0; i < truth.rgb.size() && i < got.rgb.size(); ++i)
-        e.push_back(std::abs(got.rgb[i] - truth.rgb[i]) / (std::abs(truth.rgb[i]) + 1e-3 * mean[i % 3] + 1e-30));
-    std::sort(e.begin(), e.end());
-    if (e.empty()) return {};
-    return {e.back(), e[e.size() * 99 / 100], e[e.size() / 2]};
-}
+using test::Stats;
+using test::compare;
 
 }  // namespace
 

@@ -124,12 +124,13 @@ public:
             if (ratio < 1.2) return rule<4>(d, r.n4, c.s4, c.c4, kGauss4Weights, r.hu);
         }
         const Cell cell = pixel_cell(g_, x, y);
-        if (horizon_ && (at_kink || at_edge) && !far_) {
+        if (horizon_ && (at_kink || at_edge)) {
             // K = g(t) t+ with t = cos gamma and g smooth (GGX's N D(gamma/2)).
-            return cell_clamped_lobe(d, cell, [this](double t) {
+            const double w = cell_clamped_lobe(d, cell, [this](double t) {
                 const double gamma = std::acos(std::clamp(t, 1e-12, 1.0));
                 return kernel_->value(gamma) / std::cos(gamma);
             });
+            return far_ ? w - cell_integral(*far_, d, cell) : w;
         }
         double w = cell_integral(*kernel_, d, cell);
         if (far_) w -= cell_integral(*far_, d, cell);

@@ -34,6 +34,7 @@ struct RefKernel {
     // The feature scale at gamma where it grows away from the axis (a power
     // tail: GGX), in place of `width` there; empty: `width` everywhere.
     std::function<double(double)> width_at;
+    double support = 3.141592653589793;  // K = 0 beyond this angle (a clamped lobe: pi/2)
 };
 
 namespace detail {
@@ -112,6 +113,7 @@ inline double cell_truth(const RefKernel& k, const V3& o, double u0, double u1, 
     const V3 c = dir(um, lm);
     const double size = std::max(ang(dir(u0, lon0), dir(u1, lon1)), ang(dir(u0, lon1), dir(u1, lon0)));
     const double d = ang(o, c);
+    if (d - size > k.support) return 0.0;  // wholly beyond the lobe's horizon
     const bool contains = k.core > 0 && d < size && in_cell(o, u0, u1, lon0, lon1);
     const bool at_kink = k.kink >= 0.0 && std::abs(d - k.kink) < size;
     const double width = k.width_at ? k.width_at(std::max(d - size, 0.0)) : k.width;
@@ -247,6 +249,7 @@ inline RefKernel clamped_cosine() {
     RefKernel k;
     k.k = [](double g) { return std::max(std::cos(g), 0.0); };
     k.kink = detail::kPi / 2;
+    k.support = detail::kPi / 2;
     return k;
 }
 
@@ -290,6 +293,7 @@ inline RefKernel ggx(double roughness) {
         return norm * alpha * alpha / (detail::kPi * den * den) * std::cos(g);
     };
     k.kink = detail::kPi / 2;
+    k.support = detail::kPi / 2;
     // (alpha^2 + gamma^2/4)^-2 changes by its own size over sqrt(alpha^2 + gamma^2/4) / 2.
     k.width = 0.5 * alpha;
     k.width_at = [alpha](double g) { return 0.5 * std::sqrt(alpha * alpha + 0.25 * g * g); };
