@@ -31,6 +31,20 @@ target_link_libraries(fogmap_engine_accuracy_tests PRIVATE fogmap_pipeline fogma
 target_compile_definitions(fogmap_engine_accuracy_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr")
 gtest_discover_tests(fogmap_engine_accuracy_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS slow COST 60)
 
+# The KTX1 through Filament's reader, and the SH against cmgen's.
+find_package(filament 1.9 REQUIRED CONFIG)
+find_program(CMGEN cmgen REQUIRED)
+add_executable(fogmap_engine_file_tests test_engine_files.cpp)
+target_link_libraries(fogmap_engine_file_tests PRIVATE fogmap_pipeline filament::image fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
+target_compile_definitions(fogmap_engine_file_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr" CMGEN="${CMGEN}")
+gtest_discover_tests(fogmap_engine_file_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS fast)
+
+# ibl.ktx2 through an independent reader (ktx-parse, on node).
+find_program(NODE node REQUIRED)
+add_test(NAME engine.ktx_parse_reads_ktx2 COMMAND ${CMAKE_COMMAND} -DFOGMAP=$<TARGET_FILE:fogmap> -DNODE=${NODE} -DJS=${CMAKE_CURRENT_SOURCE_DIR}/js
+  -DMAP=${PROJECT_SOURCE_DIR}/data/city.exr -DWORK=${CMAKE_CURRENT_BINARY_DIR}/ktx-parse -P ${CMAKE_CURRENT_SOURCE_DIR}/ktx_parse.cmake)
+set_tests_properties(engine.ktx_parse_reads_ktx2 PROPERTIES LABELS fast)
+
 # The command-line parser, as a unit.
 add_executable(fogmap_args_tests test_args.cpp ${PROJECT_SOURCE_DIR}/cli/args.cpp)
 target_include_directories(fogmap_args_tests PRIVATE ${PROJECT_SOURCE_DIR}/cli)

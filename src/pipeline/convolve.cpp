@@ -17,6 +17,7 @@
 #include "core/error.h"
 #include "core/runtime_basis.h"
 #include "engine/dfg.h"
+#include "engine/ktx1.h"
 #include "fogmap_version.h"
 #include "pipeline/runtime_output.h"
 #include "pixel/split.h"
@@ -137,7 +138,7 @@ void check_options(const ConvolveOptions& o) {
     if (!(o.tolerance > 0.0 && o.tolerance < 1.0)) throw_invalid("tolerance must lie in (0, 1), got " + shortest(o.tolerance));
     if (!(o.energy_tolerance > 0.0 && o.energy_tolerance < 1.0)) throw_invalid("energy_tolerance must lie in (0, 1), got " + shortest(o.energy_tolerance));
     if (o.outputs.empty()) throw_invalid("outputs: name at least one output");
-    const bool engine = o.outputs.count(OutputKind::Ibl) || o.outputs.count(OutputKind::IblIrradiance);
+    const bool engine = o.outputs.count(OutputKind::Ibl) || o.outputs.count(OutputKind::IblKtx1) || o.outputs.count(OutputKind::IblIrradiance);
     if (engine && o.method != Method::Split) throw_invalid("outputs: ibl and ibl-irradiance are made by the split method only (method sh cannot hold the bound at a cube's texels)");
     auto power_of_two = [](int n) { return n > 0 && (n & (n - 1)) == 0; };
     if (o.cube_size != 0 && (!power_of_two(o.cube_size) || o.cube_size > 4096))
@@ -165,7 +166,7 @@ std::set<std::string> earlier_set(const fs::path& folder, const std::string& inp
         }
     }
     static const std::set<std::string> fixed = {"attenuated.exr", "airlight.exr", "fogged.exr", "irradiance.exr", "runtime.json", "sh.json", "report.json",
-                                                "ibl.ktx2", "ibl_irradiance.ktx2", "dfg.exr", "dfg_multiscatter.exr"};
+                                                "ibl.ktx2", "ibl.ktx", "ibl_skybox.ktx", "ibl_irradiance.ktx2", "dfg.exr", "dfg_multiscatter.exr"};
     for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
         const std::string name = it->path().filename().string();
         std::error_code e;
@@ -236,6 +237,8 @@ private:
     void produce_runtime(const Producer& p);
     void produce_sh(const Producer& p);
     void produce_ibl(const Producer& p);
+    // The irradiance E's real SH to l = 2 (sh.json's convention), 9 RGB triples.
+    std::vector<std::array<double, 3>> irradiance_triples() const;
     void produce_dfg(const Producer& p);
     void produce_report(const Producer& p, const ReadInfo& info);
     // Records a file a producer wrote itself (not through emit).
@@ -272,6 +275,7 @@ private:
     Metadata meta_;
     ConvolveResult result_;
     size_t clamped_half_ = 0;
+    size_t clamped_small_float_ = 0;  // ibl.ktx's R11G11B10F: values beyond 65024 or below 0
     double write_seconds_ = 0.0;
     Json seconds_ = Json::object();
 };
@@ -285,8 +289,10 @@ void ConvolveJob::analyse() {
     const int sh_lmax = o_.lmax >= 0 ? std::min(o_.lmax, max_exact_band(input_height_)) : max_exact_band(input_height_);
     sh_json_lmax_ = std::min(sh_lmax, std::max(o_.sh_bands - 1, 0));
     const bool need_full = !split_ || has(ProducerKind::Basis) || o_.psf != PsfModel::Exact;
-    analysis_lmax_ = need_full ? sh_lmax : sh_json_lmax_;
-    if (need_full || has(ProducerKind::Sh)) {
+    // The KTX1's "sh" key holds l <= 2 whatever sh.json's bands.
+    const int engine_sh_lmax = o_.outputs.count(OutputKind::IblKtx1) ? std::min(2, sh_lmax) : -1;
+    analysis_lmax_ = need_full ? sh_lmax : std::max(sh_json_lmax_, engine_sh_lmax);
+    if (need_full || has(ProducerKind::Sh) || o_.outputs.count(OutputKind::IblKtx1)) {
         for (int c = 0; c < 3; ++c) {
             input_sh_[c] = analyse_channel(input_at_size(), c, analysis_lmax_);
             progress("analysis", (c + 1) / 3.0);
@@ -592,7 +598,24 @@ void ConvolveJob::produce_sh(const Producer& p) {
     sh["fogged"] = real_sh_json(fogged_sh, bands);
     sh["irradiance"] = real_sh_json(irradiance_sh, bands);
     sh["irradiance_units"] = "E (divide by pi for the radiance of a white Lambertian surface)";
+    if (bands >= 3) {
+        Json f = Json::array();
+        for (const auto& c : filament_prescaled_sh(irradiance_triples())) f.push_back({c[0], c[1], c[2]});
+        sh["filament_prescaled"] = f;
+        sh["filament_prescaled_convention"] =
+            "Filament's pre-scaled irradiance (cmgen --sh-shader, the _ibl.ktx \"sh\" key): E/pi = max(0, f0 + f1 y + f2 z + f3 x + f4 y x + f5 y z + "
+            "f6 (3 z^2 - 1) + f7 z x + f8 (x^2 - y^2)) in the lat-long's world axes (+y up, longitude 0 = +z), those of cmgen's default (mirrored) output";
+    }
     write_text_file(staging_->path(p.outputs.at(0).file), sh.dump(2) + "\n");
+}
+
+std::vector<std::array<double, 3>> ConvolveJob::irradiance_triples() const {
+    ShCoefficients e[3];
+    for (int c = 0; c < 3; ++c) e[c] = sh_multiply(input_sh_[c], irradiance_lambda_, 2);
+    const std::vector<double> r = real_sh(e[0], 3), g = real_sh(e[1], 3), b = real_sh(e[2], 3);
+    std::vector<std::array<double, 3>> out;
+    for (size_t i = 0; i < r.size(); ++i) out.push_back({r[i], g[i], b[i]});
+    return out;
 }
 
 OutputRecord& ConvolveJob::record_written(OutputRecord record) {
@@ -602,18 +625,16 @@ OutputRecord& ConvolveJob::record_written(OutputRecord record) {
     return outputs.back();
 }
 
-// The engine cube maps of the fogged map (docs/design.md section 17), as KTX2.
+// The engine cube maps of the fogged map (docs/design.md section 17): the
+// GGX chain, made once for ibl.ktx2 and ibl.ktx, and the E/pi cube.
 void ConvolveJob::produce_ibl(const Producer& p) {
     const int base = o_.cube_size > 0 ? o_.cube_size : default_cube_size(input_width_);
     const std::string conventions =
         "cube faces +X -X +Y -Y +Z -Z (OpenGL/Vulkan), axes of the input lat-long map (+y up, longitude 0 = +z), radiance (E/pi for the irradiance cube); "
         "level i: the GGX split-sum lobe (n = v = r) of perceptual roughness r_i, alpha = r_i^2, level 0 the map's mean over each texel";
-    for (const PlannedOutput& out : p.outputs) {
-        std::vector<IblLevel> levels;
-        std::vector<std::pair<std::string, std::string>> kv = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:tsv", shortest(o_.tsv)},
-                                                               {"fogmap:psf", to_string(o_.psf)}, {"fogmap:input", o_.input},
-                                                               {"fogmap:conventions", conventions}, {"fogmap:tolerance", shortest(o_.tolerance)}};
-        if (out.kind == OutputKind::Ibl) {
+    std::vector<IblLevel> chain;
+    auto make_chain = [&]() -> std::vector<IblLevel>& {
+        if (chain.empty()) {
             progress("cube", 0.0);
             IblChainOptions c;
             c.base_size = base;
@@ -621,25 +642,24 @@ void ConvolveJob::produce_ibl(const Producer& p) {
             c.mapping = o_.roughness_mapping;
             c.tolerance = o_.tolerance;
             c.cap = full_lmax_;
-            levels = make_ibl_chain(fogged_map_, c, o_.progress);
-            std::string roughness;
-            for (const IblLevel& l : levels) roughness += (roughness.empty() ? "" : " ") + shortest(l.roughness);
-            kv.push_back({"fogmap:roughness", roughness});
-            kv.push_back({"fogmap:roughness_mapping", to_string(o_.roughness_mapping)});
-            kv.push_back({"fogmap:lobe", "ggx"});
-        } else {
-            progress("irradiance-cube", 0.0);
-            levels.push_back(make_irradiance_cube(fogged_map_, o_.irradiance_cube_size, o_.tolerance, full_lmax_));
-            kv.push_back({"fogmap:lobe", "cosine/pi"});
+            chain = make_ibl_chain(fogged_map_, c, o_.progress);
+            for (const IblLevel& l : chain)
+                if (!l.filter.met)
+                    result_.warnings.push_back("ibl: level of size " + std::to_string(l.cube.size) + " (roughness " + shortest(l.roughness) +
+                                               "): estimated error " + Json(l.filter.error_estimate).dump() + " of the bound's scale, not tolerance " +
+                                               Json(o_.tolerance).dump());
         }
-        std::vector<CubeLevel> cubes;
+        return chain;
+    };
+    // A record for a cube file: its levels and what made them.
+    auto record_of = [&](const PlannedOutput& out, const std::vector<IblLevel>& levels, const std::string& lobe) {
         OutputRecord rec;
         rec.file = out.file;
         rec.width = rec.height = levels.front().cube.size;
-        rec.lobe = out.kind == OutputKind::Ibl ? "ggx" : "cosine/pi";
-        rec.method = out.kind == OutputKind::Ibl ? "chain" : levels.front().filter.method;
+        rec.lobe = lobe;
+        rec.method = levels.size() > 1 ? "chain" : levels.front().filter.method;
         rec.min_value = INFINITY, rec.max_value = -INFINITY;
-        for (IblLevel& l : levels) {
+        for (const IblLevel& l : levels) {
             OutputRecord::Level e;
             e.size = l.cube.size;
             e.roughness = l.roughness;
@@ -655,17 +675,55 @@ void ConvolveJob::produce_ibl(const Producer& p) {
             rec.bound_met = rec.bound_met && e.bound_met;
             rec.seconds += e.seconds;
             for (float v : l.cube.rgb) rec.min_value = std::min<double>(rec.min_value, v), rec.max_value = std::max<double>(rec.max_value, v);
-            if (!e.bound_met)
-                result_.warnings.push_back(out.file + ": level of size " + std::to_string(e.size) + " (roughness " + shortest(e.roughness) + "): estimated error " +
-                                           Json(e.error_estimate).dump() + " of the bound's scale, not tolerance " + Json(o_.tolerance).dump());
-            cubes.push_back(std::move(l.cube));
         }
+        return rec;
+    };
+    auto cubes_of = [](const std::vector<IblLevel>& levels) {
+        std::vector<CubeLevel> cubes;
+        for (const IblLevel& l : levels) cubes.push_back(l.cube);
+        return cubes;
+    };
+    auto write_bytes = [&](const PlannedOutput& out, const std::vector<uint8_t>& bytes) {
         const auto t_write = Clock::now();
-        const Ktx2Bytes bytes = ktx2_cube(cubes, o_.ktx_format, kv);
-        write_file(staging_->path(out.file), bytes.bytes.data(), bytes.bytes.size());
-        clamped_half_ += bytes.clamped_half;
+        write_file(staging_->path(out.file), bytes.data(), bytes.size());
         write_seconds_ += seconds_since(t_write);
-        record_written(std::move(rec));
+    };
+    for (const PlannedOutput& out : p.outputs) {
+        std::vector<std::pair<std::string, std::string>> kv = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:tsv", shortest(o_.tsv)},
+                                                               {"fogmap:psf", to_string(o_.psf)}, {"fogmap:input", o_.input},
+                                                               {"fogmap:conventions", conventions}, {"fogmap:tolerance", shortest(o_.tolerance)}};
+        if (out.kind == OutputKind::Ibl) {
+            const std::vector<IblLevel>& levels = make_chain();
+            std::string roughness;
+            for (const IblLevel& l : levels) roughness += (roughness.empty() ? "" : " ") + shortest(l.roughness);
+            kv.push_back({"fogmap:roughness", roughness});
+            kv.push_back({"fogmap:roughness_mapping", to_string(o_.roughness_mapping)});
+            kv.push_back({"fogmap:lobe", "ggx"});
+            const Ktx2Bytes bytes = ktx2_cube(cubes_of(levels), o_.ktx_format, kv);
+            clamped_half_ += bytes.clamped_half;
+            write_bytes(out, bytes.bytes);
+            record_written(record_of(out, levels, "ggx"));
+        } else if (out.kind == OutputKind::IblKtx1) {
+            // cmgen's pair: the chain with the "sh" key, and level 0 alone as the skybox.
+            const std::vector<IblLevel>& levels = make_chain();
+            const bool skybox = out.file == "ibl_skybox.ktx";
+            const std::vector<IblLevel> written = skybox ? std::vector<IblLevel>{levels.front()} : levels;
+            const Ktx1Bytes bytes = ktx1_cube(cubes_of(written), skybox ? std::vector<std::array<double, 3>>{} : filament_prescaled_sh(irradiance_triples()));
+            clamped_small_float_ += bytes.clamped;
+            write_bytes(out, bytes.bytes);
+            record_written(record_of(out, written, skybox ? "" : "ggx"));
+        } else {
+            progress("irradiance-cube", 0.0);
+            const std::vector<IblLevel> levels{make_irradiance_cube(fogged_map_, o_.irradiance_cube_size, o_.tolerance, full_lmax_)};
+            if (!levels.front().filter.met)
+                result_.warnings.push_back(out.file + ": estimated error " + Json(levels.front().filter.error_estimate).dump() +
+                                           " of the bound's scale, not tolerance " + Json(o_.tolerance).dump());
+            kv.push_back({"fogmap:lobe", "cosine/pi"});
+            const Ktx2Bytes bytes = ktx2_cube(cubes_of(levels), o_.ktx_format, kv);
+            clamped_half_ += bytes.clamped_half;
+            write_bytes(out, bytes.bytes);
+            record_written(record_of(out, levels, "cosine/pi"));
+        }
     }
 }
 
@@ -721,6 +779,7 @@ void ConvolveJob::produce_report(const Producer& p, const ReadInfo& info) {
     report["negative_values"] = repairs_.negative;
     report["negative_policy"] = o_.keep_negative ? "kept" : "clamped to 0";
     report["half_clamped_values"] = clamped_half_;
+    if (o_.outputs.count(OutputKind::IblKtx1)) report["r11g11b10f_clamped_values"] = clamped_small_float_;
     if (o_.psf != PsfModel::Exact) {
         // What the factorisation costs on this map: energy and relative L2
         // error of the factored airlight against the exact one.
@@ -882,7 +941,7 @@ const char* to_string(Method method) { return method == Method::Split ? "split" 
 const std::vector<OutputKind>& all_output_kinds() {
     static const std::vector<OutputKind> kinds = {OutputKind::Attenuated, OutputKind::Airlight, OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular,
                                                   OutputKind::Basis,      OutputKind::Runtime,  OutputKind::Sh,     OutputKind::Ibl,
-                                                  OutputKind::IblIrradiance, OutputKind::Dfg, OutputKind::Report};
+                                                  OutputKind::IblKtx1, OutputKind::IblIrradiance, OutputKind::Dfg, OutputKind::Report};
     return kinds;
 }
 
@@ -897,6 +956,7 @@ const char* to_string(OutputKind kind) {
         case OutputKind::Runtime: return "runtime";
         case OutputKind::Sh: return "sh";
         case OutputKind::Ibl: return "ibl";
+        case OutputKind::IblKtx1: return "ibl-ktx1";
         case OutputKind::IblIrradiance: return "ibl-irradiance";
         case OutputKind::Dfg: return "dfg";
         case OutputKind::Report: return "report";
@@ -959,6 +1019,10 @@ std::vector<Producer> plan_job(const ConvolveOptions& o) {
         if (wants(lobe.kind())) lobe_producers.push_back({ProducerKind::Lobe, lobe.spec, {{lobe.stem + ".exr", lobe.kind(), lobe.spec}}});
     Producer ibl{ProducerKind::Ibl, "", {}};
     if (wants(OutputKind::Ibl)) ibl.outputs.push_back({"ibl.ktx2", OutputKind::Ibl, "ggx"});
+    if (wants(OutputKind::IblKtx1)) {
+        ibl.outputs.push_back({"ibl.ktx", OutputKind::IblKtx1, "ggx"});
+        ibl.outputs.push_back({"ibl_skybox.ktx", OutputKind::IblKtx1, ""});
+    }
     if (wants(OutputKind::IblIrradiance)) ibl.outputs.push_back({"ibl_irradiance.ktx2", OutputKind::IblIrradiance, "cosine/pi"});
     // The split method's lobes and cubes filter the fogged map the airlight producer makes.
     if (wants(OutputKind::Airlight) || wants(OutputKind::Fogged) || (o.method == Method::Split && (!lobe_producers.empty() || !ibl.outputs.empty()))) {

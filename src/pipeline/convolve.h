@@ -11,7 +11,8 @@
 //   basis       basis/                    X[L], X[L conv NPSF] per filter (eq. 22)
 //   runtime     runtime/, runtime.json    the run-time basis (docs/design.md section 11)
 //   sh          sh.json                   low-order SH of fogged and irradiance
-//   ibl         ibl.ktx2, ibl_irradiance.ktx2   engine cube maps: the GGX mip chain and E/pi of fogged (KTX2)
+//   ibl         ibl.ktx2, ibl_irradiance.ktx2   engine cube maps: the GGX mip chain and E/pi of fogged (KTX2),
+//               ibl.ktx, ibl_skybox.ktx         and the chain as cmgen's KTX1 (Filament)
 //   dfg         dfg.exr, dfg_multiscatter.exr   the split sum's environment-BRDF table
 //   report      report.json               what was made, its error and its cost
 #pragma once
@@ -44,9 +45,10 @@ const char* to_string(Method method);
 
 // What a run can be asked for. Irradiance is the prefiltered map of the
 // clamped-cosine lobe, Specular that of every other lobe of `lobes`.
-// Ibl is the GGX mip chain cube, IblIrradiance the E/pi cube, Dfg the
-// environment-BRDF tables (engine/ibl_chain.h, engine/dfg.h).
-enum class OutputKind { Attenuated, Airlight, Fogged, Irradiance, Specular, Basis, Runtime, Sh, Ibl, IblIrradiance, Dfg, Report };
+// Ibl is the GGX mip chain cube (KTX2), IblKtx1 the same chain and a
+// skybox as Filament's cmgen writes them (KTX1), IblIrradiance the E/pi
+// cube, Dfg the environment-BRDF tables (engine/ibl_chain.h, engine/dfg.h).
+enum class OutputKind { Attenuated, Airlight, Fogged, Irradiance, Specular, Basis, Runtime, Sh, Ibl, IblKtx1, IblIrradiance, Dfg, Report };
 using OutputSet = std::set<OutputKind>;
 const char* to_string(OutputKind kind);
 // "attenuated" ... "report"; throws InvalidArgument naming the unknown name.

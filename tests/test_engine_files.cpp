@@ -1,0 +1,134 @@
+// The engine files through real readers: Filament's image::KtxBundle reads
+// ibl.ktx (cmgen's KTX1 layout) and its "sh" key; the SH agree with what
+// cmgen itself computes from the same map (its --sh-shader form, no
+// window); ibl.ktx's texels are ibl.ktx2's at R11G11B10F precision.
+#include <gtest/gtest.h>
+#include <image/KtxBundle.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+
+#include "engine/cube.h"
+#include "image_files.h"
+#include "pipeline/convolve.h"
+#include "scratch.h"
+
+namespace fs = std::filesystem;
+using namespace fogmap;
+
+namespace {
+
+std::vector<uint8_t> bytes_of(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// An unsigned float of 5 exponent bits and `mantissa` bits.
+float small_float(uint32_t v, int mantissa) {
+    const int e = static_cast<int>(v >> mantissa) & 0x1f, m = static_cast<int>(v & ((1u << mantissa) - 1));
+    if (e == 0) return std::ldexp(static_cast<float>(m), -14 - mantissa);
+    return std::ldexp(1.0f + static_cast<float>(m) / (1 << mantissa), e - 15);
+}
+
+std::vector<std::array<double, 3>> parse_triples(const std::string& text) {
+    std::vector<std::array<double, 3>> out;
+    std::istringstream in(text);
+    std::array<double, 3> t;
+    while (in >> t[0] >> t[1] >> t[2]) out.push_back(t);
+    return out;
+}
+
+// cmgen's lines: "( r, g, b); // L00, irradiance, pre-scaled base".
+std::vector<std::array<double, 3>> parse_cmgen_sh(const fs::path& path) {
+    std::ifstream in(path);
+    std::vector<std::array<double, 3>> out;
+    for (std::string line; std::getline(in, line);) {
+        std::array<double, 3> t;
+        if (std::sscanf(line.c_str(), " ( %lf , %lf , %lf )", &t[0], &t[1], &t[2]) == 3) out.push_back(t);
+    }
+    return out;
+}
+
+TEST(EngineFiles, KtxBundleReadsTheKtx1AndItsSh) {
+    const fs::path dir = test::scratch_dir("engine-files");
+    const Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
+    const Image map = test::box_filtered(city, city.width / 256);
+    const std::string input = (dir / "city256.exr").string();
+    ASSERT_TRUE(test::write_rgb(input, map));
+    ConvolveOptions o;
+    o.input = input;
+    o.output_dir = (dir / "out").string();
+    o.tsv = 0.0;
+    o.outputs = {OutputKind::Ibl, OutputKind::IblKtx1, OutputKind::Sh, OutputKind::Report};
+    o.cube_size = 32;
+    o.ktx_format = KtxFormat::Rgba32f;
+    run_convolve(o);
+
+    const std::vector<uint8_t> ktx = bytes_of(dir / "out" / "ibl.ktx");
+    image::KtxBundle bundle(ktx.data(), static_cast<uint32_t>(ktx.size()));
+    EXPECT_TRUE(bundle.isCubemap());
+    EXPECT_EQ(bundle.getNumMipLevels(), 2u);  // 32, 16: down to cmgen's smallest, 16
+    EXPECT_EQ(bundle.getInfo().pixelWidth, 32u);
+    EXPECT_EQ(bundle.getInfo().glInternalFormat, 0x8C3Au);  // GL_R11F_G11F_B10F, as cmgen
+    const std::vector<uint8_t> skybox = bytes_of(dir / "out" / "ibl_skybox.ktx");
+    image::KtxBundle sky(skybox.data(), static_cast<uint32_t>(skybox.size()));
+    EXPECT_EQ(sky.getNumMipLevels(), 1u);
+
+    // Texels: ibl.ktx2 (RGBA32F, its layout checked by ktx-parse) at R11G11B10F precision.
+    const std::vector<uint8_t> k2 = bytes_of(dir / "out" / "ibl.ktx2");
+    auto u64 = [&](size_t at) {
+        uint64_t v = 0;
+        std::memcpy(&v, k2.data() + at, 8);
+        return v;
+    };
+    for (uint32_t level = 0; level < 2; ++level) {
+        const int size = 32 >> level;
+        const size_t at = u64(80 + 24 * level);
+        for (uint32_t face = 0; face < 6; ++face) {
+            uint8_t* data = nullptr;
+            uint32_t length = 0;
+            ASSERT_TRUE(bundle.getBlob({level, 0, face}, &data, &length));
+            ASSERT_EQ(length, static_cast<uint32_t>(4 * size * size));
+            for (int t = 0; t < size * size; ++t) {
+                uint32_t packed;
+                std::memcpy(&packed, data + 4 * t, 4);
+                const float got[3] = {small_float(packed & 0x7ff, 6), small_float((packed >> 11) & 0x7ff, 6), small_float(packed >> 22, 5)};
+                for (int c = 0; c < 3; ++c) {
+                    float want;
+                    std::memcpy(&want, k2.data() + at + 16 * (static_cast<size_t>(face) * size * size + t) + 4 * c, 4);
+                    // 6 mantissa bits (5 for blue): within 2^-6 (2^-5) of the value, rounded.
+                    EXPECT_NEAR(got[c], want, std::ldexp(std::abs(want), c == 2 ? -6 : -7) + 1e-6f) << "level " << level << " face " << face << " texel " << t;
+                }
+            }
+        }
+    }
+
+    // The "sh" key is sh.json's Filament form.
+    const char* sh_text = bundle.getMetadata("sh");
+    ASSERT_NE(sh_text, nullptr);
+    const std::vector<std::array<double, 3>> sh = parse_triples(sh_text);
+    ASSERT_EQ(sh.size(), 9u);
+    std::ifstream js(dir / "out" / "sh.json");
+    const auto json = nlohmann::json::parse(js);
+    for (int i = 0; i < 9; ++i)
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(sh[i][c], json.at("filament_prescaled").at(i).at(c).get<double>(), 1e-7) << i;
+
+    // cmgen on the same map (its resampling to a cube and its own SH
+    // quadrature: a few percent apart, the same signs and orientation; an
+    // axis or sign wrong would be off by the whole coefficient).
+    const fs::path cmgen_sh = dir / "cmgen_sh.txt";
+    const std::string command = std::string(CMGEN) + " --quiet --sh=3 --sh-shader --sh-window=no --sh-output=" + cmgen_sh.string() + " " + input + " > /dev/null 2>&1";
+    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    const std::vector<std::array<double, 3>> theirs = parse_cmgen_sh(cmgen_sh);
+    ASSERT_EQ(theirs.size(), 9u);
+    for (int i = 0; i < 9; ++i)
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(sh[i][c], theirs[i][c], 0.05 * std::abs(theirs[0][c]) + 0.05 * std::abs(theirs[i][c])) << "coefficient " << i;
+}
+
+}  // namespace
