@@ -22,7 +22,9 @@ const std::vector<OptionSpec>& bench_options() {
         {"repeats", "N", "timing runs per measurement, median reported (default 5, 3 with --quick)"},
         {"no-bundled", "", "leave out the bundled sample map"},
         {"tolerance", "X", "the per-pixel bound of the convolve and runtime sections' runs (default 1e-3, convolve's)"},
-        {"sections", "LIST", "comma list of sh,io,point,psf,runtime,convolve,scale (default all; scale is left out of --quick)"},
+        {"sections", "LIST", "comma list of sh,io,point,psf,runtime,convolve,scale,engine (default all; scale and engine are left out of --quick)"},
+        {"cmgen", "PATH", "engine: Filament's cmgen to run side by side (default: cmgen in PATH, if any)"},
+        {"engine-samples", "N", "engine: texels per level held to the direct quadrature (default 64)"},
         {"scale-widths", "LIST", "widths of the scale section's whole runs, of the first map resampled (default 2048,8192)"},
         {"quiet", "", "no progress on stderr", "q"},
         {"help", "", "show this help", "h"},
@@ -39,7 +41,8 @@ std::string bench_help() {
            "exact PSF; prefiltered maps against their full-band versions; SH stages against libsharp\n"
            "called directly and I/O against plain OpenImageIO; point-light formulations and F tables;\n"
            "the whole convolve job, split against --method sh, every output per pixel against a direct\n"
-           "quadrature (Tsv 0 and 0.5), and its time, compute over I/O and peak memory at 2048 and 8192 wide.\n"
+           "quadrature (Tsv 0 and 0.5), and its time, compute over I/O and peak memory at 2048 and 8192 wide;\n"
+           "the engine set (GGX chain, E/pi cube, SH9, DFG) beside Filament's cmgen, texels against a direct quadrature.\n"
            "Writes bench.csv, bench.md and bench.svg into DIR and prints the recommendations.\n\n"
            "options:\n" + format_options(bench_options());
 }
@@ -65,7 +68,7 @@ int run_bench_command(const std::vector<std::string>& args) {
     o.tolerance = a.number("tolerance").value_or(1e-3);
     if (!(o.tolerance > 0 && o.tolerance < 1)) throw_invalid("--tolerance must lie in (0, 1)");
     for (const std::string& s : a.string_list("sections")) {
-        if (!bench_sections().count(s)) throw_invalid("--sections: unknown section '" + s + "' (expected sh, io, point, psf, convolve, scale)");
+        if (!bench_sections().count(s)) throw_invalid("--sections: unknown section '" + s + "' (expected sh, io, point, psf, runtime, convolve, scale, engine)");
         o.sections.insert(s);
     }
     if (a.has("scale-widths")) {
@@ -79,6 +82,9 @@ int run_bench_command(const std::vector<std::string>& args) {
             o.scale_widths.push_back(static_cast<int>(w));
         }
     }
+    o.cmgen = a.value("cmgen").value_or("");
+    o.engine_samples = a.integer("engine-samples").value_or(64);
+    if (o.engine_samples < 4 || o.engine_samples > 100000) throw_invalid("--engine-samples must lie in [4, 100000]");
     std::error_code ec;
     o.executable = std::filesystem::read_symlink("/proc/self/exe", ec).string();
     if (!a.has("no-bundled")) {

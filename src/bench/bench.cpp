@@ -31,6 +31,7 @@
 #include "core/zonal.h"
 #include "core/runtime_basis.h"
 #include "bench/bench_convolve.h"
+#include "bench/bench_engine.h"
 #include "io/image_io.h"
 #include "sh/latlong_sh.h"
 #include "reference/psf_table.h"
@@ -201,7 +202,7 @@ std::string svg_plot(const std::map<std::string, std::vector<std::pair<double, d
 }  // namespace
 
 const std::set<std::string>& bench_sections() {
-    static const std::set<std::string> names = {"sh", "io", "point", "psf", "runtime", "convolve", "scale"};
+    static const std::set<std::string> names = {"sh", "io", "point", "psf", "runtime", "convolve", "scale", "engine"};
     return names;
 }
 
@@ -481,6 +482,21 @@ BenchResult run_bench(const BenchOptions& o) {
         Image base = read_image(files.front(), ColorOptions{}, info);
         for (float& v : base.rgb) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
         bench_convolve_scale(o.executable, base, o.scale_widths, (fs::path(o.output_dir) / "scale-runs").string(), tsv, rows, say);
+    }
+
+    // --- 9. The engine set beside cmgen, on the real maps (not --quick).
+    if (wants("engine") && !o.quick) {
+        std::vector<std::pair<std::string, Image>> real_maps;
+        for (const auto& [name, img] : maps)
+            if (name != "furnace" && name != "tiny" && name != "large" && name != "sun" && name != "horizon") real_maps.emplace_back(name, img);
+        EngineBenchOptions eo;
+        eo.cmgen = o.cmgen;
+        eo.samples = o.engine_samples;
+        eo.repeats = std::min(repeats, 3);
+        eo.tolerance = o.tolerance;
+        bench_engine(real_maps, (fs::path(o.output_dir) / "engine-runs").string(), eo, rows, result.failed_checks, say);
+        std::error_code ec;
+        fs::remove_all(fs::path(o.output_dir) / "engine-runs", ec);
     }
 
     // --- Checks of --quick, from the rows above.

@@ -17,11 +17,15 @@ struct BenchOptions {
     // Sections to run: sh (SH-only airlight and prefilter sweeps, SH engine),
     // io, point (point-light formulations), psf (factorisation),
     // convolve (the whole job per pixel, split against sh), scale (the whole
-    // job at scale_widths, time and peak memory). Empty = all.
+    // job at scale_widths, time and peak memory), engine (the cube chain
+    // beside cmgen, bench/bench_engine.h). Empty = all.
     std::set<std::string> sections;
     std::vector<int> scale_widths = {2048, 8192};
     std::string executable;           // the fogmap binary, for the scale section's child runs
     double tolerance = 1e-3;          // the per-pixel bound of the convolve and runtime sections' runs
+    // engine: cmgen's path ("" = PATH) and the texels per level held to the truth.
+    std::string cmgen;
+    int engine_samples = 64;
 };
 
 // The section names BenchOptions::sections accepts.
