@@ -37,7 +37,8 @@ std::vector<double> brute_multipliers(const ZonalKernel& k, int lmax, double b, 
 TEST(Kernels, EveryRegistryEntryBuildsFromItsSpecAndRoundTrips) {
     for (const KernelInfo& info : kernel_registry()) {
         std::string spec = info.name;
-        for (size_t i = 0; i < info.params.size(); ++i) spec += (i ? "," : ":") + info.params[i].name + "=2.5";
+        // 0.5 lies in every parameter's range (ggx's roughness is at most 1).
+        for (size_t i = 0; i < info.params.size(); ++i) spec += (i ? "," : ":") + info.params[i].name + "=0.5";
         const ZonalKernel k = make_kernel(spec);
         EXPECT_EQ(k.name(), info.name);
         EXPECT_EQ(make_kernel(k.spec()).spec(), k.spec()) << spec;
