@@ -44,13 +44,13 @@ DfgValue dfg_integral(double nv, double roughness) {
     // xi's square-root crowding of theta_h towards xi = 1: 2 panels over
     // [0, w_a], 6 over [w_a, w_b] graded towards both ends (edges at
     // (1 - cos)/2), where the lit arc opens from pi and closes to 0 as
-    // square roots; 20 points each, and 20 in phi: within 2e-6 of 64 x 8
-    // panels and of a quadrature over l (tests/test_engine.cpp, Dfg).
+    // square roots; 16 points each, and 16 in phi: within 2e-6 of 64 x 8
+    // panels of 20 points and of a quadrature over l (tests/test_engine.cpp, Dfg).
     const double w_a = std::asin(std::sqrt(crossing(-1.0))), w_b = std::asin(std::sqrt(crossing(1.0)));
     std::vector<double> edges;
     for (int p = 0; p <= 2; ++p) edges.push_back(w_a * p / 2.0);
     for (int p = 1; p <= 6; ++p) edges.push_back(w_a + (w_b - w_a) * 0.5 * (1.0 - std::cos(kPi * p / 6.0)));
-    const GaussRule& rule = gauss_legendre_20();
+    static const GaussRule rule = make_gauss_legendre(16);
     double scale = 0.0, bias = 0.0;
     for (size_t e = 0; e + 1 < edges.size(); ++e) {
         const double x0 = edges[e], x1 = edges[e + 1];
@@ -71,7 +71,7 @@ DfgValue dfg_integral(double nv, double roughness) {
                 if (!(nl > 0.0) || !(vh > 0.0)) continue;
                 const double v = 0.5 / (nl * std::sqrt(nv * nv * (1.0 - a2) + a2) + nv * std::sqrt(nl * nl * (1.0 - a2) + a2));
                 const double gvis = 4.0 * v * nl * vh / ch;
-                const double fc = std::pow(1.0 - vh, 5.0);
+                const double m = 1.0 - vh, fc = m * m * m * m * m;
                 s += wphi * (1.0 - fc) * gvis;
                 b += wphi * fc * gvis;
             }

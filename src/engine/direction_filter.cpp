@@ -221,6 +221,9 @@ std::vector<DirectionTap> taps_at(const LatLongGrid& g, const DirectionWeights& 
 // by bicubic interpolation with an error ~ (slope jump) h / 8: at least
 // this many rows (the input's, if fewer) keep it within the bound.
 constexpr int kKinkRows = 256;
+// Bright pixel x direction pairs above which the bright pixels are scattered
+// onto the grid instead (about 2 s on 2 cores).
+constexpr double kBrightPairs = 1e8;
 
 // 4-point Lagrange weights at t in [0, 1) for nodes -1, 0, 1, 2.
 void lagrange_weights(double t, double w[4]) {
@@ -237,19 +240,6 @@ int interpolation_rows(const ZonalKernel& lobe, int rows) {
     const double w = lobe.features().width;
     return std::max(rows, w > 0.0 ? static_cast<int>(std::ceil(std::min(16384.0, 10.0 * kPi / w))) : 0);
 }
-// Each pixel of `map` as an fx x fy block: the same function on the sphere.
-Image replicated(const Image& map, int fx, int fy) {
-    const int w = map.width * fx, h = map.height * fy;
-    Image out{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3)};
-    parallel_for(h, [&](int y) {
-        const float* in = map.rgb.data() + 3 * static_cast<size_t>(y / fy) * map.width;
-        float* o = out.rgb.data() + 3 * static_cast<size_t>(y) * w;
-        for (int x = 0; x < w; ++x)
-            for (int c = 0; c < 3; ++c) o[3 * x + c] = in[3 * (x / fx) + c];
-    });
-    return out;
-}
-
 struct FarChoice {
     int factor = 1;
     FarSplit split;
@@ -264,9 +254,10 @@ FarChoice choose_far_split(const Image& map, const ZonalKernel& lobe, int cap, d
     FarChoice best;
     double best_cost = INFINITY;
     bool best_met = false;
-    for (int factor : {1, 2, 4}) {
-        if (map.pixels() * factor * factor > (size_t{1} << 26)) break;
+    for (int factor : {1, 2, 3, 4}) {
         const int lmax = factor * (cap + 1) - 1;
+        // The far image is 2 (L + 1) rows of 4 (L + 1) RGB floats: 200 MB at L = 1535.
+        if (lmax > 1535 && factor > 1) break;
         FarSplit split = make_far_split(lobe, lmax, factor * map.height, tolerance);
         const double r = split.near.radius;
         const double taps = std::min(1.0, 0.39 * r * r) * map.pixels();
@@ -344,10 +335,78 @@ void near_field_at_directions(const Image& map, const ZonalKernel& kernel, const
     });
 }
 
+namespace {
+// A multiple c of the clamped cosine is linear in omega wherever a cell lies
+// wholly above a direction's horizon: a tile of bright pixels acts through
+// its moment c sum L_p integral_p omega d omega, and only the directions
+// whose horizon crosses the tile's cap take its pixels one by one
+// (cell_clamped_cosine, exact).
+void bright_cosine_at_directions(const std::vector<BrightPixel>& pixels, const LatLongGrid& g, const ZonalKernel& kernel, const std::vector<Vec3>& dirs,
+                                 std::vector<double>& acc) {
+    const double cosine = kernel.features().clamped_cosine;
+    struct Source {
+        Cell cell;
+        Vec3 centre, moment;
+        double sin_radius;
+        double rgb[3];
+    };
+    struct Tile {
+        Vec3 centre{0, 0, 0};
+        double sin_radius = 1.0;
+        Vec3 moment[3] = {};
+        std::vector<Source> sources;
+    };
+    constexpr int kTile = 16;
+    std::map<std::pair<int, int>, Tile> tiles;
+    for (const BrightPixel& p : pixels) {
+        Source s;
+        s.cell = pixel_cell(g, p.x, p.y);
+        s.centre = g.centre(p.x, p.y);
+        s.moment = cell_vector_integral(s.cell);
+        s.sin_radius = std::sin(std::min(cell_radius(s.cell, s.centre), 0.5 * kPi));
+        for (int c = 0; c < 3; ++c) s.rgb[c] = p.rgb[c];
+        tiles[{p.y / kTile, p.x / kTile}].sources.push_back(s);
+    }
+    std::vector<Tile> list;
+    for (auto& [key, t] : tiles) {
+        Vec3 sum{0, 0, 0};
+        for (const Source& s : t.sources) sum = {sum.x + s.centre.x, sum.y + s.centre.y, sum.z + s.centre.z};
+        const double n = std::sqrt(dot(sum, sum));
+        t.centre = {sum.x / n, sum.y / n, sum.z / n};
+        double radius = 0.0;
+        for (const Source& s : t.sources) radius = std::max(radius, angle_between(t.centre, s.centre) + std::asin(s.sin_radius));
+        t.sin_radius = radius < 0.5 * kPi ? std::sin(radius) : 2.0;  // > 1: never wholly on one side
+        for (int c = 0; c < 3; ++c)
+            for (const Source& s : t.sources) t.moment[c] = {t.moment[c].x + s.rgb[c] * s.moment.x, t.moment[c].y + s.rgb[c] * s.moment.y, t.moment[c].z + s.rgb[c] * s.moment.z};
+        list.push_back(std::move(t));
+    }
+    parallel_for(static_cast<int>(dirs.size()), [&](int i) {
+        const Vec3& d = dirs[i];
+        double sum[3] = {0, 0, 0};
+        for (const Tile& t : list) {
+            const double c = dot(d, t.centre);
+            if (c <= -t.sin_radius) continue;  // wholly below the horizon
+            if (c > t.sin_radius) {            // wholly above: linear
+                for (int k = 0; k < 3; ++k) sum[k] += cosine * dot(d, t.moment[k]);
+                continue;
+            }
+            for (const Source& s : t.sources) {
+                const double cs = dot(d, s.centre);
+                if (cs <= -s.sin_radius) continue;
+                const double w = cs > s.sin_radius ? cosine * dot(d, s.moment) : cosine * cell_clamped_cosine(d, s.cell);
+                for (int k = 0; k < 3; ++k) sum[k] += w * s.rgb[k];
+            }
+        }
+        for (int k = 0; k < 3; ++k) acc[3 * static_cast<size_t>(i) + k] += sum[k];
+    });
+}
+}  // namespace
+
 void bright_at_directions(const std::vector<BrightPixel>& pixels, int width, int height, const ZonalKernel& kernel, const std::vector<Vec3>& dirs,
                           std::vector<double>& acc) {
     if (pixels.empty()) return;
     const LatLongGrid g{width, height};
+    if (kernel.features().clamped_cosine > 0.0) return bright_cosine_at_directions(pixels, g, kernel, dirs, acc);
     const DirectionWeights weights(g, kernel, NearField{}, std::min(kPi, kernel.features().support + 0.1));
     const double support = kernel.features().support;
     parallel_for(static_cast<int>(dirs.size()), [&](int i) {
@@ -371,9 +430,10 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
     int needed = static_cast<int>(spectrum.size()) - 1;
     while (needed > 0 && std::abs(spectrum[needed]) < 1e-3 * tolerance * spectrum[0]) --needed;
 
-    // A heavy-tailed lobe narrower than the band (pixel/split.h): the peak
-    // in pixel space, the tail through SH. A wider one: the split.
-    if (splits_near_far(lobe, tolerance, cap)) {
+    // A heavy-tailed lobe whose spectrum outruns the band: the peak in pixel
+    // space, the tail through SH (at a band raised by replication, up to 4
+    // times the input's, where the peak is resolved). One the band carries: the split.
+    if (f.heavy_tail && needed > cap) {
         // The tail through SH at band L on a grid of 2 (L + 1) rows: the far
         // kernel is smooth over its transition, so its image is read there
         // by bicubic interpolation. L is the input's band or 2 or 4 times
@@ -390,15 +450,18 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
         if (!split.zero) {
             const int rows = 2 * (lmax + 1);
             Image far{2 * rows, rows, PixelBuffer(static_cast<size_t>(4) * rows * rows * 3, 0.0f)};
-            {
-                // Rows for the band's cell rule; columns only as many as the band needs (W >= 2 L + 2).
-                const Image source = choice.factor > 1 ? replicated(map, std::max(1, choice.factor / 2), choice.factor) : Image{};
-                const Image& analysed = choice.factor > 1 ? source : map;
-                for (int c = 0; c < 3; ++c) {
-                    ShCoefficients a = analyse_channel_cells(analysed, c, lmax, RingRule::Cells);
-                    sh_multiply_in_place(a, split.lambda);
-                    synthesize_channel(a, c, far);
-                }
+            // The map replicated fy times in rows (the band's cell rule) and fx
+            // in columns (W >= 2 L + 2), read ring by ring: no copy is made.
+            const int fy = choice.factor, fx = (choice.factor + 1) / 2;
+            for (int c = 0; c < 3; ++c) {
+                const RingReader read = [&map, c, fx, fy](int ring, double* values) {
+                    const float* row = map.rgb.data() + 3 * static_cast<size_t>(ring / fy) * map.width;
+                    const int w = map.width * fx;
+                    for (int i = 0; i < w; ++i) values[i] = row[3 * ((w - 1 - i) / fx) + c];  // rings run right to left (sh/latlong_sh.h)
+                };
+                ShCoefficients a = sh_analysis_streamed(map.width * fx, map.height * fy, ring_phi0(map.width * fx), lmax, RingRule::Cells, read);
+                sh_multiply_in_place(a, split.lambda);
+                synthesize_channel(a, c, far);
             }
             report(progress, "cube", 0.1);
             parallel_for(static_cast<int>(dirs.size()), [&](int i) {
@@ -414,13 +477,18 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
         result.method = "stencil";
     } else {
         std::vector<BrightPixel> bright;
-        const PrefilterResult r = prefilter_split(map, lobe, tolerance, cap, interpolation_rows(lobe, kKinkRows), {}, nullptr, &bright);
+        PrefilterResult r = prefilter_split(map, lobe, tolerance, cap, interpolation_rows(lobe, kKinkRows), {}, nullptr, &bright);
         report(progress, "cube", 0.5);
+        // A bright set too large to integrate at every direction (a sky of
+        // many pixels above the threshold: 1e5 of them on 2048x1024) goes
+        // onto the remainder's grid, exact at its pixels, and is read with it.
+        const bool on_grid = lobe.features().clamped_cosine == 0.0 && static_cast<double>(bright.size()) * dirs.size() > kBrightPairs;
+        if (on_grid) scatter_bright(bright, map.width, map.height, lobe, r.image), bright.clear();
         parallel_for(static_cast<int>(dirs.size()), [&](int i) {
             for (int c = 0; c < 3; ++c) acc[3 * static_cast<size_t>(i) + c] = interpolate_latlong(r.image, dirs[i], c);
         });
         bright_at_directions(bright, map.width, map.height, lobe, dirs, acc);
-        result.method = "split";
+        result.method = on_grid ? "split-grid" : "split";
         result.lmax = r.lmax;
         result.bright_pixels = bright.size();
         result.error_estimate = r.error_estimate;
