@@ -8,6 +8,7 @@
 
 #include "core/parallel.h"
 #include "core/quadrature.h"
+#include "pixel/direct.h"
 #include "sh/latlong_sh.h"
 
 namespace fogmap {
@@ -336,64 +337,27 @@ void near_field_at_directions(const Image& map, const ZonalKernel& kernel, const
 }
 
 namespace {
-// A multiple c of the clamped cosine is linear in omega wherever a cell lies
-// wholly above a direction's horizon: a tile of bright pixels acts through
-// its moment c sum L_p integral_p omega d omega, and only the directions
-// whose horizon crosses the tile's cap take its pixels one by one
-// (cell_clamped_cosine, exact).
+// A multiple c of the clamped cosine, through the bright pixels' clusters
+// (pixel/direct.h): a cluster wholly above a direction's horizon acts
+// through its moment; one the horizon crosses, pixel by pixel (exact).
 void bright_cosine_at_directions(const std::vector<BrightPixel>& pixels, const LatLongGrid& g, const ZonalKernel& kernel, const std::vector<Vec3>& dirs,
                                  std::vector<double>& acc) {
     const double cosine = kernel.features().clamped_cosine;
-    struct Source {
-        Cell cell;
-        Vec3 centre, moment;
-        double sin_radius;
-        double rgb[3];
-    };
-    struct Tile {
-        Vec3 centre{0, 0, 0};
-        double sin_radius = 1.0;
-        Vec3 moment[3] = {};
-        std::vector<Source> sources;
-    };
-    constexpr int kTile = 16;
-    std::map<std::pair<int, int>, Tile> tiles;
-    for (const BrightPixel& p : pixels) {
-        Source s;
-        s.cell = pixel_cell(g, p.x, p.y);
-        s.centre = g.centre(p.x, p.y);
-        s.moment = cell_vector_integral(s.cell);
-        s.sin_radius = std::sin(std::min(cell_radius(s.cell, s.centre), 0.5 * kPi));
-        for (int c = 0; c < 3; ++c) s.rgb[c] = p.rgb[c];
-        tiles[{p.y / kTile, p.x / kTile}].sources.push_back(s);
-    }
-    std::vector<Tile> list;
-    for (auto& [key, t] : tiles) {
-        Vec3 sum{0, 0, 0};
-        for (const Source& s : t.sources) sum = {sum.x + s.centre.x, sum.y + s.centre.y, sum.z + s.centre.z};
-        const double n = std::sqrt(dot(sum, sum));
-        t.centre = {sum.x / n, sum.y / n, sum.z / n};
-        double radius = 0.0;
-        for (const Source& s : t.sources) radius = std::max(radius, angle_between(t.centre, s.centre) + std::asin(s.sin_radius));
-        t.sin_radius = radius < 0.5 * kPi ? std::sin(radius) : 2.0;  // > 1: never wholly on one side
-        for (int c = 0; c < 3; ++c)
-            for (const Source& s : t.sources) t.moment[c] = {t.moment[c].x + s.rgb[c] * s.moment.x, t.moment[c].y + s.rgb[c] * s.moment.y, t.moment[c].z + s.rgb[c] * s.moment.z};
-        list.push_back(std::move(t));
-    }
+    const std::vector<BrightCluster> clusters = cluster_bright(pixels, g.width, g.height);
     parallel_for(static_cast<int>(dirs.size()), [&](int i) {
         const Vec3& d = dirs[i];
         double sum[3] = {0, 0, 0};
-        for (const Tile& t : list) {
-            const double c = dot(d, t.centre);
-            if (c <= -t.sin_radius) continue;  // wholly below the horizon
-            if (c > t.sin_radius) {            // wholly above: linear
-                for (int k = 0; k < 3; ++k) sum[k] += cosine * dot(d, t.moment[k]);
+        for (const BrightCluster& cl : clusters) {
+            const double c = dot(d, cl.centre);
+            if (c <= -cl.sin_radius) continue;  // wholly below the horizon
+            if (c > cl.sin_radius) {            // wholly above: linear
+                for (int k = 0; k < 3; ++k) sum[k] += cosine * dot(d, cl.moment[k]);
                 continue;
             }
-            for (const Source& s : t.sources) {
+            for (const BrightCluster::Source& s : cl.sources) {
                 const double cs = dot(d, s.centre);
                 if (cs <= -s.sin_radius) continue;
-                const double w = cs > s.sin_radius ? cosine * dot(d, s.moment) : cosine * cell_clamped_cosine(d, s.cell);
+                const double w = cs > s.sin_radius ? cosine * dot(d, s.moment) : cell_integral(kernel, d, s.cell);
                 for (int k = 0; k < 3; ++k) sum[k] += w * s.rgb[k];
             }
         }

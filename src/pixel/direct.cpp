@@ -489,35 +489,14 @@ Image stencil_convolve(const Image& input, const ZonalKernel& kernel, const Near
     return out;
 }
 
-namespace {
-
-// The clamped cosine c max(n . omega, 0) is linear in omega wherever a cell
-// lies wholly above the normal's horizon, so there a whole cluster of bright
-// pixels acts through one vector: c n . sum_p L_p integral_p omega d omega.
-// Only the normals whose horizon crosses a cluster's bounding cap (a band
-// about as wide as the cap) take its pixels one by one. On forest at
-// 2048x1024 (891 bright pixels, 512x256 irradiance) the irradiance took
-// 2.58 s and takes 0.63 s.
-void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, int height, const ZonalKernel& kernel, Image& out) {
-    const LatLongGrid in{width, height}, og{out.width, out.height};
-    const double cosine = kernel.features().clamped_cosine;
-    struct Source {
-        Cell cell;
-        Vec3 centre, moment;
-        double radius, sin_radius;  // sin of the cell's radius, at most 1
-        double rgb[3];
-    };
-    struct Cluster {
-        Vec3 centre;             // unit vector
-        double sin_radius = 0;   // sin of the cap's angular radius (cap within pi/2)
-        Vec3 moment[3];          // per channel: sum L_p integral_p omega
-        std::vector<Source> sources;
-    };
+std::vector<BrightCluster> cluster_bright(const std::vector<BrightPixel>& pixels, int width, int height) {
+    const LatLongGrid in{width, height};
+    using Source = BrightCluster::Source;
     // Clusters: the bright pixels of each tile of kTile x kTile input pixels
     // (a tile whose cap is pi/4 or wider, near a pole, becomes one cluster
     // per pixel).
     constexpr int kTile = 16;
-    std::map<std::pair<int, int>, Cluster> tiles;
+    std::map<std::pair<int, int>, BrightCluster> tiles;
     for (const BrightPixel& p : pixels) {
         Source s;
         s.cell = pixel_cell(in, p.x, p.y);
@@ -528,7 +507,7 @@ void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, in
         for (int c = 0; c < 3; ++c) s.rgb[c] = p.rgb[c];
         tiles[{p.y / kTile, p.x / kTile}].sources.push_back(s);
     }
-    std::vector<Cluster> clusters;
+    std::vector<BrightCluster> clusters;
     for (auto& [key, cluster] : tiles) {
         Vec3 sum{0, 0, 0};
         for (const Source& s : cluster.sources) sum = {sum.x + s.centre.x, sum.y + s.centre.y, sum.z + s.centre.z};
@@ -547,7 +526,7 @@ void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, in
             clusters.push_back(std::move(cluster));
         } else {  // too wide to bound usefully: every source its own cluster
             for (const Source& s : cluster.sources) {
-                Cluster one;
+                BrightCluster one;
                 one.centre = s.centre;
                 one.sin_radius = s.sin_radius;
                 for (int c = 0; c < 3; ++c) one.moment[c] = {s.rgb[c] * s.moment.x, s.rgb[c] * s.moment.y, s.rgb[c] * s.moment.z};
@@ -556,20 +535,36 @@ void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, in
             }
         }
     }
+    return clusters;
+}
+
+namespace {
+
+// The clamped cosine c max(n . omega, 0) is linear in omega wherever a cell
+// lies wholly above the normal's horizon, so there a whole cluster of bright
+// pixels acts through one vector: c n . sum_p L_p integral_p omega d omega.
+// Only the normals whose horizon crosses a cluster's bounding cap (a band
+// about as wide as the cap) take its pixels one by one. On forest at
+// 2048x1024 (891 bright pixels, 512x256 irradiance) the irradiance took
+// 2.58 s and takes 0.63 s.
+void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, int height, const ZonalKernel& kernel, Image& out) {
+    const LatLongGrid og{out.width, out.height};
+    const double cosine = kernel.features().clamped_cosine;
+    const std::vector<BrightCluster> clusters = cluster_bright(pixels, width, height);
     const size_t stride = 3 * static_cast<size_t>(out.width);
     parallel_for(out.height, [&](int y) {
         std::vector<double> acc(stride, 0.0);
         for (int x = 0; x < out.width; ++x) {
             const Vec3 n = og.centre(x, y);
             double* a = acc.data() + 3 * static_cast<size_t>(x);
-            for (const Cluster& cl : clusters) {
+            for (const BrightCluster& cl : clusters) {
                 const double c = dot(n, cl.centre);
                 if (c <= -cl.sin_radius) continue;  // wholly below the horizon
                 if (c > cl.sin_radius) {             // wholly above: linear
                     for (int k = 0; k < 3; ++k) a[k] += cosine * dot(n, cl.moment[k]);
                     continue;
                 }
-                for (const Source& s : cl.sources) {  // the horizon crosses the cap
+                for (const BrightCluster::Source& s : cl.sources) {  // the horizon crosses the cap
                     const double cs = dot(n, s.centre);
                     if (cs <= -s.sin_radius) continue;
                     const double w = cs > s.sin_radius ? cosine * dot(n, s.moment) : cell_integral(kernel, n, s.cell);

@@ -37,6 +37,25 @@ struct BrightPixel {
     float rgb[3];
 };
 
+// The bright pixels in clusters (those of each 16 x 16 tile), for lobes that
+// are a multiple of the clamped cosine, linear in omega where a cluster lies
+// wholly above a normal's horizon: there the cluster acts through its
+// moment sum L_p integral_p omega d omega; sin_radius bounds its cap
+// (within pi/4: a wider tile is one cluster per pixel).
+struct BrightCluster {
+    struct Source {
+        Cell cell;
+        Vec3 centre, moment;  // moment = integral of omega over the cell
+        double radius, sin_radius;  // sin of the cell's radius, at most 1
+        double rgb[3];
+    };
+    Vec3 centre{0, 0, 0};  // unit vector
+    double sin_radius = 0.0;
+    Vec3 moment[3] = {};   // per channel
+    std::vector<Source> sources;
+};
+std::vector<BrightCluster> cluster_bright(const std::vector<BrightPixel>& pixels, int width, int height);
+
 // Adds to `out` (a lat-long grid of any size) the convolution of the given
 // pixels of a width x height input with the kernel, each pixel's value taken
 // as constant over its cell: sum_p L_p integral_p K(angle(o, omega)) d omega.
