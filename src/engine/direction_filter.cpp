@@ -85,6 +85,10 @@ public:
             Row& r = rows_[y];
             r.radius = fogmap::cell_radius(c, cell_point(0.5 * (c.u0 + c.u1), 0.5 * (c.lon0 + c.lon1)));
             r.hu = 0.5 * (c.u1 - c.u0);
+            r.cos_far = 200.0 * r.radius < kPi ? std::cos(200.0 * r.radius) : -2.0;
+            // Clear of a kink by a radius (a clamped lobe's horizon: cos gamma > sin r); none: any.
+            r.cos_kink = f.kink >= 0.0 ? std::cos(std::max(0.0, f.kink - r.radius)) : -2.0;
+            if (f.support < kPi) r.cos_kink = std::max(r.cos_kink, std::cos(std::max(0.0, f.support - r.radius)));
             r.u1 = std::sin(g.lat_of_row_edge(y + 0.5));
             r.c1 = std::cos(g.lat_of_row_edge(y + 0.5));
             set(r.n2, c.u0, c.u1, kGauss2Nodes);
@@ -105,6 +109,15 @@ public:
     }
 
     double cell_radius(int y) const { return rows_[y].radius; }
+    // The midpoint rule where it is within ~1e-5 of the weight: a cell at
+    // least 200 of its radii from d (the local scale, gamma/4, is then 50
+    // radii: error (r / scale)^2 / 24), this side of the horizon and of the
+    // table's reach. `cos_gamma` = cos_to_centre(d, x, y). NaN where it is not.
+    double far_midpoint(double cos_gamma, int y) const {
+        const Row& r = rows_[y];
+        if (!(cos_gamma <= r.cos_far) || !(cos_gamma > r.cos_kink) || !(2.0 - 2.0 * cos_gamma < q_max_)) return std::nan("");
+        return lookup(2.0 - 2.0 * cos_gamma) * 4.0 * r.hu * hl_;
+    }
     double cos_to_centre(const Vec3& d, int x, int y) const {
         const Row& r = rows_[y];
         const Column& c = columns_[x];
@@ -145,6 +158,7 @@ private:
     };
     struct Row {
         double radius, hu, u1, c1;  // u1, c1: sin and cos of the centre's latitude
+        double cos_far, cos_kink;   // far_midpoint's bounds on cos gamma
         Nodes<2> n2;
         Nodes<3> n3;
         Nodes<4> n4;
@@ -222,9 +236,6 @@ std::vector<DirectionTap> taps_at(const LatLongGrid& g, const DirectionWeights& 
 // by bicubic interpolation with an error ~ (slope jump) h / 8: at least
 // this many rows (the input's, if fewer) keep it within the bound.
 constexpr int kKinkRows = 256;
-// Bright pixel x direction pairs above which the bright pixels are scattered
-// onto the grid instead (about 2 s on 2 cores).
-constexpr double kBrightPairs = 1e8;
 
 // 4-point Lagrange weights at t in [0, 1) for nodes -1, 0, 1, 2.
 void lagrange_weights(double t, double w[4]) {
@@ -376,9 +387,13 @@ void bright_at_directions(const std::vector<BrightPixel>& pixels, int width, int
     parallel_for(static_cast<int>(dirs.size()), [&](int i) {
         double sum[3] = {0, 0, 0};
         for (const BrightPixel& p : pixels) {
-            const double gamma = std::acos(std::clamp(weights.cos_to_centre(dirs[i], p.x, p.y), -1.0, 1.0));
-            if (gamma - weights.cell_radius(p.y) > support) continue;
-            const double w = weights.weight(dirs[i], p.x, p.y, gamma);
+            const double c = weights.cos_to_centre(dirs[i], p.x, p.y);
+            double w = weights.far_midpoint(c, p.y);
+            if (std::isnan(w)) {
+                const double gamma = std::acos(std::clamp(c, -1.0, 1.0));
+                if (gamma - weights.cell_radius(p.y) > support) continue;
+                w = weights.weight(dirs[i], p.x, p.y, gamma);
+            }
             for (int c = 0; c < 3; ++c) sum[c] += w * p.rgb[c];
         }
         for (int c = 0; c < 3; ++c) acc[3 * static_cast<size_t>(i) + c] += sum[c];
@@ -394,10 +409,12 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
     int needed = static_cast<int>(spectrum.size()) - 1;
     while (needed > 0 && std::abs(spectrum[needed]) < 1e-3 * tolerance * spectrum[0]) --needed;
 
-    // A heavy-tailed lobe whose spectrum outruns the band: the peak in pixel
-    // space, the tail through SH (at a band raised by replication, up to 4
-    // times the input's, where the peak is resolved). One the band carries: the split.
-    if (f.heavy_tail && needed > cap) {
+    // A heavy-tailed lobe whose spectrum outruns the band and whose peak is
+    // narrow (a quarter of the far transition 19 / (L + 1), or alpha <= 0.05,
+    // where the horizon's kink is 4 alpha^4 <= 2.5e-5 of the peak and a
+    // raised band resolves the peak): the peak in pixel space, the tail
+    // through SH. A broader one, whose kink matters: the split.
+    if (f.heavy_tail && needed > cap && (4.0 * f.width * (cap + 1) < 19.0 || f.width <= 0.05)) {
         // The tail through SH at band L on a grid of 2 (L + 1) rows: the far
         // kernel is smooth over its transition, so its image is read there
         // by bicubic interpolation. L is the input's band or 2 or 4 times
@@ -443,16 +460,11 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
         std::vector<BrightPixel> bright;
         PrefilterResult r = prefilter_split(map, lobe, tolerance, cap, interpolation_rows(lobe, kKinkRows), {}, nullptr, &bright);
         report(progress, "cube", 0.5);
-        // A bright set too large to integrate at every direction (a sky of
-        // many pixels above the threshold: 1e5 of them on 2048x1024) goes
-        // onto the remainder's grid, exact at its pixels, and is read with it.
-        const bool on_grid = lobe.features().clamped_cosine == 0.0 && static_cast<double>(bright.size()) * dirs.size() > kBrightPairs;
-        if (on_grid) scatter_bright(bright, map.width, map.height, lobe, r.image), bright.clear();
         parallel_for(static_cast<int>(dirs.size()), [&](int i) {
             for (int c = 0; c < 3; ++c) acc[3 * static_cast<size_t>(i) + c] = interpolate_latlong(r.image, dirs[i], c);
         });
         bright_at_directions(bright, map.width, map.height, lobe, dirs, acc);
-        result.method = on_grid ? "split-grid" : "split";
+        result.method = "split";
         result.lmax = r.lmax;
         result.bright_pixels = bright.size();
         result.error_estimate = r.error_estimate;
