@@ -409,12 +409,9 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
     int needed = static_cast<int>(spectrum.size()) - 1;
     while (needed > 0 && std::abs(spectrum[needed]) < 1e-3 * tolerance * spectrum[0]) --needed;
 
-    // A heavy-tailed lobe whose spectrum outruns the band and whose peak is
-    // narrow (a quarter of the far transition 19 / (L + 1), or alpha <= 0.05,
-    // where the horizon's kink is 4 alpha^4 <= 2.5e-5 of the peak and a
-    // raised band resolves the peak): the peak in pixel space, the tail
-    // through SH. A broader one, whose kink matters: the split.
-    if (f.heavy_tail && needed > cap && (4.0 * f.width * (cap + 1) < 19.0 || f.width <= 0.05)) {
+    // A narrow heavy-tailed lobe beyond the band (pixel/split.h): the peak in
+    // pixel space, the tail through SH. A broader one: the split.
+    if (splits_near_far(lobe, tolerance, cap, true)) {
         // The tail through SH at band L on a grid of 2 (L + 1) rows: the far
         // kernel is smooth over its transition, so its image is read there
         // by bicubic interpolation. L is the input's band or 2 or 4 times

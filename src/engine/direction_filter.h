@@ -4,10 +4,11 @@
 // the map, taken as constant over each pixel, with the kernel, at the
 // direction itself.
 //
-//   near-far  a narrow lobe over a heavy tail (GGX below the band the map
-//             carries): the tail through SH at the input's band, the peak
-//             by exact pixel integrals around each direction, as the
-//             airlight's split does (pixel/split.h, make_far_split).
+//   near-far  a narrow lobe over a heavy tail (GGX beyond the band the map
+//             carries): the tail through SH at the input's band or that of
+//             the map replicated up to 4 times, the peak by exact pixel
+//             integrals around each direction, as the airlight's split does
+//             (pixel/split.h, make_far_split).
 //   split     a lobe the band carries: the bright pixels by exact pixel
 //             integrals at each direction, the clipped remainder through SH
 //             (prefilter_split) on a lat-long grid fine for the lobe, read

@@ -230,10 +230,11 @@ FarSplit make_far_split(const ZonalKernel& kernel, int lmax, int height, double 
     return split;
 }
 
-bool splits_near_far(const ZonalKernel& lobe, double tolerance, int cap) {
+bool splits_near_far(const ZonalKernel& lobe, double tolerance, int cap, bool band_can_rise) {
     const KernelFeatures& f = lobe.features();
     if (!f.heavy_tail) return false;
-    return needed_band(lobe.multipliers(std::max(8 * cap, 64)), tolerance) > cap && 4.0 * f.width * (cap + 1) < 19.0;
+    const bool narrow = 4.0 * f.width * (cap + 1) < 19.0 || (band_can_rise && f.width <= 0.05);
+    return narrow && needed_band(lobe.multipliers(std::max(8 * cap, 64)), tolerance) > cap;
 }
 
 AirlightSplitPlan::AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height, double tolerance)

@@ -67,8 +67,12 @@ struct FarSplit {
 FarSplit make_far_split(const ZonalKernel& kernel, int lmax, int height, double tolerance);
 // Whether a bounded lobe is split that way rather than by prefilter_split:
 // a heavy tail (GGX) whose spectrum outruns band `cap` while its peak is
-// narrower than a quarter of the far transition 19 / (cap + 1).
-bool splits_near_far(const ZonalKernel& lobe, double tolerance, int cap);
+// narrower than a quarter of the far transition 19 / (cap + 1), or, where
+// the far part's band can be raised (by replicating the map, up to 4 times:
+// engine/direction_filter.h), no wider than alpha = 0.05, where the
+// horizon's kink is 4 alpha^4 <= 2.5e-5 of the peak and the raised band
+// resolves the peak. A broader lobe, whose kink matters: the split.
+bool splits_near_far(const ZonalKernel& lobe, double tolerance, int cap, bool band_can_rise = false);
 
 // The same for many maps of one height and one kernel: the kernel's far
 // multipliers and near table are made once (most of the cost on small maps).
