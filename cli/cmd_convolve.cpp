@@ -127,18 +127,12 @@ int run_convolve_command(const std::vector<std::string>& args) {
     if (auto v = a.integer("irradiance-cube-size")) o.irradiance_cube_size = *v;
     if (auto v = a.integer("dfg-size")) o.dfg_size = *v;
     if (auto v = a.value("roughness-mapping")) {
-        try {
-            o.roughness_mapping = parse_roughness_mapping(*v);
-        } catch (const Error& e) {
-            throw_invalid(std::string("--") + e.what());
-        }
+        if (*v != "filament" && *v != "linear") throw_invalid("--roughness-mapping: expected filament or linear, got '" + *v + "'");
+        o.roughness_mapping = parse_roughness_mapping(*v);
     }
     if (auto v = a.value("ktx-format")) {
-        try {
-            o.ktx_format = parse_ktx_format(*v);
-        } catch (const Error& e) {
-            throw_invalid(std::string("--") + e.what());
-        }
+        if (*v != "rgba16f" && *v != "rgba32f") throw_invalid("--ktx-format: expected rgba16f or rgba32f, got '" + *v + "'");
+        o.ktx_format = parse_ktx_format(*v);
     }
     if (a.has("phong") && a.has("lobes")) throw_invalid("give either --lobes or its shorthand --phong, not both");
     if (a.has("phong")) {

@@ -853,6 +853,11 @@ ConvolveResult ConvolveJob::run(Image input, const ReadInfo& info, double read_s
     repairs_ = repair_pixels(input, o_, label);
     input_width_ = input.width;
     input_height_ = input.height;
+    // A cube whose texels are far finer than the input's pixels holds nothing
+    // more and costs the square of its size: refused before any work.
+    if (has(ProducerKind::Ibl) && o_.cube_size > 4 * default_cube_size(input.width))
+        throw_invalid("cube_size " + std::to_string(o_.cube_size) + " is more than 4 times what " + label + " (" + std::to_string(input.width) + "x" +
+                      std::to_string(input.height) + ") resolves (" + std::to_string(default_cube_size(input.width)) + ")");
     input_peak_ = value_range(input).second;
     // A map of few rows carries too few bands for the per-pixel bound (16x8
     // and 32x16 were 9-260x over it, 64x32 within): it is worked on as the
