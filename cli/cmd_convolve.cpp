@@ -126,13 +126,12 @@ int run_convolve_command(const std::vector<std::string>& args) {
     if (auto v = a.integer("cube-min-size")) o.cube_min_size = *v;
     if (auto v = a.integer("irradiance-cube-size")) o.irradiance_cube_size = *v;
     if (auto v = a.integer("dfg-size")) o.dfg_size = *v;
-    if (auto v = a.value("roughness-mapping")) {
-        if (*v != "filament" && *v != "linear") throw_invalid("--roughness-mapping: expected filament or linear, got '" + *v + "'");
-        o.roughness_mapping = parse_roughness_mapping(*v);
-    }
-    if (auto v = a.value("ktx-format")) {
-        if (*v != "rgba16f" && *v != "rgba32f") throw_invalid("--ktx-format: expected rgba16f or rgba32f, got '" + *v + "'");
-        o.ktx_format = parse_ktx_format(*v);
+    // The parsers name their parameter (roughness_mapping, ktx_format): said as the flag.
+    try {
+        if (auto v = a.value("roughness-mapping")) o.roughness_mapping = parse_roughness_mapping(*v);
+        if (auto v = a.value("ktx-format")) o.ktx_format = parse_ktx_format(*v);
+    } catch (...) {
+        rethrow_naming_flags(convolve_options());
     }
     if (a.has("phong") && a.has("lobes")) throw_invalid("give either --lobes or its shorthand --phong, not both");
     if (a.has("phong")) {

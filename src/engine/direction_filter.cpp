@@ -48,15 +48,24 @@ struct DirectionTap {
     double weight;
 };
 
+// 4-point Lagrange weights at t for nodes -1, 0, 1, 2 (t in [0, 1) between the middle two).
+void lagrange_weights(double t, double w[4]) {
+    w[0] = -t * (t - 1) * (t - 2) / 6;
+    w[1] = (t + 1) * (t - 1) * (t - 2) / 2;
+    w[2] = -(t + 1) * t * (t - 2) / 2;
+    w[3] = (t + 1) * t * (t - 1) / 6;
+}
+
 // The cell weights integral_cell (K - K_far)(angle(d, omega)) d omega for
 // any direction d, fast: K - K_far is read from a table in the squared
 // chord q = |d - omega|^2 = 2 - 2 cos(gamma) (in which a zonal kernel is as
 // smooth as in cos gamma, and which a dot product gives), and each cell
 // takes the smallest Gauss rule its size allows against the kernel's local
-// scale sigma(gamma) = max(width, gamma / 4) (a peak of width w, a power
+// scale sigma(gamma) = max(width / 2, gamma / 4) (a peak of width w, a power
 // tail beyond it): n x n points err by ~(r / sigma)^(2n) / c_n, kept below
-// 1e-5 of the weight. Cells at the peak, at a kink or at the support's
-// edge take cell_integral (adaptive, ~1e-6).
+// 1e-5 of the weight. Cells at a kink or at the support's edge take the
+// horizon rule (cell_clamped_lobe) for a clamped lobe, else cell_integral
+// (adaptive, ~1e-6), as do cells too large for 4 x 4 points.
 class DirectionWeights {
 public:
     DirectionWeights(const LatLongGrid& g, const ZonalKernel& kernel, const NearField& near, double reach)
@@ -175,12 +184,14 @@ private:
         }
     }
     double reach_of_table() const { return 2.0 * std::asin(std::min(1.0, 0.5 * std::sqrt(q_max_))); }
+    // Cubic Lagrange through the four nodes around q.
     double lookup(double q) const {
         const double t = q / step_;
         const int i = std::clamp(static_cast<int>(t) - 1, 0, static_cast<int>(table_.size()) - 4);
-        const double x = t - i;
+        double w[4];
+        lagrange_weights(t - i - 1.0, w);
         const double* f = &table_[i];
-        return -f[0] * (x - 1) * (x - 2) * (x - 3) / 6 + f[1] * x * (x - 2) * (x - 3) / 2 - f[2] * x * (x - 1) * (x - 3) / 2 + f[3] * x * (x - 1) * (x - 2) / 6;
+        return w[0] * f[0] + w[1] * f[1] + w[2] * f[2] + w[3] * f[3];
     }
     template <int N>
     double rule(const Vec3& d, const Nodes<N>& n, const double* s, const double* c, const double (&w)[N], double hu) const {
@@ -237,14 +248,6 @@ std::vector<DirectionTap> taps_at(const LatLongGrid& g, const DirectionWeights& 
 // this many rows (the input's, if fewer) keep it within the bound.
 constexpr int kKinkRows = 256;
 
-// 4-point Lagrange weights at t in [0, 1) for nodes -1, 0, 1, 2.
-void lagrange_weights(double t, double w[4]) {
-    w[0] = -t * (t - 1) * (t - 2) / 6;
-    w[1] = (t + 1) * (t - 1) * (t - 2) / 2;
-    w[2] = -(t + 1) * t * (t - 2) / 2;
-    w[3] = (t + 1) * t * (t - 1) / 6;
-}
-
 // The rows a lobe's convolution needs for bicubic reading: 4-point Lagrange
 // errs by ~(h/w)^4 / 43 of a peak of half-width w (GGX: 1.29 alpha) sampled
 // every h; 10 rows per width keep that near 2e-6.
@@ -258,10 +261,10 @@ struct FarChoice {
 };
 
 // The band of the far part: the input's (factor 1) or that of the map
-// replicated 2 or 4 times, whichever meets the tolerance at the least cost
-// by a model measured on this machine's kind (2 cores): the SH passes
-// ~2e-9 s per ring x band^2 (three channels, analysis and synthesis), the
-// near field ~2e-9 s per tap per direction.
+// replicated 2, 3 or 4 times, whichever meets the tolerance at the least
+// cost by a model measured on 2 cores: the SH passes ~3e-10 s per ring x
+// band^2 (three channels, analysis and synthesis), the near field ~2e-9 s
+// per tap per direction.
 FarChoice choose_far_split(const Image& map, const ZonalKernel& lobe, int cap, double tolerance, size_t directions) {
     FarChoice best;
     double best_cost = INFINITY;
@@ -387,10 +390,10 @@ void bright_at_directions(const std::vector<BrightPixel>& pixels, int width, int
     parallel_for(static_cast<int>(dirs.size()), [&](int i) {
         double sum[3] = {0, 0, 0};
         for (const BrightPixel& p : pixels) {
-            const double c = weights.cos_to_centre(dirs[i], p.x, p.y);
-            double w = weights.far_midpoint(c, p.y);
+            const double cos_gamma = weights.cos_to_centre(dirs[i], p.x, p.y);
+            double w = weights.far_midpoint(cos_gamma, p.y);
             if (std::isnan(w)) {
-                const double gamma = std::acos(std::clamp(c, -1.0, 1.0));
+                const double gamma = std::acos(std::clamp(cos_gamma, -1.0, 1.0));
                 if (gamma - weights.cell_radius(p.y) > support) continue;
                 w = weights.weight(dirs[i], p.x, p.y, gamma);
             }
@@ -405,16 +408,14 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
     DirectionFilterResult result;
     std::vector<double> acc(3 * dirs.size(), 0.0);
     const KernelFeatures& f = lobe.features();
-    const std::vector<double> spectrum = lobe.multipliers(std::max(8 * cap, 64));
-    int needed = static_cast<int>(spectrum.size()) - 1;
-    while (needed > 0 && std::abs(spectrum[needed]) < 1e-3 * tolerance * spectrum[0]) --needed;
+    const int needed = needed_band(lobe.multipliers(std::max(8 * cap, 64)), tolerance);
 
     // A narrow heavy-tailed lobe beyond the band (pixel/split.h): the peak in
     // pixel space, the tail through SH. A broader one: the split.
     if (splits_near_far(lobe, tolerance, cap, true)) {
         // The tail through SH at band L on a grid of 2 (L + 1) rows: the far
         // kernel is smooth over its transition, so its image is read there
-        // by bicubic interpolation. L is the input's band or 2 or 4 times
+        // by bicubic interpolation. L is the input's band or up to 4 times
         // it (the map replicated, the same function on the sphere): a
         // higher band shrinks the near disc, whose taps every direction pays.
         const FarChoice choice = choose_far_split(map, lobe, cap, tolerance, dirs.size());

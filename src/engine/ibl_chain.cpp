@@ -22,7 +22,7 @@ bool power_of_two(int n) { return n > 0 && (n & (n - 1)) == 0; }
 RoughnessMapping parse_roughness_mapping(const std::string& name) {
     if (name == "filament") return RoughnessMapping::Filament;
     if (name == "linear") return RoughnessMapping::Linear;
-    throw_invalid("roughness mapping: expected filament or linear, got '" + name + "'");
+    throw_invalid("roughness_mapping: expected filament or linear, got '" + name + "'");
 }
 
 const char* to_string(RoughnessMapping mapping) { return mapping == RoughnessMapping::Filament ? "filament" : "linear"; }
@@ -59,10 +59,8 @@ CubeLevel cube_footprint_mean(const Image& map, int size) {
     // The bright pixels (suns: luminance above 30 times the mean) are
     // scattered, 16 x 16 parts of each to the texels their centres fall in,
     // so their energy is kept exactly; the rest is gathered.
-    double mean[3] = {0, 0, 0};
-    for (int y = 0; y < map.height; ++y)
-        for (int x = 0; x < map.width; ++x)
-            for (int c = 0; c < 3; ++c) mean[c] += map.rgb[3 * (static_cast<size_t>(y) * map.width + x) + c] * grid.cell_solid_angle(y) / (4.0 * kPi);
+    double mean[3];
+    sphere_mean(map, mean);
     const double threshold = 30.0 * luminance(mean[0], mean[1], mean[2]);
     std::vector<char> bright(map.pixels(), 0);
     for (size_t p = 0; p < map.pixels(); ++p)

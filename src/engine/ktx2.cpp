@@ -58,7 +58,7 @@ void write_dfd(Writer& w, KtxFormat format) {
 KtxFormat parse_ktx_format(const std::string& name) {
     if (name == "rgba16f") return KtxFormat::Rgba16f;
     if (name == "rgba32f") return KtxFormat::Rgba32f;
-    throw_invalid("KTX format: expected rgba16f or rgba32f, got '" + name + "'");
+    throw_invalid("ktx_format: expected rgba16f or rgba32f, got '" + name + "'");
 }
 
 const char* to_string(KtxFormat format) { return format == KtxFormat::Rgba16f ? "rgba16f" : "rgba32f"; }

@@ -140,12 +140,6 @@ RingReader remainder_reader(const Image& map, const BrightSplit& split, int chan
     };
 }
 
-// The band the lobe needs: beyond it every multiplier is below 1e-3 X of Lambda_0.
-int needed_band(const std::vector<double>& spectrum, double tolerance) {
-    int needed = static_cast<int>(spectrum.size()) - 1;
-    while (needed > 0 && std::abs(spectrum[needed]) < 1e-3 * tolerance * spectrum[0]) --needed;
-    return needed;
-}
 
 // The band ladder's top: for a lobe without a kink, one doubling past
 // `needed`, so that the last band that matters is confirmed by the next
@@ -154,6 +148,12 @@ int ladder_top(const ZonalKernel& lobe, int needed, int cap) {
     return lobe.features().kink < 0.0 ? std::min(cap, 2 * needed) : std::min(cap, needed);
 }
 }  // namespace
+
+int needed_band(const std::vector<double>& spectrum, double tolerance) {
+    int needed = static_cast<int>(spectrum.size()) - 1;
+    while (needed > 0 && std::abs(spectrum[needed]) < 1e-3 * tolerance * spectrum[0]) --needed;
+    return needed;
+}
 
 int whole_map_band(const ZonalKernel& lobe, double tolerance, int cap) {
     const int needed = needed_band(lobe.multipliers(std::max(8 * cap, 64)), tolerance);

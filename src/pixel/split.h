@@ -65,6 +65,10 @@ struct FarSplit {
     double far_error = 0.0;       // max |K_far,L - K| / (K + 1e-3 Lambda_0 / 4 pi) beyond near.radius
 };
 FarSplit make_far_split(const ZonalKernel& kernel, int lmax, int height, double tolerance);
+// The band a lobe needs: beyond it every multiplier of `spectrum` (its
+// Lambda_0..) is below 1e-3 `tolerance` of Lambda_0.
+int needed_band(const std::vector<double>& spectrum, double tolerance);
+
 // Whether a bounded lobe is split that way rather than by prefilter_split:
 // a heavy tail (GGX) whose spectrum outruns band `cap` while its peak is
 // narrower than a quarter of the far transition 19 / (cap + 1), or, where
