@@ -247,6 +247,8 @@ std::vector<DirectionTap> taps_at(const LatLongGrid& g, const DirectionWeights& 
 // by bicubic interpolation with an error ~ (slope jump) h / 8: at least
 // this many rows (the input's, if fewer) keep it within the bound.
 constexpr int kKinkRows = 256;
+// What the split's reading at the directions adds to the ladder's estimate.
+constexpr double kDirectionReadError = 1.2e-5;
 
 // The rows a lobe's convolution needs for bicubic reading: 4-point Lagrange
 // errs by ~(h/w)^4 / 43 of a peak of half-width w (GGX: 1.29 alpha) sampled
@@ -465,8 +467,13 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
         result.method = "split";
         result.lmax = r.lmax;
         result.bright_pixels = bright.size();
-        result.error_estimate = r.error_estimate;
-        result.met = r.met;
+        // The ladder measures the remainder on its grid; reading it at the
+        // directions and the bright pixels' cell rules add their own (each
+        // rule within 1e-5 of its weight, the bicubic reading ~2e-6 of a
+        // lobe's peak): on sunset (1024x512, roughness 0.5) the ladder said
+        // 8.8e-5 where 9.1e-5 was measured.
+        result.error_estimate = r.error_estimate >= 0.0 ? r.error_estimate + kDirectionReadError : -1.0;
+        result.met = r.met && result.error_estimate <= tolerance;
     }
     // A non-negative lobe on a non-negative map gives no negative light;
     // interpolation and the far field's taper may dip below 0 by rounding.
