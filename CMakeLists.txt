@@ -116,10 +116,10 @@ target_link_libraries(fogmap_pixel PUBLIC fogmap_core fogmap_sh PRIVATE OpenMP::
 # fogmap::engine: what real-time engines load: cube maps in the GL
 # convention, the GGX mip chain filtered at their texels, the DFG table,
 # and the KTX2 container (docs/design.md section 17).
-add_library(fogmap_engine SHARED src/engine/cube.cpp src/engine/direction_filter.cpp src/engine/ibl_chain.cpp src/engine/ktx2.cpp src/engine/ktx1.cpp src/engine/dfg.cpp src/engine/half.cpp)
+add_library(fogmap_engine SHARED src/engine/cube.cpp src/engine/direction_filter.cpp src/engine/ibl_chain.cpp src/engine/ktx2.cpp src/engine/ktx1.cpp src/engine/dfg.cpp src/engine/half.cpp src/engine/cube_exr.cpp)
 fogmap_layer(fogmap_engine engine pixel sh core)
 find_package(filament 1.9 REQUIRED CONFIG)  # image::KtxBundle: KTX1 as Filament reads it
-target_link_libraries(fogmap_engine PUBLIC fogmap_core fogmap_sh fogmap_pixel PRIVATE filament::image OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
+target_link_libraries(fogmap_engine PUBLIC fogmap_core fogmap_sh fogmap_pixel PRIVATE filament::image OpenEXR::OpenEXR OpenMP::OpenMP_CXX $<BUILD_INTERFACE:fogmap_warnings>)
 
 # fogmap::pipeline: the convolve job as producers, its staging and reports.
 add_library(fogmap_pipeline SHARED src/pipeline/staging.cpp src/pipeline/convolve.cpp src/pipeline/runtime_output.cpp src/pipeline/effective_brdf.cpp)

@@ -35,7 +35,7 @@ gtest_discover_tests(fogmap_engine_accuracy_tests DISCOVERY_TIMEOUT 60 PROPERTIE
 find_package(filament 1.9 REQUIRED CONFIG)
 find_program(CMGEN cmgen REQUIRED)
 add_executable(fogmap_engine_file_tests test_engine_files.cpp)
-target_link_libraries(fogmap_engine_file_tests PRIVATE fogmap_pipeline filament::image fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO nlohmann_json::nlohmann_json)
+target_link_libraries(fogmap_engine_file_tests PRIVATE fogmap_pipeline filament::image fogmap_warnings GTest::gtest GTest::gtest_main PkgConfig::OIIO OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
 target_compile_definitions(fogmap_engine_file_tests PRIVATE FOGMAP_SAMPLE_MAP="${PROJECT_SOURCE_DIR}/data/city.exr" CMGEN="${CMGEN}")
 gtest_discover_tests(fogmap_engine_file_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS fast)
 

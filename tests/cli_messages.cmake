@@ -15,7 +15,7 @@ run_expect(2 "--phong: specular_s0001 is asked for twice" ${FOGMAP} convolve ${m
 run_expect(2 "--cube-size must be a power of two" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --engine --cube-size 300)
 run_expect(2 "--roughness-mapping: expected filament or linear, got 'cubic'" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --engine --roughness-mapping cubic)
 run_expect(2 "--ktx-format: expected rgba16f or rgba32f" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --engine --ktx-format bc6h)
-run_expect(2 "--outputs: ibl and ibl-irradiance are made by the split method only" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --engine --method sh)
+run_expect(2 "--outputs: the ibl cubes are made by the split method only" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --engine --method sh)
 run_expect(2 "--cube-size 4096 is more than 4 times what" ${FOGMAP} convolve ${MAP} -o ${WORK}/engine-too-fine --tsv 1 --engine --cube-size 4096)
 if(EXISTS ${WORK}/engine-too-fine)
   message(FATAL_ERROR "a refused --cube-size left ${WORK}/engine-too-fine behind")

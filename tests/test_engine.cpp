@@ -4,6 +4,7 @@
 // half conversion (Imath), the DFG table (quadrature in l-space), and the
 // KTX2 layout (read back here byte by byte).
 #include <Imath/half.h>
+#include <OpenEXR/ImfEnvmap.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -17,6 +18,7 @@
 #include "core/quadrature.h"
 #include "core/zonal.h"
 #include "engine/cube.h"
+#include "engine/cube_exr.h"
 #include "engine/dfg.h"
 #include "engine/half.h"
 #include "engine/ibl_chain.h"
@@ -129,6 +131,63 @@ TEST(Cube, SolidAnglesCoverTheSphere) {
     // A texel at a face's centre spans (2/n)^2 to first order; a corner one 3^-3/2 of that.
     EXPECT_NEAR(cube_texel_solid_angle(511, 511, 1024) / std::pow(2.0 / 1024, 2), 1.0, 1e-5);
     EXPECT_NEAR(cube_texel_solid_angle(0, 0, 1024) / std::pow(2.0 / 1024, 2), std::pow(3.0, -1.5), 2e-3);
+}
+
+// The OpenEXR cube layout against OpenEXR's own functions: each pixel's
+// direction, put through Imf::CubeMap::faceAndPixelPosition and
+// pixelPosition (the library's inverse), lands on that pixel (at the
+// cell-centre position (i + 1/2)(N - 1)/N of ImfEnvmap.h's 0 .. N - 1
+// face coordinates), and holds the GL texel of the same direction.
+TEST(CubeExr, LayoutIsOpenExrsOwn) {
+    for (int n : {1, 2, 5, 16}) {
+        const OpenExrCubeLayout layout = openexr_cube_layout(n);
+        const Imath::Box2i window(Imath::V2i(0, 0), Imath::V2i(n - 1, 6 * n - 1));
+        std::vector<int> seen(layout.gl_texel.size(), 0);
+        for (size_t p = 0; p < layout.gl_texel.size(); ++p) {
+            const Vec3 d = layout.direction[p];
+            ++seen.at(layout.gl_texel[p]);
+            const size_t t = layout.gl_texel[p];
+            const Vec3 gl = cube_texel_direction(static_cast<int>(t / (n * n)), static_cast<int>(t % n), static_cast<int>(t / n % n), n);
+            EXPECT_NEAR(angle_between(d, gl), 0.0, 1e-6) << "n " << n << " pixel " << p;
+            Imf::CubeMapFace face;
+            Imath::V2f in_face;
+            Imf::CubeMap::faceAndPixelPosition(Imath::V3f(static_cast<float>(d.x), static_cast<float>(d.y), static_cast<float>(d.z)), window, face, in_face);
+            if (n > 1) in_face = in_face * (static_cast<float>(n) / (n - 1)) - Imath::V2f(0.5f, 0.5f);  // back to texel indices
+            const Imath::V2f at = Imf::CubeMap::pixelPosition(face, window, Imath::V2f(std::round(in_face.x), std::round(in_face.y)));
+            EXPECT_EQ(static_cast<size_t>(std::lround(at.y)) * n + static_cast<size_t>(std::lround(at.x)), p) << "n " << n;
+        }
+        for (int count : seen) EXPECT_EQ(count, 1) << "n " << n;  // a permutation of the GL texels
+    }
+    // The faces mirrored: OpenEXR's +X face (rows 0 .. N-1) runs +z to the
+    // right, GL's -z; its +Y face (rows 2N .. 3N-1) starts at +z, GL's at -z.
+    const OpenExrCubeLayout l = openexr_cube_layout(4);
+    EXPECT_GT(l.direction[4 * 1 + 3].z, 0.0);  // +X, row 1, rightmost pixel
+    EXPECT_LT(cube_texel_direction(0, 3, 1, 4).z, 0.0);
+    EXPECT_GT(l.direction[4 * 8 + 1].z, 0.0);  // +Y, row 0
+    EXPECT_LT(cube_texel_direction(2, 1, 0, 4).z, 0.0);
+}
+
+TEST(CubeExr, MipLevelsAreOpenExrsRoundedDownChain) {
+    // A chain of 8 and 4, then OpenEXR's 2, 1, 1 x 3, 1 x 1 (floor(log2 48) + 1 = 6 levels).
+    std::vector<CubeLevel> chain;
+    for (int size : {8, 4}) {
+        CubeLevel l{size, std::vector<float>(static_cast<size_t>(kCubeFaces) * size * size * 3, 0.0f)};
+        const std::vector<Vec3> dirs = cube_directions(size);
+        for (size_t t = 0; t < dirs.size(); ++t)
+            for (int c = 0; c < 3; ++c) l.rgb[3 * t + c] = static_cast<float>(2.0 + dirs[t].y + c);  // mean over the sphere: 2 + c
+        chain.push_back(l);
+    }
+    const std::vector<Image> levels = openexr_cube_mip_levels(chain);
+    ASSERT_EQ(levels.size(), 6u);
+    const int heights[6] = {48, 24, 12, 6, 3, 1};
+    for (int k = 0; k < 6; ++k) {
+        EXPECT_EQ(levels[k].height, heights[k]);
+        EXPECT_EQ(levels[k].width, std::max(1, 8 >> k));
+    }
+    EXPECT_EQ(levels[1].rgb, openexr_cube_image(chain[1]).rgb);
+    // The 1 x 1 level is the mean over the sphere of level 1 (y's mean is 0
+    // over whole faces: the 2 x 2 means are solid-angle weighted).
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(levels[5].rgb[c], 2.0 + c, 1e-6);
 }
 
 TEST(Half, MatchesImath) {

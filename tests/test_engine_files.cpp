@@ -2,8 +2,11 @@
 // ibl.ktx (cmgen's KTX1 layout) and its "sh" key; the SH agree with what
 // cmgen itself computes from the same map (its --sh-shader form, no
 // window); ibl.ktx's texels are ibl.ktx2's at R11G11B10F precision.
+// OpenImageIO reads the OpenEXR cubes (ibl.exr, every mip level) and their
+// texels are ibl.ktx2's, and the lat-long lobe's in the same direction.
 #include <gtest/gtest.h>
 #include <image/KtxBundle.h>
+#include <OpenEXR/ImfEnvmap.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -14,7 +17,13 @@
 #include <iterator>
 #include <sstream>
 
+#include <OpenImageIO/imageio.h>
+
+#include "core/error.h"
 #include "engine/cube.h"
+#include "engine/cube_exr.h"
+#include "engine/direction_filter.h"
+#include "engine/ibl_chain.h"
 #include "image_files.h"
 #include "pipeline/convolve.h"
 #include "scratch.h"
@@ -129,6 +138,106 @@ TEST(EngineFiles, KtxBundleReadsTheKtx1AndItsSh) {
     ASSERT_EQ(theirs.size(), 9u);
     for (int i = 0; i < 9; ++i)
         for (int c = 0; c < 3; ++c) EXPECT_NEAR(sh[i][c], theirs[i][c], 0.05 * std::abs(theirs[0][c]) + 0.05 * std::abs(theirs[i][c])) << "coefficient " << i;
+}
+
+// A float RGB level of an EXR, read by OpenImageIO.
+std::vector<float> read_level(OIIO::ImageInput& in, int level, OIIO::ImageSpec& spec) {
+    EXPECT_TRUE(in.seek_subimage(0, level));
+    spec = in.spec(0, level);
+    std::vector<float> rgb(static_cast<size_t>(spec.width) * spec.height * 3);
+    EXPECT_TRUE(in.read_image(0, level, 0, 3, OIIO::TypeDesc::FLOAT, rgb.data()));
+    return rgb;
+}
+
+TEST(EngineFiles, CubeExrIsTheChainAndTheLatLongLobesInOpenExrsLayout) {
+    const fs::path dir = test::scratch_dir("engine-cube-exr");
+    const Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
+    const Image map = test::box_filtered(city, city.width / 128);
+    const std::string input = (dir / "city128.exr").string();
+    ASSERT_TRUE(test::write_rgb(input, map));
+    // A chain 16 .. 2 at the linear mapping (r = 0, 1/3, 2/3, 1), and the
+    // lat-long maps of the same GGX lobes to compare in each direction.
+    char r23[64];
+    std::snprintf(r23, sizeof r23, "ggx:roughness=%.17g", level_roughness(2, 4, RoughnessMapping::Linear));
+    ConvolveOptions o;
+    o.input = input;
+    o.output_dir = (dir / "out").string();
+    o.tsv = 0.5;
+    o.outputs = {OutputKind::Ibl, OutputKind::IblExr, OutputKind::Specular, OutputKind::Report};
+    o.lobes = {r23, "ggx:roughness=1"};
+    o.cube_size = 16;
+    o.cube_min_size = 2;
+    o.roughness_mapping = RoughnessMapping::Linear;
+    o.ktx_format = KtxFormat::Rgba32f;
+    o.write.compression = "zip";
+    const ConvolveResult result = run_convolve(o);
+
+    auto in = OIIO::ImageInput::open((dir / "out" / "ibl.exr").string());
+    ASSERT_TRUE(in) << OIIO::geterror();
+    const OIIO::ImageSpec& top = in->spec(0, 0);
+    EXPECT_EQ(top.width, 16);
+    EXPECT_EQ(top.height, 96);
+    EXPECT_EQ(top.get_string_attribute("textureformat"), "CubeFace Environment");  // OpenImageIO's name for envmap = cube
+    EXPECT_EQ(top.get_int_attribute("oiio:sampleborder", -1), 0);                  // texels at cell centres
+    EXPECT_EQ(top.get_int_attribute("fogmap:chain_levels"), 4);
+    int levels = 0;
+    while (in->seek_subimage(0, levels)) ++levels;
+    EXPECT_EQ(levels, 7);  // 16 .. 1, then 1 x 3 and 1 x 1 (OpenEXR's rounded-down mip levels of 16 x 96)
+
+    // Each chain level is ibl.ktx2's RGBA32F level, texel for texel.
+    const std::vector<uint8_t> k2 = bytes_of(dir / "out" / "ibl.ktx2");
+    for (int level = 0; level < 4; ++level) {
+        OIIO::ImageSpec spec;
+        const std::vector<float> rgb = read_level(*in, level, spec);
+        const int size = 16 >> level;
+        ASSERT_EQ(spec.width, size);
+        uint64_t at = 0;
+        std::memcpy(&at, k2.data() + 80 + 24 * level, 8);
+        const OpenExrCubeLayout layout = openexr_cube_layout(size);
+        for (size_t p = 0; p < layout.gl_texel.size(); ++p)
+            for (int c = 0; c < 3; ++c) {
+                float want;
+                std::memcpy(&want, k2.data() + at + 16 * layout.gl_texel[p] + 4 * c, 4);
+                ASSERT_EQ(rgb[3 * p + c], want) << "level " << level << " pixel " << p;
+            }
+    }
+
+    // Levels 2 and 3 against the lat-long maps of their lobes, read
+    // bicubically at each pixel's direction: equal within the reading
+    // (smooth lobes on a 128 x 64 map: measured 3e-4 of the level's
+    // maximum; allowed 3e-3). A face mirrored (z negated) is 30x further off.
+    for (int level : {2, 3}) {
+        OIIO::ImageSpec spec;
+        const std::vector<float> rgb = read_level(*in, level, spec);
+        // The lobes' maps, in the order asked for, after ibl.ktx2 and ibl.exr's two.
+        std::vector<std::string> lobe_files;
+        for (const OutputRecord& r : result.outputs)
+            if (r.file.rfind("ggx", 0) == 0) lobe_files.push_back(r.file);
+        ASSERT_EQ(lobe_files.size(), 2u);
+        const std::string stem = lobe_files[level - 2];
+        const Image lobe = test::read_rgb((dir / "out" / stem).string());
+        const OpenExrCubeLayout layout = openexr_cube_layout(spec.width);
+        double peak = 0, worst = 0, mirrored = 0;
+        for (float v : rgb) peak = std::max<double>(peak, v);
+        for (size_t p = 0; p < layout.direction.size(); ++p) {
+            const Vec3 d = layout.direction[p], flipped{d.x, d.y, -d.z};
+            for (int c = 0; c < 3; ++c) {
+                worst = std::max(worst, std::abs(rgb[3 * p + c] - interpolate_latlong(lobe, d, c)));
+                mirrored = std::max(mirrored, std::abs(rgb[3 * p + c] - interpolate_latlong(lobe, flipped, c)));
+            }
+        }
+        EXPECT_LT(worst, 3e-3 * peak) << "level " << level;
+        EXPECT_GT(mirrored, 10 * 3e-3 * peak) << "level " << level;
+        std::printf("level %d: worst %.3g of the peak, mirrored %.3g\n", level, worst / peak, mirrored / peak);
+    }
+
+    // OpenImageIO's environment() takes every map as lat-long (2.4's
+    // environment.cpp sets LayoutLatLong whatever the file holds), so a
+    // cube is checked through its pixels above, and fogmap itself refuses
+    // it as an input.
+    o.input = (dir / "out" / "ibl.exr").string();
+    o.output_dir = (dir / "again").string();
+    EXPECT_THROW(run_convolve(o), Error);
 }
 
 }  // namespace

@@ -33,18 +33,19 @@ struct Writer {
     }
 };
 
-// The basic data format descriptor of a 4-channel float format, with its leading dfdTotalSize.
-void write_dfd(Writer& w, KtxFormat format) {
+// The basic data format descriptor of a float format of `samples` channels
+// (RG or RGBA), with its leading dfdTotalSize.
+void write_dfd(Writer& w, KtxFormat format, uint32_t samples) {
     const uint32_t bits = format == KtxFormat::Rgba16f ? 16 : 32;
-    const uint32_t samples = 4, block = 24 + 16 * samples;
+    const uint32_t block = 24 + 16 * samples;
     w.u32(4 + block);                   // dfdTotalSize
     w.u32(0);                           // vendorId 0 (Khronos), descriptorType 0 (basic)
     w.u32(2u | (block << 16));          // versionNumber 2, descriptorBlockSize
     w.u32(1u | (1u << 8) | (1u << 16)); // colorModel RGBSDA, colorPrimaries BT709, transferFunction LINEAR, flags 0
     w.u32(0);                           // texelBlockDimension 1x1x1x1
-    w.u32(4 * bits / 8);                // bytesPlane0 (the texel), planes 1-3 none
+    w.u32(samples * bits / 8);          // bytesPlane0 (the texel), planes 1-3 none
     w.u32(0);                           // bytesPlane4-7
-    const uint32_t channel[4] = {0, 1, 2, 15};  // R, G, B, A
+    const uint32_t channel[4] = {0, 1, 2, 15};  // R, G, B, A (RG: R, G)
     for (uint32_t s = 0; s < samples; ++s) {
         const uint32_t type = channel[s] | 0x80u | 0x40u;  // KHR_DF_SAMPLE_DATATYPE_FLOAT | SIGNED
         w.u32((s * bits) | ((bits - 1) << 16) | (type << 24));
@@ -62,28 +63,36 @@ KtxFormat parse_ktx_format(const std::string& name) {
 }
 
 const char* to_string(KtxFormat format) { return format == KtxFormat::Rgba16f ? "rgba16f" : "rgba32f"; }
-uint32_t vk_format(KtxFormat format) { return format == KtxFormat::Rgba16f ? 97u : 109u; }
+uint32_t vk_format(KtxFormat format, int channels) {
+    if (channels == 2) return format == KtxFormat::Rgba16f ? 83u : 103u;
+    return format == KtxFormat::Rgba16f ? 97u : 109u;
+}
 
-Ktx2Bytes ktx2_cube(const std::vector<CubeLevel>& levels, KtxFormat format, const std::vector<std::pair<std::string, std::string>>& key_values) {
-    if (levels.empty()) throw std::invalid_argument("ktx2_cube: no levels");
-    for (size_t i = 0; i < levels.size(); ++i)
-        if (levels[i].size != std::max(1, levels[0].size >> i) || levels[i].rgb.size() != static_cast<size_t>(kCubeFaces) * levels[i].size * levels[i].size * 3)
-            throw std::invalid_argument("ktx2_cube: level " + std::to_string(i) + " is not half the size of the one before, or not 6 faces of RGB");
+namespace {
+// Any texture fogmap writes: `faces` (1 or 6) faces of size x size texels
+// at each level, `channels` (2 or 4) of them stored per texel from the
+// `source` channels given (RGB cubes gain alpha 1).
+struct Texture {
+    int size = 0, faces = 1, channels = 4, source = 3;
+    std::vector<const std::vector<float>*> levels;  // level 0 first
+};
+
+Ktx2Bytes ktx2_texture(const Texture& t, KtxFormat format, const std::vector<std::pair<std::string, std::string>>& key_values) {
     Ktx2Bytes result;
     std::vector<uint8_t>& out = result.bytes;
     Writer w{out};
-    const uint32_t texel = format == KtxFormat::Rgba16f ? 8 : 16;
-    const uint32_t count = static_cast<uint32_t>(levels.size());
+    const uint32_t component = format == KtxFormat::Rgba16f ? 2 : 4, texel = component * t.channels;
+    const uint32_t count = static_cast<uint32_t>(t.levels.size());
     out.assign(std::begin(kIdentifier), std::end(kIdentifier));
-    w.u32(vk_format(format));
-    w.u32(format == KtxFormat::Rgba16f ? 2 : 4);  // typeSize
-    w.u32(static_cast<uint32_t>(levels[0].size));
-    w.u32(static_cast<uint32_t>(levels[0].size));
-    w.u32(0);      // pixelDepth: 2D
-    w.u32(0);      // layerCount: not an array
-    w.u32(6);      // faceCount: a cube
-    w.u32(count);  // levelCount
-    w.u32(0);      // supercompressionScheme: none
+    w.u32(vk_format(format, t.channels));
+    w.u32(component);  // typeSize
+    w.u32(static_cast<uint32_t>(t.size));
+    w.u32(static_cast<uint32_t>(t.size));
+    w.u32(0);                                   // pixelDepth: 2D
+    w.u32(0);                                   // layerCount: not an array
+    w.u32(static_cast<uint32_t>(t.faces));      // faceCount: 6 for a cube
+    w.u32(count);                               // levelCount
+    w.u32(0);                                   // supercompressionScheme: none
     const size_t index_at = out.size();
     for (int i = 0; i < 4; ++i) w.u32(0);  // dfd and kvd offsets and lengths, filled below
     w.u64(0);                              // sgdByteOffset
@@ -92,7 +101,7 @@ Ktx2Bytes ktx2_cube(const std::vector<CubeLevel>& levels, KtxFormat format, cons
     out.resize(out.size() + 24 * static_cast<size_t>(count), 0);
 
     const size_t dfd_at = out.size();
-    write_dfd(w, format);
+    write_dfd(w, format, static_cast<uint32_t>(t.channels));
     w.put_u32(index_at, static_cast<uint32_t>(dfd_at));
     w.put_u32(index_at + 4, static_cast<uint32_t>(out.size() - dfd_at));
 
@@ -115,21 +124,23 @@ Ktx2Bytes ktx2_cube(const std::vector<CubeLevel>& levels, KtxFormat format, cons
     // Texels: the smallest level first, each level aligned to the texel size.
     for (int level = static_cast<int>(count) - 1; level >= 0; --level) {
         w.pad_to(texel);
-        const CubeLevel& l = levels[level];
-        const size_t at = out.size(), texels = static_cast<size_t>(kCubeFaces) * l.size * l.size;
+        const std::vector<float>& values = *t.levels[level];
+        const int size = std::max(1, t.size >> level);
+        const size_t at = out.size(), texels = static_cast<size_t>(t.faces) * size * size;
         out.resize(at + texels * texel);
         uint8_t* p = out.data() + at;
-        for (size_t t = 0; t < texels; ++t) {
-            const float rgba[4] = {l.rgb[3 * t], l.rgb[3 * t + 1], l.rgb[3 * t + 2], 1.0f};
+        for (size_t i = 0; i < texels; ++i) {
+            float v[4] = {0.0f, 0.0f, 0.0f, 1.0f};
+            for (int c = 0; c < std::min(t.source, t.channels); ++c) v[c] = values[t.source * i + c];
             if (format == KtxFormat::Rgba32f) {
-                std::memcpy(p + 16 * t, rgba, 16);
+                std::memcpy(p + texel * i, v, texel);
             } else {
-                for (int c = 0; c < 4; ++c) {
+                for (int c = 0; c < t.channels; ++c) {
                     bool clamped = false;
-                    const uint16_t h = float_to_half(rgba[c], &clamped);
+                    const uint16_t h = float_to_half(v[c], &clamped);
                     result.clamped_half += clamped;
-                    p[8 * t + 2 * c] = static_cast<uint8_t>(h);
-                    p[8 * t + 2 * c + 1] = static_cast<uint8_t>(h >> 8);
+                    p[texel * i + 2 * c] = static_cast<uint8_t>(h);
+                    p[texel * i + 2 * c + 1] = static_cast<uint8_t>(h >> 8);
                 }
             }
         }
@@ -139,6 +150,23 @@ Ktx2Bytes ktx2_cube(const std::vector<CubeLevel>& levels, KtxFormat format, cons
         w.put_u64(entry + 16, texels * texel);
     }
     return result;
+}
+}  // namespace
+
+Ktx2Bytes ktx2_cube(const std::vector<CubeLevel>& levels, KtxFormat format, const std::vector<std::pair<std::string, std::string>>& key_values) {
+    if (levels.empty()) throw std::invalid_argument("ktx2_cube: no levels");
+    Texture t{levels[0].size, kCubeFaces, 4, 3, {}};
+    for (size_t i = 0; i < levels.size(); ++i) {
+        if (levels[i].size != std::max(1, levels[0].size >> i) || levels[i].rgb.size() != static_cast<size_t>(kCubeFaces) * levels[i].size * levels[i].size * 3)
+            throw std::invalid_argument("ktx2_cube: level " + std::to_string(i) + " is not half the size of the one before, or not 6 faces of RGB");
+        t.levels.push_back(&levels[i].rgb);
+    }
+    return ktx2_texture(t, format, key_values);
+}
+
+Ktx2Bytes ktx2_rg_table(int size, const std::vector<float>& rg, KtxFormat format, const std::vector<std::pair<std::string, std::string>>& key_values) {
+    if (size < 1 || rg.size() != static_cast<size_t>(size) * size * 2) throw std::invalid_argument("ktx2_rg_table: not size x size RG values");
+    return ktx2_texture(Texture{size, 1, 2, 2, {&rg}}, format, key_values);
 }
 
 }  // namespace fogmap

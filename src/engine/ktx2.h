@@ -21,7 +21,10 @@ namespace fogmap {
 enum class KtxFormat { Rgba16f, Rgba32f };
 KtxFormat parse_ktx_format(const std::string& name);  // "rgba16f" | "rgba32f"
 const char* to_string(KtxFormat format);
-uint32_t vk_format(KtxFormat format);  // VK_FORMAT_R16G16B16A16_SFLOAT = 97, R32G32B32A32_SFLOAT = 109
+// VK_FORMAT_R16G16B16A16_SFLOAT = 97, R32G32B32A32_SFLOAT = 109; with 2
+// channels R16G16_SFLOAT = 83, R32G32_SFLOAT = 103 (the format's precision
+// is kept, its channel count follows the data).
+uint32_t vk_format(KtxFormat format, int channels = 4);
 
 struct Ktx2Bytes {
     std::vector<uint8_t> bytes;
@@ -31,5 +34,9 @@ struct Ktx2Bytes {
 // `levels`: level 0 first, each half the size of the one before.
 // `key_values`: written as UTF-8 strings (NUL-terminated), with KTXwriter.
 Ktx2Bytes ktx2_cube(const std::vector<CubeLevel>& levels, KtxFormat format, const std::vector<std::pair<std::string, std::string>>& key_values);
+
+// A 2D size x size table of two channels (the DFG table), one level:
+// R16G16_SFLOAT or R32G32_SFLOAT, rows from t = 0, `rg` interleaved.
+Ktx2Bytes ktx2_rg_table(int size, const std::vector<float>& rg, KtxFormat format, const std::vector<std::pair<std::string, std::string>>& key_values);
 
 }  // namespace fogmap

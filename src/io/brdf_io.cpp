@@ -97,7 +97,7 @@ void write_brdf_exr(const std::string& path, const TabulatedBrdf& brdf) {
     m.strings.emplace_back("fogmap:brdf", "merl-grid");
     WriteOptions w;
     w.compression = "zip";
-    w.latlong = false;
+    w.envmap = Envmap::None;
     write_exr(path, table, m, w);  // OpenEXR itself: no capture date, the same bytes each run
 }
 
@@ -113,7 +113,7 @@ void write_slices_exr(const std::string& path, const Image& stacked, int theta_o
                                                     : "S = f cos(theta_i): cosine-weighted BRDF slices (docs/design.md section 12)");
     WriteOptions w;
     w.compression = "zip";
-    w.latlong = false;  // a stack of slices, not one map of the sphere
+    w.envmap = Envmap::None;  // a stack of slices, not one map of the sphere
     write_exr(path, stacked, m, w);
 }
 

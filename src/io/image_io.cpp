@@ -6,6 +6,7 @@
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfTiledOutputFile.h>
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfThreading.h>
 #include <OpenEXR/ImfIntAttribute.h>
@@ -319,11 +320,10 @@ Imf::Compression exr_compression(const std::string& name) {
 // EXRs are written with OpenEXR itself: OpenImageIO stores an "envmap"
 // attribute as a plain int, and engines look for the typed Envmap one.
 namespace {
-// Every EXR fogmap writes: `header` with `metadata`, the pixels that
-// `add_slices` puts in the frame buffer, to a temporary file beside `path`
-// renamed into place when complete.
-void write_exr_atomically(const std::string& path, Imf::Header& header, const Metadata& metadata, int height,
-                          const std::function<void(Imf::FrameBuffer&)>& add_slices) {
+// Every EXR fogmap writes: `header` with `metadata`, written by `write` to a
+// temporary file beside `path` that is renamed into place when complete.
+void write_exr_atomically(const std::string& path, Imf::Header& header, const Metadata& metadata,
+                          const std::function<void(const char* temp, const Imf::Header& header)>& write) {
     const fs::path target = output_file_target(path);
     const fs::path temp = target.parent_path() / ("." + target.stem().string() + ".tmp-" + std::to_string(getpid()) + ".exr");
     for (const auto& [k, v] : metadata.strings) header.insert(k, Imf::StringAttribute(v));
@@ -334,43 +334,96 @@ void write_exr_atomically(const std::string& path, Imf::Header& header, const Me
     if (Imf::globalThreadCount() != thread_count()) Imf::setGlobalThreadCount(thread_count());
     std::error_code ec;
     try {
-        Imf::OutputFile file(temp.c_str(), header);
-        Imf::FrameBuffer frame;
-        add_slices(frame);
-        file.setFrameBuffer(frame);
-        file.writePixels(height);
+        write(temp.c_str(), header);
     } catch (const std::exception& e) {
         fs::remove(temp, ec);
         fail(Error::Kind::OutputFailure, path + ": cannot write: " + e.what());
     }
     move_into_place(temp, target);
 }
+
+// A scanline EXR of `height` rows, its pixels put in the frame buffer by `add_slices`.
+void write_scanline_exr(const std::string& path, Imf::Header& header, const Metadata& metadata, int height,
+                        const std::function<void(Imf::FrameBuffer&)>& add_slices) {
+    write_exr_atomically(path, header, metadata, [&](const char* temp, const Imf::Header& h) {
+        Imf::OutputFile file(temp, h);
+        Imf::FrameBuffer frame;
+        add_slices(frame);
+        file.setFrameBuffer(frame);
+        file.writePixels(height);
+    });
+}
+
+void add_envmap(Imf::Header& header, Envmap envmap) {
+    if (envmap == Envmap::LatLong) Imf::addEnvmap(header, Imf::ENVMAP_LATLONG);
+    if (envmap == Envmap::Cube) Imf::addEnvmap(header, Imf::ENVMAP_CUBE);
+}
+
+// An RGB image's values as the file's pixel type: float as they are, or
+// half with values beyond 65504 clamped to it (counted in `clamped`).
+struct RgbPixels {
+    std::vector<half> halves;
+    const float* floats = nullptr;
+    char* base() const { return floats ? reinterpret_cast<char*>(const_cast<float*>(floats)) : reinterpret_cast<char*>(const_cast<half*>(halves.data())); }
+};
+RgbPixels rgb_pixels(const PixelBuffer& rgb, bool as_half, size_t& clamped) {
+    RgbPixels p;
+    if (!as_half) {
+        p.floats = rgb.data();
+        return p;
+    }
+    p.halves.resize(rgb.size());
+    for (size_t i = 0; i < rgb.size(); ++i) {
+        float v = rgb[i];
+        if (v > 65504.0f) v = 65504.0f, ++clamped;
+        else if (v < -65504.0f) v = -65504.0f, ++clamped;
+        p.halves[i] = half(v);
+    }
+    return p;
+}
+
+void insert_rgb(Imf::FrameBuffer& frame, const RgbPixels& pixels, Imf::PixelType type, int width) {
+    const size_t step = type == Imf::HALF ? sizeof(half) : sizeof(float);
+    for (int c = 0; c < 3; ++c)
+        frame.insert(c == 0 ? "R" : c == 1 ? "G" : "B", Imf::Slice(type, pixels.base() + c * step, 3 * step, 3 * step * width));
+}
 }  // namespace
 
 size_t write_exr(const std::string& path, const Image& image, const Metadata& metadata, const WriteOptions& options) {
     Imf::Header header(image.width, image.height);
     header.compression() = exr_compression(options.compression);
-    if (options.latlong) Imf::addEnvmap(header, Imf::ENVMAP_LATLONG);
+    add_envmap(header, options.envmap);
     const Imf::PixelType type = options.half ? Imf::HALF : Imf::FLOAT;
     for (const char* c : {"R", "G", "B"}) header.channels().insert(c, Imf::Channel(type));
-
-    // Half: clamp to its largest finite value rather than write Inf.
     size_t clamped = 0;
-    std::vector<half> halves;
-    if (options.half) {
-        halves.resize(image.rgb.size());
-        for (size_t i = 0; i < image.rgb.size(); ++i) {
-            float v = image.rgb[i];
-            if (v > 65504.0f) v = 65504.0f, ++clamped;
-            else if (v < -65504.0f) v = -65504.0f, ++clamped;
-            halves[i] = half(v);
+    const RgbPixels pixels = rgb_pixels(image.rgb, options.half, clamped);
+    write_scanline_exr(path, header, metadata, image.height, [&](Imf::FrameBuffer& frame) { insert_rgb(frame, pixels, type, image.width); });
+    return clamped;
+}
+
+size_t write_exr_mip_levels(const std::string& path, const std::vector<Image>& levels, const Metadata& metadata, const WriteOptions& options, int tile) {
+    if (levels.empty()) throw std::logic_error(path + ": no levels");
+    const Imf::TileDescription tiles(tile, tile, Imf::MIPMAP_LEVELS, Imf::ROUND_DOWN);
+    Imf::Header header(levels[0].width, levels[0].height);
+    header.setTileDescription(tiles);
+    header.compression() = exr_compression(options.compression);
+    add_envmap(header, options.envmap);
+    const Imf::PixelType type = options.half ? Imf::HALF : Imf::FLOAT;
+    for (const char* c : {"R", "G", "B"}) header.channels().insert(c, Imf::Channel(type));
+    size_t clamped = 0;
+    write_exr_atomically(path, header, metadata, [&](const char* temp, const Imf::Header& h) {
+        Imf::TiledOutputFile file(temp, h);
+        if (file.numLevels() != static_cast<int>(levels.size())) throw std::logic_error("expected " + std::to_string(file.numLevels()) + " mip levels");
+        for (int level = 0; level < file.numLevels(); ++level) {
+            const Image& image = levels[level];
+            if (image.width != file.levelWidth(level) || image.height != file.levelHeight(level))
+                throw std::logic_error("mip level " + std::to_string(level) + " is not the size OpenEXR gives it");
+            const RgbPixels pixels = rgb_pixels(image.rgb, options.half, clamped);
+            Imf::FrameBuffer frame;
+            insert_rgb(frame, pixels, type, image.width);
+            file.setFrameBuffer(frame);
+            file.writeTiles(0, file.numXTiles(level) - 1, 0, file.numYTiles(level) - 1, level);
         }
-    }
-    write_exr_atomically(path, header, metadata, image.height, [&](Imf::FrameBuffer& frame) {
-        const size_t step = options.half ? sizeof(half) : sizeof(float);
-        char* base = options.half ? reinterpret_cast<char*>(halves.data()) : reinterpret_cast<char*>(const_cast<float*>(image.rgb.data()));
-        for (int c = 0; c < 3; ++c)
-            frame.insert(c == 0 ? "R" : c == 1 ? "G" : "B", Imf::Slice(type, base + c * step, 3 * step, 3 * step * image.width));
     });
     return clamped;
 }
@@ -387,7 +440,7 @@ void write_exr_channels(const std::string& path, int width, int height, int chan
         names.push_back(buf);
         header.channels().insert(buf, Imf::Channel(Imf::FLOAT));
     }
-    write_exr_atomically(path, header, metadata, height, [&](Imf::FrameBuffer& frame) {
+    write_scanline_exr(path, header, metadata, height, [&](Imf::FrameBuffer& frame) {
         char* base = reinterpret_cast<char*>(const_cast<float*>(values.data()));
         const size_t step = sizeof(float);
         for (int c = 0; c < channels; ++c) frame.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * step, channels * step, channels * step * width));

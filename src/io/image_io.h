@@ -49,18 +49,27 @@ struct Metadata {
     std::vector<std::pair<std::string, int>> ints;
 };
 
+// The standard envmap attribute an EXR carries: none for images that are
+// not one map of the sphere, else latlong or cube (ImfEnvmap.h).
+enum class Envmap { None, LatLong, Cube };
+
 struct WriteOptions {
     bool half = false;              // 16-bit half float (values beyond 65504 clamp to it)
     std::string compression = "piz";
-    bool latlong = true;  // write envmap=latlong (false for images that are not one map of the sphere)
+    Envmap envmap = Envmap::LatLong;
 };
 
-// Writes a lat-long EXR with the envmap=latlong attribute (unless
-// options.latlong is false), atomically: to
+// Writes an EXR with options.envmap's attribute (a lat-long map unless
+// told otherwise), atomically: to
 // a temporary file beside the target, renamed into place when complete.
 // Returns the number of values clamped to the half range. Throws
 // Error(OutputFailure) naming the file.
 size_t write_exr(const std::string& path, const Image& image, const Metadata& metadata, const WriteOptions& options);
+
+// Writes a tiled, mip-mapped EXR (MIPMAP_LEVELS, ROUND_DOWN, tile x tile
+// tiles): `levels` holds every level OpenEXR's level rule gives level 0's
+// size, largest first, as write_exr does otherwise.
+size_t write_exr_mip_levels(const std::string& path, const std::vector<Image>& levels, const Metadata& metadata, const WriteOptions& options, int tile);
 
 // Writes a float EXR of `channels` channels named prefix00, prefix01, ...
 // (values interleaved, row-major), atomically and losslessly: a table, not

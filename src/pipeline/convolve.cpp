@@ -16,6 +16,7 @@
 
 #include "core/error.h"
 #include "core/runtime_basis.h"
+#include "engine/cube_exr.h"
 #include "engine/dfg.h"
 #include "engine/ktx1.h"
 #include "fogmap_version.h"
@@ -138,8 +139,9 @@ void check_options(const ConvolveOptions& o) {
     if (!(o.tolerance > 0.0 && o.tolerance < 1.0)) throw_invalid("tolerance must lie in (0, 1), got " + shortest(o.tolerance));
     if (!(o.energy_tolerance > 0.0 && o.energy_tolerance < 1.0)) throw_invalid("energy_tolerance must lie in (0, 1), got " + shortest(o.energy_tolerance));
     if (o.outputs.empty()) throw_invalid("outputs: name at least one output");
-    const bool engine = o.outputs.count(OutputKind::Ibl) || o.outputs.count(OutputKind::IblKtx1) || o.outputs.count(OutputKind::IblIrradiance);
-    if (engine && o.method != Method::Split) throw_invalid("outputs: ibl and ibl-irradiance are made by the split method only (method sh cannot hold the bound at a cube's texels)");
+    const bool engine = o.outputs.count(OutputKind::Ibl) || o.outputs.count(OutputKind::IblKtx1) || o.outputs.count(OutputKind::IblIrradiance) ||
+                        o.outputs.count(OutputKind::IblExr);
+    if (engine && o.method != Method::Split) throw_invalid("outputs: the ibl cubes are made by the split method only (method sh cannot hold the bound at a cube's texels)");
     auto power_of_two = [](int n) { return n > 0 && (n & (n - 1)) == 0; };
     if (o.cube_size != 0 && (!power_of_two(o.cube_size) || o.cube_size > 4096))
         throw_invalid("cube_size must be a power of two up to 4096 (0: from the input), got " + std::to_string(o.cube_size));
@@ -166,7 +168,8 @@ std::set<std::string> earlier_set(const fs::path& folder, const std::string& inp
         }
     }
     static const std::set<std::string> fixed = {"attenuated.exr", "airlight.exr", "fogged.exr", "irradiance.exr", "runtime.json", "sh.json", "report.json",
-                                                "ibl.ktx2", "ibl.ktx", "ibl_skybox.ktx", "ibl_irradiance.ktx2", "dfg.exr", "dfg_multiscatter.exr"};
+                                                "ibl.ktx2", "ibl.ktx", "ibl_skybox.ktx", "ibl_irradiance.ktx2", "ibl.exr", "ibl_irradiance.exr",
+                                                "dfg.exr", "dfg_multiscatter.exr", "dfg.ktx2", "dfg_multiscatter.ktx2"};
     for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
         const std::string name = it->path().filename().string();
         std::error_code e;
@@ -632,6 +635,10 @@ void ConvolveJob::produce_ibl(const Producer& p) {
     const std::string conventions =
         "cube faces +X -X +Y -Y +Z -Z (OpenGL/Vulkan), axes of the input lat-long map (+y up, longitude 0 = +z), radiance (E/pi for the irradiance cube); "
         "level i: the GGX split-sum lobe (n = v = r) of perceptual roughness r_i, alpha = r_i^2, level 0 the map's mean over each texel";
+    const std::string exr_conventions =
+        "OpenEXR cube map: faces +X -X +Y -Y +Z -Z stacked top to bottom, each in OpenEXR's orientation (Imf::CubeMap), texels at face-cell centres, "
+        "axes of the input lat-long map (+y up, longitude 0 = +z), radiance (E/pi for the irradiance cube); mip level i below fogmap:chain_levels: "
+        "the GGX split-sum lobe of perceptual roughness r_i (fogmap:roughness), alpha = r_i^2; the levels below: means of the last";
     std::vector<IblLevel> chain;
     auto make_chain = [&]() -> std::vector<IblLevel>& {
         if (chain.empty()) {
@@ -650,6 +657,17 @@ void ConvolveJob::produce_ibl(const Producer& p) {
                                                Json(o_.tolerance).dump());
         }
         return chain;
+    };
+    std::vector<IblLevel> irradiance;
+    auto make_irradiance = [&]() -> std::vector<IblLevel>& {
+        if (irradiance.empty()) {
+            progress("irradiance-cube", 0.0);
+            irradiance = {make_irradiance_cube(fogged_map_, o_.irradiance_cube_size, o_.tolerance, full_lmax_)};
+            if (!irradiance.front().filter.met)
+                result_.warnings.push_back("ibl: the irradiance cube's estimated error " + Json(irradiance.front().filter.error_estimate).dump() +
+                                           " of the bound's scale, not tolerance " + Json(o_.tolerance).dump());
+        }
+        return irradiance;
     };
     // A record for a cube file: its levels and what made them.
     auto record_of = [&](const PlannedOutput& out, const std::vector<IblLevel>& levels, const std::string& lobe) {
@@ -712,12 +730,37 @@ void ConvolveJob::produce_ibl(const Producer& p) {
             clamped_small_float_ += bytes.clamped;
             write_bytes(out, bytes.bytes);
             record_written(record_of(out, written, skybox ? "" : "ggx"));
+        } else if (out.kind == OutputKind::IblExr) {
+            // OpenEXR cube maps: the chain as one tiled mip-mapped file, the E/pi cube as one level.
+            const bool irradiance = out.lobe == "cosine/pi";
+            const std::vector<IblLevel>& levels = irradiance ? make_irradiance() : make_chain();
+            Metadata m = meta_;
+            m.strings.push_back({"fogmap:output", to_string(out.kind)});
+            m.strings.push_back({"fogmap:lobe", out.lobe});
+            m.strings.push_back({"fogmap:conventions", exr_conventions});
+            m.floats.push_back({"fogmap:tolerance", static_cast<float>(o_.tolerance)});
+            // Texels at cell centres: OpenImageIO takes an OpenEXR envmap's
+            // border texels to lie on the cube's edges unless told otherwise.
+            m.ints.push_back({"oiio:sampleborder", 0});
+            WriteOptions write = o_.write;
+            write.envmap = Envmap::Cube;
+            const auto t_write = Clock::now();
+            if (irradiance) {
+                clamped_half_ += write_exr(staging_->path(out.file), openexr_cube_image(levels.front().cube), m, write);
+            } else {
+                std::string roughness;
+                for (const IblLevel& l : levels) roughness += (roughness.empty() ? "" : " ") + shortest(l.roughness);
+                m.strings.push_back({"fogmap:roughness", roughness});
+                m.strings.push_back({"fogmap:roughness_mapping", to_string(o_.roughness_mapping)});
+                m.ints.push_back({"fogmap:chain_levels", static_cast<int>(levels.size())});
+                clamped_half_ += write_exr_mip_levels(staging_->path(out.file), openexr_cube_mip_levels(cubes_of(levels)), m, write, 64);
+            }
+            write_seconds_ += seconds_since(t_write);
+            OutputRecord rec = record_of(out, levels, out.lobe);
+            rec.height = 6 * rec.width;
+            record_written(std::move(rec));
         } else {
-            progress("irradiance-cube", 0.0);
-            const std::vector<IblLevel> levels{make_irradiance_cube(fogged_map_, o_.irradiance_cube_size, o_.tolerance, full_lmax_)};
-            if (!levels.front().filter.met)
-                result_.warnings.push_back(out.file + ": estimated error " + Json(levels.front().filter.error_estimate).dump() +
-                                           " of the bound's scale, not tolerance " + Json(o_.tolerance).dump());
+            const std::vector<IblLevel>& levels = make_irradiance();
             kv.push_back({"fogmap:lobe", "cosine/pi"});
             const Ktx2Bytes bytes = ktx2_cube(cubes_of(levels), o_.ktx_format, kv);
             clamped_half_ += bytes.clamped_half;
@@ -734,7 +777,8 @@ void ConvolveJob::produce_dfg(const Producer& p) {
     const double value_seconds = seconds_since(t_values);
     for (const PlannedOutput& out : p.outputs) {
         const auto t = Clock::now();
-        const DfgLayout layout = out.file == "dfg.exr" ? DfgLayout::Split : DfgLayout::Multiscatter;
+        const bool split = out.file.rfind("dfg.", 0) == 0, ktx = out.file.size() > 5 && out.file.compare(out.file.size() - 5, 5, ".ktx2") == 0;
+        const DfgLayout layout = split ? DfgLayout::Split : DfgLayout::Multiscatter;
         const std::vector<float> rg = dfg_table(values, layout);
         Image table{o_.dfg_size, o_.dfg_size, PixelBuffer(static_cast<size_t>(o_.dfg_size) * o_.dfg_size * 3, 0.0f)};
         for (size_t i = 0; i < table.pixels(); ++i) table.rgb[3 * i] = rg[2 * i], table.rgb[3 * i + 1] = rg[2 * i + 1];
@@ -744,17 +788,27 @@ void ConvolveJob::produce_dfg(const Producer& p) {
         rec.method = "quadrature";
         rec.seconds = seconds_since(t) + value_seconds / static_cast<double>(p.outputs.size());
         std::tie(rec.min_value, rec.max_value) = value_range(table);
-        Metadata m;
-        m.strings = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:output", "dfg"},
-                     {"fogmap:layout", layout == DfgLayout::Split ? "R = A, G = B: specular = F0 A + B" : "R = B, G = A + B: specular = mix(R, G, F0) (Filament)"},
-                     {"fogmap:axes", "x = n.v, y = perceptual roughness (row 0 = 1/(2 size)), texel centres (i + 1/2) / size"},
-                     {"fogmap:brdf", "GGX, height-correlated Smith, Schlick Fresnel"}};
-        WriteOptions write;
-        write.half = false;
-        write.compression = "zip";
-        write.latlong = false;
+        const std::vector<std::pair<std::string, std::string>> described = {
+            {"fogmap:version", FOGMAP_VERSION},
+            {"fogmap:output", "dfg"},
+            {"fogmap:layout", split ? "R = A, G = B: specular = F0 A + B" : "R = B, G = A + B: specular = mix(R, G, F0) (Filament)"},
+            {"fogmap:axes", "x = n.v, y = perceptual roughness (row 0 = 1/(2 size)), texel centres (i + 1/2) / size"},
+            {"fogmap:brdf", "GGX, height-correlated Smith, Schlick Fresnel"}};
         const auto t_write = Clock::now();
-        write_exr(staging_->path(out.file), table, m, write);
+        if (ktx) {
+            // The table engines bind: two channels, at the --ktx-format's precision.
+            const Ktx2Bytes bytes = ktx2_rg_table(o_.dfg_size, rg, o_.ktx_format, described);
+            clamped_half_ += bytes.clamped_half;
+            write_file(staging_->path(out.file), bytes.bytes.data(), bytes.bytes.size());
+        } else {
+            Metadata m;
+            m.strings = described;
+            WriteOptions write;
+            write.half = false;
+            write.compression = "zip";
+            write.envmap = Envmap::None;
+            write_exr(staging_->path(out.file), table, m, write);
+        }
         write_seconds_ += seconds_since(t_write);
         record_written(std::move(rec));
     }
@@ -946,7 +1000,7 @@ const char* to_string(Method method) { return method == Method::Split ? "split" 
 const std::vector<OutputKind>& all_output_kinds() {
     static const std::vector<OutputKind> kinds = {OutputKind::Attenuated, OutputKind::Airlight, OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular,
                                                   OutputKind::Basis,      OutputKind::Runtime,  OutputKind::Sh,     OutputKind::Ibl,
-                                                  OutputKind::IblKtx1, OutputKind::IblIrradiance, OutputKind::Dfg, OutputKind::Report};
+                                                  OutputKind::IblKtx1, OutputKind::IblIrradiance, OutputKind::IblExr, OutputKind::Dfg, OutputKind::Report};
     return kinds;
 }
 
@@ -963,6 +1017,7 @@ const char* to_string(OutputKind kind) {
         case OutputKind::Ibl: return "ibl";
         case OutputKind::IblKtx1: return "ibl-ktx1";
         case OutputKind::IblIrradiance: return "ibl-irradiance";
+        case OutputKind::IblExr: return "ibl-exr";
         case OutputKind::Dfg: return "dfg";
         case OutputKind::Report: return "report";
     }
@@ -1029,6 +1084,10 @@ std::vector<Producer> plan_job(const ConvolveOptions& o) {
         ibl.outputs.push_back({"ibl_skybox.ktx", OutputKind::IblKtx1, ""});
     }
     if (wants(OutputKind::IblIrradiance)) ibl.outputs.push_back({"ibl_irradiance.ktx2", OutputKind::IblIrradiance, "cosine/pi"});
+    if (wants(OutputKind::IblExr)) {
+        ibl.outputs.push_back({"ibl.exr", OutputKind::IblExr, "ggx"});
+        ibl.outputs.push_back({"ibl_irradiance.exr", OutputKind::IblExr, "cosine/pi"});
+    }
     // The split method's lobes and cubes filter the fogged map the airlight producer makes.
     if (wants(OutputKind::Airlight) || wants(OutputKind::Fogged) || (o.method == Method::Split && (!lobe_producers.empty() || !ibl.outputs.empty()))) {
         Producer air{ProducerKind::Airlight, "", {}};
@@ -1038,7 +1097,13 @@ std::vector<Producer> plan_job(const ConvolveOptions& o) {
     }
     plan.insert(plan.end(), lobe_producers.begin(), lobe_producers.end());
     if (!ibl.outputs.empty()) plan.push_back(std::move(ibl));
-    if (wants(OutputKind::Dfg)) plan.push_back({ProducerKind::Dfg, "", {{"dfg.exr", OutputKind::Dfg, ""}, {"dfg_multiscatter.exr", OutputKind::Dfg, ""}}});
+    if (wants(OutputKind::Dfg))
+        plan.push_back({ProducerKind::Dfg,
+                        "",
+                        {{"dfg.exr", OutputKind::Dfg, ""},
+                         {"dfg_multiscatter.exr", OutputKind::Dfg, ""},
+                         {"dfg.ktx2", OutputKind::Dfg, ""},
+                         {"dfg_multiscatter.ktx2", OutputKind::Dfg, ""}}});
     if (wants(OutputKind::Basis)) {
         Producer basis{ProducerKind::Basis, "", {{"basis/L.exr", OutputKind::Basis, ""}, {"basis/npsf.exr", OutputKind::Basis, ""}}};
         for (const Lobe& lobe : lobes) {

@@ -47,8 +47,10 @@ const char* to_string(Method method);
 // clamped-cosine lobe, Specular that of every other lobe of `lobes`.
 // Ibl is the GGX mip chain cube (KTX2), IblKtx1 the same chain and a
 // skybox as Filament's cmgen writes them (KTX1), IblIrradiance the E/pi
-// cube, Dfg the environment-BRDF tables (engine/ibl_chain.h, engine/dfg.h).
-enum class OutputKind { Attenuated, Airlight, Fogged, Irradiance, Specular, Basis, Runtime, Sh, Ibl, IblKtx1, IblIrradiance, Dfg, Report };
+// cube, IblExr the chain and the E/pi cube as OpenEXR cube maps, Dfg the
+// environment-BRDF tables (engine/ibl_chain.h, engine/cube_exr.h,
+// engine/dfg.h).
+enum class OutputKind { Attenuated, Airlight, Fogged, Irradiance, Specular, Basis, Runtime, Sh, Ibl, IblKtx1, IblIrradiance, IblExr, Dfg, Report };
 using OutputSet = std::set<OutputKind>;
 const char* to_string(OutputKind kind);
 // "attenuated" ... "report"; throws InvalidArgument naming the unknown name.
