@@ -169,7 +169,7 @@ if(FOGMAP_BUILD_VIEWER)
   find_package(glm REQUIRED)
   # What fogview loads (its maps, the tabulated material): compiled once for
   # the viewer and its tests.
-  add_library(fogview_maps STATIC cli/fogview/environment.cpp cli/fogview/brdf_material.cpp)
+  add_library(fogview_maps STATIC cli/fogview/environment.cpp cli/fogview/brdf_material.cpp cli/fogview/engine_maps.cpp)
   target_link_libraries(fogview_maps PUBLIC fogmap_pipeline fogmap_prt PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
   add_executable(fogview cli/fogview/main.cpp cli/wait_policy.cpp cli/fogview/options.cpp cli/fogview/renderer.cpp cli/fogview/scene.cpp cli/fogview/display_transform.cpp cli/args.cpp)
   target_include_directories(fogview PRIVATE /usr/include/imgui/backends)

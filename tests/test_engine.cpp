@@ -206,6 +206,14 @@ TEST(Half, MatchesImath) {
     EXPECT_EQ(float_to_half(1e5f, &clamped), 0x7bffu);  // 65504, counted
     EXPECT_TRUE(clamped);
     EXPECT_EQ(float_to_half(INFINITY), 0x7c00u);
+    // And back: every one of the 65536 patterns as Imath reads it (NaNs as NaN).
+    for (uint32_t bits = 0; bits < 65536; ++bits) {
+        Imath::half h;
+        h.setBits(static_cast<uint16_t>(bits));
+        const float want = h, got = half_to_float(static_cast<uint16_t>(bits));
+        if (std::isnan(want)) EXPECT_TRUE(std::isnan(got)) << bits;
+        else EXPECT_EQ(got, want) << bits;
+    }
 }
 
 // The DFG integrals against a direct quadrature over l: the hemisphere in
@@ -355,6 +363,46 @@ TEST(Ktx2, LayoutIsTheSpecification) {
         const std::string kvd(b.begin() + u32(b, 56), b.begin() + u32(b, 56) + u32(b, 60));
         EXPECT_LT(kvd.find("KTXwriter"), kvd.find("fogmap:roughness"));  // 'K' < 'f'
         EXPECT_NE(kvd.find(std::string("0 0.5 1\0", 8)), std::string::npos);
+    }
+}
+
+// The reader fogview uses takes back what the writer wrote (the writer's
+// layout is checked above and by ktx-parse): values, faces, levels, keys;
+// a damaged file is refused with its name.
+TEST(Ktx2, ReaderTakesBackTheWritersFiles) {
+    std::vector<CubeLevel> levels;
+    for (int size : {4, 2, 1}) {
+        CubeLevel l{size, {}};
+        for (int t = 0; t < kCubeFaces * size * size; ++t)
+            for (int c = 0; c < 3; ++c) l.rgb.push_back(0.37f * static_cast<float>(size * 100 + t * 3 + c));
+        levels.push_back(l);
+    }
+    for (KtxFormat format : {KtxFormat::Rgba16f, KtxFormat::Rgba32f}) {
+        const Ktx2Texture t = read_ktx2(ktx2_cube(levels, format, {{"fogmap:roughness", "0 0.5 1"}}).bytes, "cube.ktx2");
+        EXPECT_EQ(t.size, 4);
+        EXPECT_EQ(t.faces, 6);
+        EXPECT_EQ(t.channels, 4);
+        ASSERT_EQ(t.levels.size(), 3u);
+        EXPECT_EQ(t.value("fogmap:roughness"), "0 0.5 1");
+        for (size_t level = 0; level < 3; ++level)
+            for (size_t i = 0; i < levels[level].rgb.size() / 3; ++i)
+                for (int c = 0; c < 4; ++c) {
+                    const float want = c == 3 ? 1.0f : levels[level].rgb[3 * i + c];
+                    EXPECT_EQ(t.levels[level][4 * i + c], format == KtxFormat::Rgba32f ? want : static_cast<float>(Imath::half(want)));
+                }
+    }
+    const std::vector<float> rg = {0.25f, 0.5f, 0.75f, 1.0f, 0.1f, 0.2f, 0.3f, 0.4f};
+    const Ktx2Texture table = read_ktx2(ktx2_rg_table(2, rg, KtxFormat::Rgba32f, {}).bytes, "dfg.ktx2");
+    EXPECT_EQ(table.vk_format, 103u);
+    EXPECT_EQ(table.faces, 1);
+    EXPECT_EQ(table.levels.at(0), rg);
+    std::vector<uint8_t> damaged = ktx2_cube(levels, KtxFormat::Rgba16f, {}).bytes;
+    damaged.resize(damaged.size() / 2);
+    try {
+        read_ktx2(damaged, "cut.ktx2");
+        ADD_FAILURE() << "a truncated file was read";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("cut.ktx2"), std::string::npos) << e.what();
     }
 }
 

@@ -13,6 +13,7 @@
 #include <numbers>
 
 #include "../cli/fogview/brdf_material.h"
+#include "../cli/fogview/engine_maps.h"
 #include "../cli/fogview/environment.h"
 #include "core/airlight.h"
 #include "core/latlong.h"
@@ -126,14 +127,17 @@ void forward(double yaw_deg, double pitch_deg, double d[3]) {
 
 fogmap::Image load(const fs::path& p) { return test::read_rgb(p.string()); }
 
+const fs::path& engine_dir();  // the engine files (below)
+
 }  // namespace
 
 // The CTest fixture: makes the shared folders once, before the other tests
 // (anew each time: an earlier build's maps are not this one's).
 TEST(FogviewFixture, MakeMaps) {
     if (const char* shared = std::getenv("FOGVIEW_FIXTURE_DIR"); shared && *shared)
-        for (const char* name : {"fogview", "fogview-tsv2", "input"}) fs::remove_all(fs::path(shared) / name);
+        for (const char* name : {"fogview", "fogview-tsv2", "fogview-engine", "input"}) fs::remove_all(fs::path(shared) / name);
     EXPECT_TRUE(fs::exists(maps_dir() / "runtime.json"));
+    EXPECT_TRUE(fs::exists(engine_dir() / "ibl.ktx2"));
     EXPECT_TRUE(fs::exists(exact_at_other_tsv() / "fogged.exr"));
 }
 
@@ -586,4 +590,99 @@ TEST(Fogview, DamagedInputsAndSpecialTargetsAreRefused) {
     const test::Outcome special = test::spawn(FOGVIEW_EXE, {"--mode", "points", "--size", "33x33", "--screenshot", fifo.string()});
     EXPECT_EQ(special.exit_code, 5) << special.stderr_text;
     EXPECT_TRUE(fs::is_fifo(fifo));
+}
+
+namespace {
+// Engine mode (the split sum from the engine files, docs/design.md
+// section 17) against its CPU twin (engine_maps.cpp) from the same files,
+// and against the exact reflection of the fogged map by the GGX BRDF.
+const fs::path& engine_dir() {
+    static const fs::path dir = fixture_folder("fogview-engine", [](ConvolveOptions& o) {
+        o.tsv = 0.5;
+        o.outputs = {OutputKind::Fogged, OutputKind::Ibl, OutputKind::IblIrradiance, OutputKind::Dfg, OutputKind::Sh};
+        o.cube_size = 64;  // 64, 32, 16: Filament's r = 0, 0.293, 1
+        o.ktx_format = KtxFormat::Rgba32f;
+    });
+    return dir;
+}
+
+// The radiance a metal (F0 = 1) GGX surface reflects towards v, by
+// quadrature over the map's pixels: sum L D(h) V (n.l) dOmega, with the
+// height-correlated Smith V of engine/dfg.h. No split: the truth the
+// split sum approximates.
+std::array<double, 3> ggx_reflection(const fogmap::Image& map, const double n[3], const double v[3], double roughness) {
+    const double a = roughness * roughness, a2 = a * a, nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
+    std::array<double, 3> sum{0, 0, 0};
+    for (int y = 0; y < map.height; ++y) {
+        const double lat0 = kPi / 2 - kPi * y / map.height, lat1 = kPi / 2 - kPi * (y + 1) / map.height;
+        const double omega = 2 * kPi / map.width * (std::sin(lat0) - std::sin(lat1));
+        for (int x = 0; x < map.width; ++x) {
+            const Vec3 l = latlong_centre(x, y, map.width, map.height);
+            const double nl = n[0] * l.x + n[1] * l.y + n[2] * l.z;
+            if (nl <= 0) continue;
+            double h[3] = {l.x + v[0], l.y + v[1], l.z + v[2]};
+            const double hn = std::sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+            const double nh = (n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / hn;
+            const double q = nh * nh * (a2 - 1) + 1, D = a2 / (kPi * q * q);
+            const double V = 0.5 / (nl * std::sqrt(nv * nv * (1 - a2) + a2) + nv * std::sqrt(nl * nl * (1 - a2) + a2));
+            const size_t p = 3 * (static_cast<size_t>(y) * map.width + x);
+            for (int c = 0; c < 3; ++c) sum[c] += map.rgb[p + c] * D * V * nl * omega;
+        }
+    }
+    return sum;
+}
+
+// The centre pixel's ray from fogview's orbit camera (yaw, pitch, distance
+// about `target`) and where it meets the sphere at `centre` (radius 1): n, v.
+bool sphere_hit(double yaw, double pitch, double dist, const double target[3], const double centre[3], double n[3], double v[3]) {
+    double d[3];
+    forward(yaw, pitch, d);
+    const double eye[3] = {target[0] - dist * d[0], target[1] - dist * d[1], target[2] - dist * d[2]};
+    double oc[3], b = 0, c = -1;
+    for (int i = 0; i < 3; ++i) oc[i] = eye[i] - centre[i], b += oc[i] * d[i], c += oc[i] * oc[i];
+    if (b * b - c < 0) return false;
+    const double t = -b - std::sqrt(b * b - c);
+    for (int i = 0; i < 3; ++i) n[i] = eye[i] + t * d[i] - centre[i], v[i] = -d[i];
+    return true;
+}
+}  // namespace
+
+// Each sphere's centre pixel, head-on and oblique, equals the CPU's split
+// sum from the same files (2%: the GPU's filtering and float arithmetic;
+// measured below 0.1%), and the metal's differs from the exact GGX
+// reflection by no more than the split sum's own error, which the CPU
+// measures from the same map (plus those 2%).
+TEST(Fogview, EnginePixelIsTheSplitSumOfTheFiles) {
+    const fogview::EngineMaps maps = fogview::load_engine_maps(engine_dir().string());
+    const fogmap::Image fogged = load(engine_dir() / "fogged.exr");
+    ASSERT_EQ(maps.chain.levels.size(), 3u);
+    const double centres[5][3] = {{-4.4, 0, 0}, {-2.2, 0, 0}, {0, 0, 0}, {2.2, 0, 0}, {4.4, 0, 0}};
+    struct View {
+        double yaw, pitch, offset;  // the target's offset from the sphere's centre, up: an oblique hit
+    };
+    for (const View view : {View{25, 10, 0.0}, View{-40, 5, 0.55}})
+        for (double roughness : {0.2928932188134524, 0.6, 1.0})
+            for (int sphere : {0, 1, 2}) {
+                const double target[3] = {centres[sphere][0], centres[sphere][1] + view.offset, centres[sphere][2]};
+                double n[3], v[3];
+                ASSERT_TRUE(sphere_hit(view.yaw, view.pitch, 6.0, target, centres[sphere], n, v));
+                double want[3];
+                if (sphere == 0) fogview::cube_lookup(*maps.irradiance, n, 0.0, want);
+                else if (sphere == 1) fogview::sh_irradiance_over_pi(maps, n, want);
+                else fogview::split_sum_specular(maps, n, v, roughness, 1.0, want);
+                char args[256];
+                std::snprintf(args, sizeof args, " --mode engine --roughness %.17g --camera %g,%g,6 --target %g,%g,%g", roughness, view.yaw, view.pitch, target[0],
+                              target[1], target[2]);
+                const auto got = centre_pixel(engine_dir().string() + args);
+                const double nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
+                for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c] / want[c], 1.0, 0.02) << "sphere " << sphere << " r " << roughness << " n.v " << nv << " channel " << c;
+                if (sphere != 2) continue;
+                const auto exact = ggx_reflection(fogged, n, v, roughness);
+                for (int c = 0; c < 3; ++c) {
+                    const double split_error = std::abs(want[c] / exact[c] - 1);
+                    EXPECT_LE(std::abs(got[c] / exact[c] - 1), split_error + 0.02) << "r " << roughness << " n.v " << nv << " channel " << c;
+                }
+                std::printf("engine metal, r %.3f, n.v %.3f: GPU/CPU split sum - 1 = %+.4f%%, split sum/exact GGX - 1 = %+.2f%% (green)\n", roughness, nv,
+                            100 * (got[1] / want[1] - 1), 100 * (want[1] / exact[1] - 1));
+            }
 }

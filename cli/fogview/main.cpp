@@ -22,6 +22,7 @@
 #include "../exit_codes.h"
 #include "core/error.h"
 #include "display_transform.h"
+#include "engine_maps.h"
 #include "environment.h"
 #include "fogmap_version.h"
 #include "io/output_safety.h"
@@ -168,7 +169,16 @@ void environment_panel(ViewState& s, const EnvironmentMaps& maps) {
     }
 }
 
-void panel(ViewState& s, const EnvironmentMaps* maps, bool has_scene, const std::string& display_name, double frame_ms) {
+// Engine mode's controls: the roughness of the specular spheres, and what the files hold.
+void engine_panel(ViewState& s, const EngineMaps& engine) {
+    ImGui::SliderFloat("roughness", &s.roughness, 0.0f, 1.0f, "%.3f");
+    ImGui::Text("mip level %.2f of %d (%s mapping), Tsv %.3g", roughness_lod(engine, s.roughness), static_cast<int>(engine.chain.levels.size()) - 1,
+                fogmap::to_string(engine.mapping), engine.tsv);
+    ImGui::TextDisabled("spheres: E/pi (irradiance cube) | E/pi (SH9) | metal F0 = 1 | the chain alone | dielectric F0 = 0.04");
+    ImGui::TextDisabled("specular = chain(reflect, lod(r)) (F0 A + B), (A, B) = dfg.ktx2(n.v, r)");
+}
+
+void panel(ViewState& s, const EnvironmentMaps* maps, const EngineMaps* engine, bool has_scene, const std::string& display_name, double frame_ms) {
     ImGui::Begin("fogview");
     ImGui::Text("frame %.2f ms (%.0f fps)", frame_ms, 1000.0 / std::max(frame_ms, 1e-3));
     int mode = static_cast<int>(s.mode);
@@ -181,10 +191,15 @@ void panel(ViewState& s, const EnvironmentMaps* maps, bool has_scene, const std:
         ImGui::SameLine();
         ImGui::RadioButton("scene (3)", &mode, 2);
     }
+    if (engine) {
+        ImGui::SameLine();
+        ImGui::RadioButton("engine (4)", &mode, 3);
+    }
     s.mode = static_cast<ViewState::Mode>(mode);
     ImGui::SliderFloat("exposure (+/-)", &s.exposure, 0.01f, 16.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
     ImGui::TextUnformatted(display_name.c_str());
-    if (s.mode != ViewState::Mode::Points && maps) environment_panel(s, *maps);
+    if (s.mode == ViewState::Mode::Engine && engine) engine_panel(s, *engine);
+    else if (s.mode != ViewState::Mode::Points && maps) environment_panel(s, *maps);
     else {
         ImGui::SliderFloat("beta", &s.beta, 0.0f, 1.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
         ImGui::SliderFloat("kd", &s.kd, 0.0f, 1.0f);
@@ -235,7 +250,8 @@ void take_screenshot(Renderer& renderer, const ViewerOptions& o, const ViewState
 }
 
 // The window's event loop: keys, mouse, the panel, a frame per refresh.
-void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* maps, bool has_scene, const DisplayTransform& display, ViewState& s) {
+void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* maps, const EngineMaps* engine, bool has_scene, const DisplayTransform& display,
+              ViewState& s) {
     // What the callbacks saw since the last frame, reached through the
     // window's user pointer. Our callbacks go in before ImGui's, which chain to them.
     struct Input {
@@ -266,6 +282,7 @@ void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* map
             if (key == GLFW_KEY_1 && maps) s.mode = ViewState::Mode::Environment;
             if (key == GLFW_KEY_2) s.mode = ViewState::Mode::Points;
             if (key == GLFW_KEY_3 && maps && has_scene) s.mode = ViewState::Mode::Scene;
+            if (key == GLFW_KEY_4 && engine) s.mode = ViewState::Mode::Engine;
             if (key == GLFW_KEY_S && maps && maps->has_clear_day())
                 s.split = s.split == ViewState::Split::Models ? ViewState::Split::None : ViewState::Split::Models;
             if (key == GLFW_KEY_D && maps && maps->has_runtime())
@@ -293,7 +310,7 @@ void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* map
             if (scroll != 0) s.distance = std::clamp(s.distance * std::pow(0.9f, scroll), 1.5f, 200.0f);
         }
         scroll = 0;
-        panel(s, maps, has_scene, display.description(), frame_ms);
+        panel(s, maps, engine, has_scene, display.description(), frame_ms);
         int fw, fh;
         glfwGetFramebufferSize(window, &fw, &fh);
         if (fw > 0 && fh > 0) renderer.render(s, fw, fh, false);
@@ -315,8 +332,17 @@ int run(const std::vector<std::string>& argv) {
 
     // Environment maps: an output folder, or an input map convolved now.
     std::unique_ptr<EnvironmentMaps> maps;
+    std::unique_ptr<EngineMaps> engine;
     std::optional<WorkFolder> work;
-    if (!o.source.empty()) {
+    const bool engine_mode = s.mode == ViewState::Mode::Engine;
+    if (engine_mode && !fs::is_directory(o.source))
+        fogmap::throw_invalid("--mode engine needs a fogmap output folder with ibl.ktx2 and dfg.ktx2 (fogmap convolve MAP -o DIR --engine), got " + o.source);
+    // The engine files (small) whenever the folder has them; the lat-long
+    // maps except in engine mode (a folder with both, opened in environment
+    // mode, switches with 4 and 1).
+    if (fs::is_directory(o.source) && (engine_mode || (fs::exists(fs::path(o.source) / "ibl.ktx2") && fs::exists(fs::path(o.source) / "dfg.ktx2"))))
+        engine = std::make_unique<EngineMaps>(load_engine_maps(o.source));
+    if (!o.source.empty() && !engine_mode) {
         const std::string& source = o.source;
         if (fs::is_directory(source)) {
             maps = std::make_unique<EnvironmentMaps>(load_output_folder(source));
@@ -365,9 +391,9 @@ int run(const std::vector<std::string>& argv) {
         const GlfwWindow window(o.width, o.height, o.screenshot.empty());
         glfwSwapInterval(o.screenshot.empty() ? 1 : 0);
         const DisplayTransform display(o.ocio_config, o.display, o.view);
-        Renderer renderer(display, maps.get(), brdf.get(), scene.get());
+        Renderer renderer(display, maps.get(), brdf.get(), scene.get(), engine.get());
         if (!o.screenshot.empty()) take_screenshot(renderer, o, s);
-        else interact(window.get(), renderer, maps.get(), scene != nullptr, display, s);
+        else interact(window.get(), renderer, maps.get(), engine.get(), scene != nullptr, display, s);
     } catch (const GlfwWindow::NoOpenGL& e) {
         std::cerr << "fogview: " << e.what() << "\n";
         return kExitNoOpenGL;

@@ -17,7 +17,8 @@ namespace {
 
 const std::vector<OptionSpec>& options() {
     static const std::vector<OptionSpec> spec = {
-        {"mode", "env|points|scene", "environment maps (default), the point-light model, or a mesh with PRT (--mesh)"},
+        {"mode", "env|points|scene|engine", "environment maps (default), the point-light model, a mesh with PRT (--mesh), or the engine files shaded by the split sum (ibl.ktx2, dfg.ktx2: fogmap convolve --engine)"},
+        {"roughness", "R", "engine mode: perceptual roughness of the specular spheres, 0..1 (default 0.5)"},
         {"mesh", "FILE", "scene mode: a fogmap transfer file (fogmap transfer MESH --ground -o FILE), or a mesh (its transfer made first)"},
         {"tsv", "T", "environment mode: optical thickness (default: fogged.exr's; 0.5 for an input map)"},
         {"model", "NAME", "environment mode: clear, glfog, lighting (fog lighting only) or paper (default: fog lighting and airlight in front)"},
@@ -51,10 +52,11 @@ std::string help_text() {
            "Shows fogmap's maps on a row of spheres (white diffuse, Phong, near-mirror) in front of the\n"
            "fogged environment, at any Tsv through the run-time basis (runtime/) and with the airlight\n"
            "between the viewer and the spheres, or renders the paper's point-light model (glows and\n"
-           "surface radiance), or a mesh with precomputed radiance transfer in fog (--mode scene).\n"
+           "surface radiance), or a mesh with precomputed radiance transfer in fog (--mode scene), or\n"
+           "the engine files (--mode engine: the GGX chain, the DFG table and SH9 by the split sum).\n"
            "Given an input map instead of a fogmap output folder, it runs the convolve pipeline first.\n\n"
            "options:\n" + format_options(options()) +
-           "\nkeys: 1 environment, 2 points, 3 scene, S split view, D figure 16 split, B next basis, +/- exposure, [ ] Tsv,\n"
+           "\nkeys: 1 environment, 2 points, 3 scene, 4 engine, S split view, D figure 16 split, B next basis, +/- exposure, [ ] Tsv,\n"
            "     , . environment distance, R reset camera, Esc quit;\n"
            "mouse: drag to orbit, wheel to zoom.\n";
 }
@@ -90,7 +92,8 @@ ViewerOptions parse_viewer_options(const std::vector<std::string>& argv) {
     const std::string mode = a.value("mode").value_or(a.positional().empty() ? "points" : "env");
     if (mode == "points") s.mode = ViewState::Mode::Points, s.yaw = 20, s.pitch = 20, s.distance = 14, s.target = {0, 1, 0};
     else if (mode == "scene") s.mode = ViewState::Mode::Scene, s.yaw = 30, s.pitch = 20;
-    else if (mode != "env") fogmap::throw_invalid("--mode: expected env, points or scene, got '" + mode + "'");
+    else if (mode == "engine") s.mode = ViewState::Mode::Engine;
+    else if (mode != "env") fogmap::throw_invalid("--mode: expected env, points, scene or engine, got '" + mode + "'");
     if (s.mode != ViewState::Mode::Points && a.positional().empty()) fogmap::throw_invalid("environment and scene modes need an OUTDIR or INPUT map");
     o.mesh = a.value("mesh").value_or("");
     if (s.mode == ViewState::Mode::Scene && o.mesh.empty()) fogmap::throw_invalid("--mode scene needs --mesh FILE (fogmap transfer MESH --ground -o FILE)");
@@ -145,6 +148,11 @@ ViewerOptions parse_viewer_options(const std::vector<std::string>& argv) {
     non_negative("kd", s.kd);
     non_negative("ks", s.ks);
     non_negative("phong", s.phong_n);
+    if (auto v = a.number("roughness")) {
+        if (!(*v >= 0 && *v <= 1)) fogmap::throw_invalid("--roughness must lie in [0, 1]");
+        if (s.mode != ViewState::Mode::Engine) fogmap::throw_invalid("--roughness is for --mode engine");
+        s.roughness = static_cast<float>(*v);
+    }
     if (auto v = a.value("lights")) {
         s.lights.clear();
         std::stringstream ss(*v);

@@ -13,7 +13,7 @@ struct Light {
 
 // What a frame shows; the panel and the keys change it.
 struct ViewState {
-    enum class Mode { Environment, Points, Scene } mode = Mode::Environment;
+    enum class Mode { Environment, Points, Scene, Engine } mode = Mode::Environment;
     // Environment mode. Models: what the spheres and the background show.
     enum Model { Clear = 0, GlFog = 1, Paper = 2, LightingOnly = 3 };
     // Lighting at Tsv from: the run-time basis (any Tsv), the paper's rank-1
@@ -34,6 +34,8 @@ struct ViewState {
     float exposure = 1.0f;
     float yaw = 0, pitch = 8, distance = 15;
     glm::vec3 target{0, 0, 0};
+    // Engine mode: the perceptual roughness of the specular spheres.
+    float roughness = 0.5f;
     // Point-light scene.
     float beta = 0.15f, kd = 0.5f, ks = 0.5f, phong_n = 20.0f;
     std::vector<Light> lights;

@@ -325,6 +325,75 @@ void draw_scene(GLuint env_program, GLuint mesh_program, const DisplayTransform&
     glDisable(GL_DEPTH_TEST);
 }
 
+// GPU side of the engine mode: the chain and the irradiance as cube maps
+// (every level; fogmap's faces are GL's, uploaded as they are), the DFG
+// table as an RG texture.
+struct EngineGpu {
+    GLuint chain = 0, irradiance = 0, dfg = 0;
+};
+
+GLuint upload_cube(const fogmap::Ktx2Texture& cube) {
+    GLuint tex;
+    glGenTextures(1, &tex);
+    glBindTexture(GL_TEXTURE_CUBE_MAP, tex);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    const int levels = static_cast<int>(cube.levels.size());
+    for (int level = 0; level < levels; ++level) {
+        const int size = std::max(1, cube.size >> level);
+        for (int f = 0; f < 6; ++f)
+            glTexImage2D(GL_TEXTURE_CUBE_MAP_POSITIVE_X + f, level, GL_RGBA32F, size, size, 0, GL_RGBA, GL_FLOAT,
+                         cube.levels[level].data() + static_cast<size_t>(4) * f * size * size);
+    }
+    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_BASE_LEVEL, 0);
+    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MAX_LEVEL, levels - 1);
+    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MIN_FILTER, levels > 1 ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) glTexParameteri(GL_TEXTURE_CUBE_MAP, wrap, GL_CLAMP_TO_EDGE);
+    return tex;
+}
+
+GLuint upload_rg_table(const fogmap::Ktx2Texture& table) {
+    GLuint tex;
+    glGenTextures(1, &tex);
+    glBindTexture(GL_TEXTURE_2D, tex);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RG32F, table.size, table.size, 0, GL_RG, GL_FLOAT, table.levels.front().data());
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    return tex;
+}
+
+void draw_engine(GLuint program, const DisplayTransform& display, const EngineMaps& maps, const EngineGpu& gpu, const ViewState& s, int w, int h, bool linear) {
+    glViewport(0, 0, w, h);
+    glUseProgram(program);
+    set_camera(program, s, static_cast<float>(w) / h, linear);
+    auto bind_cube = [&](const char* name, int unit, GLuint tex) {
+        glActiveTexture(GL_TEXTURE0 + unit);
+        glBindTexture(GL_TEXTURE_CUBE_MAP, tex);
+        glUniform1i(glGetUniformLocation(program, name), unit);
+    };
+    bind_cube("chain", 0, gpu.chain);
+    bind_cube("irradiance_cube", 1, gpu.irradiance ? gpu.irradiance : gpu.chain);
+    bind(program, "dfg", 2, gpu.dfg);
+    glUniform1f(glGetUniformLocation(program, "lod_scale"), static_cast<float>(maps.chain.levels.size() - 1));
+    glUniform1i(glGetUniformLocation(program, "linear_mapping"), maps.mapping == fogmap::RoughnessMapping::Linear ? 1 : 0);
+    glUniform1f(glGetUniformLocation(program, "roughness"), s.roughness);
+    glUniform1i(glGetUniformLocation(program, "has_irradiance_cube"), maps.irradiance ? 1 : 0);
+    glUniform1i(glGetUniformLocation(program, "has_sh"), maps.sh.size() == 9 ? 1 : 0);
+    if (maps.sh.size() == 9) {
+        float sh[27];
+        for (int i = 0; i < 9; ++i)
+            for (int c = 0; c < 3; ++c) sh[3 * i + c] = static_cast<float>(maps.sh[i][c]);
+        glUniform3fv(glGetUniformLocation(program, "sh"), 9, sh);
+    }
+    const float spheres[5][4] = {{-4.4f, 0, 0, 1}, {-2.2f, 0, 0, 1}, {0, 0, 0, 1}, {2.2f, 0, 0, 1}, {4.4f, 0, 0, 1}};
+    glUniform4fv(glGetUniformLocation(program, "spheres"), 5, &spheres[0][0]);
+    display.bind(program, 16);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+}
+
 void delete_texture(GLuint& tex) {
     if (tex) glDeleteTextures(1, &tex);
     tex = 0;
@@ -333,14 +402,15 @@ void delete_texture(GLuint& tex) {
 }  // namespace
 
 struct Renderer::Gpu {
-    GLuint vao = 0, env_program = 0, point_program = 0, mesh_program = 0;
+    GLuint vao = 0, env_program = 0, point_program = 0, mesh_program = 0, engine_program = 0;
     SceneGpu scene;
+    EngineGpu engine;
     EnvironmentGpu env{};
     PointGpu points;
 };
 
-Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps, const BrdfMaterial* brdf, const Scene* scene)
-    : display_(display), maps_(maps), brdf_(brdf), scene_(scene), gpu_(std::make_unique<Gpu>()) {
+Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps, const BrdfMaterial* brdf, const Scene* scene, const EngineMaps* engine)
+    : display_(display), maps_(maps), brdf_(brdf), scene_(scene), engine_(engine), gpu_(std::make_unique<Gpu>()) {
     if (brdf) {
         gpu_->points.brdf = upload_stack(brdf->layers);
     }
@@ -349,6 +419,13 @@ Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps,
     gpu_->env_program = compile(display.glsl(), std::string(kAirlightInFront) + kEnvironmentFragment);
     gpu_->mesh_program = compile(display.glsl(), std::string(kAirlightInFront) + kMeshFragment, kMeshVertex);
     gpu_->point_program = compile(display.glsl(), kPointFragment);
+    if (engine) {
+        gpu_->engine_program = compile(display.glsl(), kEngineFragment);
+        glEnable(GL_TEXTURE_CUBE_MAP_SEAMLESS);  // as engines sample cube maps: filtered across face edges
+        gpu_->engine.chain = upload_cube(engine->chain);
+        if (engine->irradiance) gpu_->engine.irradiance = upload_cube(*engine->irradiance);
+        gpu_->engine.dfg = upload_rg_table(engine->dfg);
+    }
     EnvironmentGpu& env = gpu_->env;
     if (maps) {
         std::vector<std::vector<fogmap::Image>> exact;  // one layer per filter
@@ -399,6 +476,8 @@ Renderer::~Renderer() {
         for (GLuint& t : stack->filters) delete_texture(t);
     delete_texture(e.coefficients);
     for (GLuint* t : {&gpu_->points.air, &gpu_->points.g0, &gpu_->points.gn, &gpu_->points.brdf}) delete_texture(*t);
+    for (GLuint* t : {&gpu_->engine.chain, &gpu_->engine.irradiance, &gpu_->engine.dfg}) delete_texture(*t);
+    if (gpu_->engine_program) glDeleteProgram(gpu_->engine_program);
     SceneGpu& g = gpu_->scene;
     if (g.positions) {
         glDeleteBuffers(1, &g.positions), glDeleteBuffers(2, g.radiance), glDeleteBuffers(1, &g.indices);
@@ -413,6 +492,10 @@ Renderer::~Renderer() {
 void Renderer::render(const ViewState& s, int w, int h, bool linear) {
     glClearColor(0, 0, 0, 1);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    if (s.mode == ViewState::Mode::Engine && engine_) {
+        draw_engine(gpu_->engine_program, display_, *engine_, gpu_->engine, s, w, h, linear);
+        return;
+    }
     if (s.mode == ViewState::Mode::Scene && maps_ && scene_) {
         const int models[2][3] = {{ViewState::Clear, ViewState::LightingOnly, ViewState::Paper}, {ViewState::Clear, ViewState::Clear, ViewState::Clear}};
         const int panels = s.split == ViewState::Split::None ? 1 : 3;

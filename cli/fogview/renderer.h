@@ -9,6 +9,7 @@
 
 #include "brdf_material.h"
 #include "display_transform.h"
+#include "engine_maps.h"
 #include "environment.h"
 #include "options.h"
 #include "scene.h"
@@ -19,8 +20,10 @@ class Renderer {
 public:
     // `maps` may be null (point-light mode only), `brdf` too (the spheres of
     // the point-light mode then use eq. 17-18); both must outlive the renderer.
-    // `scene` (scene mode) needs `maps` for its background and lighting.
-    Renderer(const DisplayTransform& display, const EnvironmentMaps* maps, const BrdfMaterial* brdf = nullptr, const Scene* scene = nullptr);
+    // `scene` (scene mode) needs `maps` for its background and lighting;
+    // `engine` (engine mode) is the folder's engine files, or null.
+    Renderer(const DisplayTransform& display, const EnvironmentMaps* maps, const BrdfMaterial* brdf = nullptr, const Scene* scene = nullptr,
+             const EngineMaps* engine = nullptr);
     ~Renderer();
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
@@ -35,6 +38,7 @@ private:
     const EnvironmentMaps* maps_;
     const BrdfMaterial* brdf_;
     const Scene* scene_;
+    const EngineMaps* engine_;
     std::unique_ptr<Gpu> gpu_;
 };
 

@@ -152,6 +152,69 @@ void main() {
 }
 )";
 
+// Engine mode (docs/design.md section 17): fogmap's engine files shaded as
+// a real-time engine shades with them. The split sum (Karis 2013):
+//   specular = prefiltered(r, lod(roughness)) (F0 A + B),  (A, B) = dfg(n.v, roughness),
+// prefiltered = the GGX chain (ibl.ktx2) at the level of the roughness,
+// lod = (N - 1) r (2 - r) (Filament's mapping) or (N - 1) r (linear);
+// diffuse = albedo E/pi, from the irradiance cube or Filament's SH9.
+// Spheres: 0 white Lambertian (irradiance cube), 1 the same from SH9, 2 a
+// metal (F0 = 1), 3 the chain alone (the GGX lobe, no DFG), 4 a dielectric
+// (F0 = 0.04 over albedo 0.5). engine_maps.cpp is the CPU twin.
+inline const char* kEngineFragment = R"(
+in vec2 ndc;
+out vec4 color;
+uniform samplerCube chain, irradiance_cube;
+uniform sampler2D dfg;
+uniform float lod_scale;        // N - 1
+uniform int linear_mapping;     // 1: lod = (N - 1) r; 0: (N - 1) r (2 - r)
+uniform float roughness;
+uniform int has_irradiance_cube, has_sh;
+uniform vec3 sh[9];             // Filament's pre-scaled SH9 (E/pi)
+uniform vec4 spheres[5];
+
+vec3 sh_irradiance(vec3 n) {
+    float basis[9] = float[9](1.0, n.y, n.z, n.x, n.y * n.x, n.y * n.z, 3.0 * n.z * n.z - 1.0, n.z * n.x, n.x * n.x - n.y * n.y);
+    vec3 sum = vec3(0.0);
+    for (int i = 0; i < 9; ++i) sum += sh[i] * basis[i];
+    return max(sum, 0.0);
+}
+
+vec3 irradiance_over_pi(vec3 n) {
+    return has_irradiance_cube == 1 ? texture(irradiance_cube, n).rgb : sh_irradiance(n);
+}
+
+vec3 prefiltered(vec3 r, float rough) {
+    float x = linear_mapping == 1 ? rough : rough * (2.0 - rough);
+    return textureLod(chain, r, lod_scale * x).rgb;
+}
+
+void main() {
+    vec3 d = camera_ray(ndc);
+    float best = 1e30;
+    int hit = -1;
+    for (int i = 0; i < 5; ++i) {
+        float t = hit_sphere(eye, d, spheres[i]);
+        if (t > 0.0 && t < best) { best = t; hit = i; }
+    }
+    vec3 c;
+    if (hit < 0) {
+        c = textureLod(chain, d, 0.0).rgb;
+    } else {
+        vec3 p = eye + best * d, n = normalize(p - spheres[hit].xyz), v = -d;
+        float nv = clamp(dot(n, v), 0.0, 1.0);
+        vec3 r = reflect(d, n);
+        vec2 ab = texture(dfg, vec2(nv, roughness)).rg;
+        if (hit == 0) c = irradiance_over_pi(n);
+        else if (hit == 1) c = has_sh == 1 ? sh_irradiance(n) : irradiance_over_pi(n);
+        else if (hit == 2) c = prefiltered(r, roughness) * (ab.x + ab.y);
+        else if (hit == 3) c = prefiltered(r, roughness);
+        else c = 0.5 * irradiance_over_pi(n) + prefiltered(r, roughness) * (0.04 * ab.x + ab.y);
+    }
+    color = vec4(display(c), 1.0);
+}
+)";
+
 // Scene mode (paper section 6.5): a mesh with per-vertex PRT exit radiance
 // (transfer . fogged SH, made on the CPU), in front of the background.
 inline const char* kMeshVertex = R"(#version 410 core

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace fogmap {
 
@@ -32,6 +33,14 @@ uint16_t float_to_half(float value, bool* clamped) {
     const uint32_t rest = magnitude & 0x1fffu;
     if (rest > 0x1000u || (rest == 0x1000u && (h & 1u))) ++h;
     return sign | static_cast<uint16_t>(h);
+}
+
+float half_to_float(uint16_t h) {
+    const float sign = h & 0x8000u ? -1.0f : 1.0f;
+    const int e = (h >> 10) & 0x1f, m = h & 0x3ff;
+    if (e == 0) return sign * std::ldexp(static_cast<float>(m), -24);
+    if (e == 31) return m ? std::numeric_limits<float>::quiet_NaN() : sign * std::numeric_limits<float>::infinity();
+    return sign * std::ldexp(1.0f + static_cast<float>(m) / 1024.0f, e - 15);
 }
 
 }  // namespace fogmap

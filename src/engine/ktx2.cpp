@@ -169,4 +169,61 @@ Ktx2Bytes ktx2_rg_table(int size, const std::vector<float>& rg, KtxFormat format
     return ktx2_texture(Texture{size, 1, 2, 2, {&rg}}, format, key_values);
 }
 
+std::string Ktx2Texture::value(const std::string& key) const {
+    for (const auto& [k, v] : key_values)
+        if (k == key) return v;
+    return "";
+}
+
+Ktx2Texture read_ktx2(const std::vector<uint8_t>& b, const std::string& name) {
+    auto bad = [&](const std::string& why) { throw Error(Error::Kind::BadInput, name + ": " + why); };
+    auto u32 = [&](size_t at) {
+        if (at + 4 > b.size()) bad("truncated");
+        return static_cast<uint32_t>(b[at] | b[at + 1] << 8 | b[at + 2] << 16 | static_cast<uint32_t>(b[at + 3]) << 24);
+    };
+    auto u64 = [&](size_t at) { return static_cast<uint64_t>(u32(at)) | static_cast<uint64_t>(u32(at + 4)) << 32; };
+    if (b.size() < 80 || !std::equal(std::begin(kIdentifier), std::end(kIdentifier), b.begin())) bad("not a KTX2 file");
+    Ktx2Texture t;
+    t.vk_format = u32(12);
+    const bool half = t.vk_format == 97 || t.vk_format == 83;
+    if (t.vk_format != 97 && t.vk_format != 109 && t.vk_format != 83 && t.vk_format != 103)
+        bad("vkFormat " + std::to_string(t.vk_format) + " is not one fogmap reads (RGBA or RG, 16- or 32-bit float)");
+    t.channels = t.vk_format == 97 || t.vk_format == 109 ? 4 : 2;
+    const uint32_t width = u32(20), height = u32(24), depth = u32(28), layers = u32(32), faces = u32(36), count = std::max(1u, u32(40));
+    if (u32(44) != 0) bad("supercompressed");
+    if (width == 0 || width != height || depth != 0 || layers != 0 || (faces != 1 && faces != 6) || width > 65536 || count > 17)
+        bad("not a square 2D or cube texture");
+    t.size = static_cast<int>(width), t.faces = static_cast<int>(faces);
+    const size_t texel = static_cast<size_t>(t.channels) * (half ? 2 : 4);
+    for (uint32_t level = 0; level < count; ++level) {
+        const size_t at = u64(80 + 24 * level), length = u64(88 + 24 * level);
+        const size_t size = std::max<size_t>(1, width >> level), texels = size * size * faces;
+        if (length != texels * texel || at > b.size() || length > b.size() - at) bad("level " + std::to_string(level) + " lies outside the file");
+        std::vector<float> values(texels * t.channels);
+        for (size_t i = 0; i < values.size(); ++i) {
+            const uint8_t* p = b.data() + at + i * (half ? 2 : 4);
+            if (half) {
+                values[i] = half_to_float(static_cast<uint16_t>(p[0] | p[1] << 8));
+            } else {
+                std::memcpy(&values[i], p, 4);
+            }
+        }
+        t.levels.push_back(std::move(values));
+    }
+    // Key/value data: length, key NUL value NUL, padded to 4.
+    const size_t kvd = u32(56), kvd_end = kvd + u32(60);
+    if (kvd_end > b.size()) bad("key/value data lies outside the file");
+    for (size_t at = kvd; at + 4 <= kvd_end;) {
+        const size_t length = u32(at);
+        if (at + 4 + length > kvd_end) bad("a key/value entry runs past its data");
+        const std::string entry(b.begin() + at + 4, b.begin() + at + 4 + length);
+        const size_t nul = entry.find('\0');
+        std::string value = nul == std::string::npos ? "" : entry.substr(nul + 1);
+        if (!value.empty() && value.back() == '\0') value.pop_back();
+        t.key_values.push_back({entry.substr(0, nul), value});
+        at += 4 + (length + 3) / 4 * 4;
+    }
+    return t;
+}
+
 }  // namespace fogmap
