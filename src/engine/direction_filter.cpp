@@ -98,6 +98,13 @@ public:
             // Clear of a kink by a radius (a clamped lobe's horizon: cos gamma > sin r); none: any.
             r.cos_kink = f.kink >= 0.0 ? std::cos(std::max(0.0, f.kink - r.radius)) : -2.0;
             if (f.support < kPi) r.cos_kink = std::max(r.cos_kink, std::cos(std::max(0.0, f.support - r.radius)));
+            // Strictly beyond support + radius (a margin of 1e-9 rad keeps the rounding of cos on the safe side).
+            r.cos_beyond = f.support + r.radius + 1e-9 < kPi ? std::cos(f.support + r.radius + 1e-9) : -2.0;
+            // weight()'s 2 x 2 rule: ratio < 0.19 from gamma alone (gamma - r > r / 0.19 * 4),
+            // and gamma + r short of the table's end; margins of 1e-9 rad for cos's rounding.
+            const double g2 = r.radius * (1.0 + 4.0 / 0.19) + 1e-9, reach_left = reach_of_table() - r.radius - 1e-9;
+            r.cos_rule2 = g2 < kPi ? std::cos(g2) : -2.0;
+            r.cos_reach = reach_left > 0.0 ? std::cos(reach_left) : 2.0;
             r.u1 = std::sin(g.lat_of_row_edge(y + 0.5));
             r.c1 = std::cos(g.lat_of_row_edge(y + 0.5));
             set(r.n2, c.u0, c.u1, kGauss2Nodes);
@@ -118,6 +125,9 @@ public:
     }
 
     double cell_radius(int y) const { return rows_[y].radius; }
+    // Whether a cell whose centre is at cos_gamma from d lies wholly beyond
+    // the kernel's support (gamma - radius > support), without an acos.
+    bool beyond_support(double cos_gamma, int y) const { return cos_gamma < rows_[y].cos_beyond; }
     // The midpoint rule where it is within ~1e-5 of the weight: a cell at
     // least 200 of its radii from d (the local scale, gamma/4, is then 50
     // radii: error (r / scale)^2 / 24), this side of the horizon and of the
@@ -131,6 +141,17 @@ public:
         const Row& r = rows_[y];
         const Column& c = columns_[x];
         return (d.x * c.s1 + d.z * c.c1) * r.c1 + d.y * r.u1;
+    }
+    // weight() from cos gamma: the 2 x 2 rule where gamma alone chooses it
+    // (far enough from d for it, clear of the kink and the support, inside
+    // the table: thresholds in cos gamma per row), else through the angle.
+    double weight_at_cos(const Vec3& d, int x, int y, double cos_gamma) const {
+        const Row& r = rows_[y];
+        if (cos_gamma <= r.cos_rule2 && cos_gamma > r.cos_kink && cos_gamma > r.cos_reach) {
+            const Column& c = columns_[x];
+            return rule<2>(d, r.n2, c.s2, c.c2, kGauss2Weights, r.hu);
+        }
+        return weight(d, x, y, std::acos(std::clamp(cos_gamma, -1.0, 1.0)));
     }
     // gamma: the angle from d to the cell's centre.
     double weight(const Vec3& d, int x, int y, double gamma) const {
@@ -168,6 +189,8 @@ private:
     struct Row {
         double radius, hu, u1, c1;  // u1, c1: sin and cos of the centre's latitude
         double cos_far, cos_kink;   // far_midpoint's bounds on cos gamma
+        double cos_beyond;          // below it the cell lies beyond the support
+        double cos_rule2, cos_reach;  // weight_at_cos's bounds for the 2 x 2 rule
         Nodes<2> n2;
         Nodes<3> n3;
         Nodes<4> n4;
@@ -275,10 +298,14 @@ FarChoice choose_far_split(const Image& map, const ZonalKernel& lobe, int cap, d
         const int lmax = factor * (cap + 1) - 1;
         // The far image is 2 (L + 1) rows of 4 (L + 1) RGB floats: 200 MB at L = 1535.
         if (lmax > 1535 && factor > 1) break;
+        // The SH passes alone cost more than a choice that already holds
+        // the tolerance: so would this factor and every larger one.
+        const double sh_cost = 3e-10 * factor * map.height * double(lmax) * lmax;
+        if (best_met && sh_cost >= best_cost) break;
         FarSplit split = make_far_split(lobe, lmax, factor * map.height, tolerance);
         const double r = split.near.radius;
         const double taps = std::min(1.0, 0.39 * r * r) * map.pixels();
-        const double cost = 3e-10 * factor * map.height * double(lmax) * lmax + 2e-9 * taps * directions;
+        const double cost = sh_cost + 2e-9 * taps * directions;
         const bool met = split.far_error <= tolerance;
         const bool first = best.split.lambda.empty() && !best.split.zero;
         if (first || (met && !best_met) || (met == best_met && (met ? cost < best_cost : split.far_error < best.split.far_error))) {
@@ -388,16 +415,14 @@ void bright_at_directions(const std::vector<BrightPixel>& pixels, int width, int
     const LatLongGrid g{width, height};
     if (kernel.features().clamped_cosine > 0.0) return bright_cosine_at_directions(pixels, g, kernel, dirs, acc);
     const DirectionWeights weights(g, kernel, NearField{}, std::min(kPi, kernel.features().support + 0.1));
-    const double support = kernel.features().support;
     parallel_for(static_cast<int>(dirs.size()), [&](int i) {
         double sum[3] = {0, 0, 0};
         for (const BrightPixel& p : pixels) {
             const double cos_gamma = weights.cos_to_centre(dirs[i], p.x, p.y);
             double w = weights.far_midpoint(cos_gamma, p.y);
             if (std::isnan(w)) {
-                const double gamma = std::acos(std::clamp(cos_gamma, -1.0, 1.0));
-                if (gamma - weights.cell_radius(p.y) > support) continue;
-                w = weights.weight(dirs[i], p.x, p.y, gamma);
+                if (weights.beyond_support(cos_gamma, p.y)) continue;
+                w = weights.weight_at_cos(dirs[i], p.x, p.y, cos_gamma);
             }
             for (int c = 0; c < 3; ++c) sum[c] += w * p.rgb[c];
         }
