@@ -259,7 +259,7 @@ std::vector<DirectionTap> taps_at(const LatLongGrid& g, const DirectionWeights& 
         }
         for (int xx = x0; xx <= x1; ++xx) {
             const int x = ((xx % g.width) + g.width) % g.width;
-            const double w = weights.weight(d, x, y, std::acos(std::clamp(weights.cos_to_centre(d, x, y), -1.0, 1.0)));
+            const double w = weights.weight_at_cos(d, x, y, weights.cos_to_centre(d, x, y));
             if (w != 0.0) taps.push_back({x, y, w});
         }
     }

@@ -7,6 +7,7 @@
 
 #include "pixel/direct.h"
 #include "core/latlong.h"
+#include "core/parallel.h"
 #include "core/zonal.h"
 #include "sh/latlong_sh.h"
 #include "sh/sh_transform.h"
@@ -204,12 +205,17 @@ FarSplit make_far_split(const ZonalKernel& kernel, int lmax, int height, double 
         for (int l = 0; l <= lmax; ++l) split.lambda[l] *= taper[l];
         split.near.radius = std::min(kPi, 1.5 * gb);
         // What the far field still misses beyond the near disc, relative to K.
+        // The angles as the serial loop stepped them (g += step), each
+        // point's error on its own thread; their maximum is the same.
+        std::vector<double> angles;
+        for (double g = split.near.radius; g < kPi; g += kPi / (8.0 * (lmax + 1))) angles.push_back(g);
+        std::vector<double> errors(angles.size(), 0.0);
+        parallel_for(static_cast<int>(angles.size()), [&](int i) {
+            const double k = kernel.value(angles[i]);
+            if (k > 0.0 || kernel.features().heavy_tail) errors[i] = std::abs(zonal_reconstruct(split.lambda, ones, angles[i]) - k) / (k + floor);
+        });
         split.far_error = 0.0;
-        for (double g = split.near.radius; g < kPi; g += kPi / (8.0 * (lmax + 1))) {
-            const double k = kernel.value(g);
-            if (k > 0.0 || kernel.features().heavy_tail)
-                split.far_error = std::max(split.far_error, std::abs(zonal_reconstruct(split.lambda, ones, g) - k) / (k + floor));
-        }
+        for (double e : errors) split.far_error = std::max(split.far_error, e);
         if (split.far_error <= tolerance || width * 1.25 > kWidestTransition || gb >= kPi) break;
     }
 
@@ -219,7 +225,7 @@ FarSplit make_far_split(const ZonalKernel& kernel, int lmax, int height, double 
     const int nodes = 4096;
     const double step = (split.near.radius + 4.0 * kPi / height) / (nodes - 1);
     auto table = std::make_shared<std::vector<double>>(nodes);
-    for (int i = 0; i < nodes; ++i) (*table)[i] = zonal_reconstruct(split.lambda, ones, i * step);
+    parallel_for(nodes, [&](int i) { (*table)[i] = zonal_reconstruct(split.lambda, ones, i * step); });
     auto far = [table, step, nodes](double g) {
         const double t = g / step;
         const int i = std::min(static_cast<int>(t), nodes - 2);
