@@ -97,7 +97,13 @@ int run_bench_command(const std::vector<std::string>& args) {
     std::cout << "## Baselines (same process)\n\n";
     for (const auto& row : r.rows)
         if (row.baseline_ratio > 0)
-            std::printf("- %s, %s (%s): %.3g s, %.2fx %s\n", row.map.c_str(), row.family.c_str(), row.setting.c_str(), row.seconds, row.baseline_ratio, row.note.c_str());
+        {
+            // A ratio of errors (no time of its own) or of times.
+            if (row.seconds > 0)
+                std::printf("- %s, %s (%s): %.3g s, %.3gx %s\n", row.map.c_str(), row.family.c_str(), row.setting.c_str(), row.seconds, row.baseline_ratio, row.note.c_str());
+            else
+                std::printf("- %s, %s (%s): %.3gx %s\n", row.map.c_str(), row.family.c_str(), row.setting.c_str(), row.baseline_ratio, row.note.c_str());
+        }
     std::cout << "\nAll rows: " << o.output_dir << "/bench.md, bench.csv; plot: " << o.output_dir << "/bench.svg\n";
     if (!r.failed_checks.empty()) {
         for (const auto& f : r.failed_checks) std::cerr << "fogmap bench: check failed: " << f << "\n";

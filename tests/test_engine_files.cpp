@@ -9,6 +9,7 @@
 #include <OpenEXR/ImfEnvmap.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -24,6 +25,7 @@
 #include "engine/cube_exr.h"
 #include "engine/direction_filter.h"
 #include "engine/ibl_chain.h"
+#include "engine/ktx2.h"
 #include "image_files.h"
 #include "pipeline/convolve.h"
 #include "scratch.h"
@@ -238,6 +240,92 @@ TEST(EngineFiles, CubeExrIsTheChainAndTheLatLongLobesInOpenExrsLayout) {
     o.input = (dir / "out" / "ibl.exr").string();
     o.output_dir = (dir / "again").string();
     EXPECT_THROW(run_convolve(o), Error);
+}
+
+// The chain at any Tsv (--outputs ibl-runtime): e^-T chain(L) + T e^-T
+// sum_k c_k(T) chain(b_k), with c_k read from ibl_runtime.json by its
+// documented Catmull-Rom, against the chain made directly at T, texel by
+// texel (the bound's scale |truth| + 1e-3 mean): max within 2X and median
+// X/10, the engine chain's own acceptance, at Tsv off the table's rows
+// (levels above 0; level 0 below).
+TEST(EngineFiles, RuntimeChainIsTheChainAtAnyTsv) {
+    const fs::path dir = test::scratch_dir("engine-ibl-runtime");
+    const Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
+    const std::string input = (dir / "city256.exr").string();
+    ASSERT_TRUE(test::write_rgb(input, test::box_filtered(city, city.width / 256)));
+    ConvolveOptions o;
+    o.input = input;
+    o.output_dir = (dir / "runtime").string();
+    o.outputs = {OutputKind::IblRuntime, OutputKind::Report};
+    o.cube_size = 16;
+    o.cube_min_size = 4;
+    run_convolve(o);
+    std::ifstream js(dir / "runtime" / "ibl_runtime.json");
+    const auto json = nlohmann::json::parse(js);
+    const int rank = json.at("rank"), rows = json.at("rows");
+    EXPECT_LE(rank, 8);  // "a few maps": the background column alone (every depth takes 15)
+    {
+        std::ifstream rj(dir / "runtime" / "report.json");
+        EXPECT_TRUE(json.at("met").get<bool>()) << nlohmann::json::parse(rj).at("warnings").dump();
+    }
+    auto read = [](const fs::path& p) { return read_ktx2(bytes_of(p), p.string()); };
+    const Ktx2Texture L = read(dir / "runtime" / "ibl_runtime" / "L.ktx2");
+    std::vector<Ktx2Texture> b;
+    for (int k = 0; k < rank; ++k) {
+        char name[16];
+        std::snprintf(name, sizeof name, "b%02d.ktx2", k);
+        b.push_back(read(dir / "runtime" / "ibl_runtime" / name));
+    }
+    const double lo = json.at("tsv_range").at(0), hi = json.at("tsv_range").at(1);
+    for (double T : {0.3, 2.2, 7.0}) {
+        // c_k(T): Catmull-Rom across rows in r = ln T + T (ibl_runtime.json's rows_formula).
+        auto r = [](double t) { return std::log(t) + t; };
+        const double u = (r(std::clamp(T, lo, hi)) - r(lo)) / (r(hi) - r(lo)) * (rows - 1);
+        const int i = std::min(static_cast<int>(u), rows - 2);
+        const double f = u - i;
+        auto row = [&](int n, int k) -> double {
+            const auto& c = json.at("coefficients");
+            if (n < 0) return 2.0 * c.at(0).at(k).get<double>() - c.at(1).at(k).get<double>();
+            if (n >= rows) return 2.0 * c.at(rows - 1).at(k).get<double>() - c.at(rows - 2).at(k).get<double>();
+            return c.at(n).at(k).get<double>();
+        };
+        std::vector<double> coefficient(rank);
+        for (int k = 0; k < rank; ++k) {
+            const double p0 = row(i - 1, k), p1 = row(i, k), p2 = row(i + 1, k), p3 = row(i + 2, k);
+            coefficient[k] = 0.5 * (2 * p1 + (p2 - p0) * f + (2 * p0 - 5 * p1 + 4 * p2 - p3) * f * f + (3 * p1 - p0 - 3 * p2 + p3) * f * f * f);
+        }
+        ConvolveOptions d = o;
+        d.tsv = T;
+        d.outputs = {OutputKind::Ibl};
+        d.ktx_format = KtxFormat::Rgba32f;
+        d.output_dir = (dir / ("direct" + std::to_string(T))).string();
+        run_convolve(d);
+        const Ktx2Texture truth = read(fs::path(d.output_dir) / "ibl.ktx2");
+        ASSERT_EQ(truth.levels.size(), L.levels.size());
+        for (size_t level = 0; level < L.levels.size(); ++level) {
+            const std::vector<float>& t = truth.levels[level];
+            const size_t texels = t.size() / 4;
+            double mean[3] = {0, 0, 0};
+            for (size_t q = 0; q < texels; ++q)
+                for (int c = 0; c < 3; ++c) mean[c] += t[4 * q + c] / texels;
+            std::vector<double> errors;
+            for (size_t q = 0; q < texels; ++q)
+                for (int c = 0; c < 3; ++c) {
+                    double v = std::exp(-T) * L.levels[level][4 * q + c];
+                    for (int k = 0; k < rank; ++k) v += T * std::exp(-T) * coefficient[k] * b[k].levels[level][4 * q + c];
+                    errors.push_back(std::abs(v - t[4 * q + c]) / (std::abs(t[4 * q + c]) + 1e-3 * mean[c]));
+                }
+            std::sort(errors.begin(), errors.end());
+            const double worst = errors.back(), median = errors[errors.size() / 2];
+            // Level 0, the footprint mean, is not held to the bound (docs/design.md
+            // section 17) and is not linear in the map: each map's own bright
+            // pixels are scattered, the rest sampled, and at Tsv 7 the fogged
+            // map's sun (e^-7 of the clear one's) falls below the threshold. Measured 1e-2.
+            EXPECT_LE(worst, level == 0 ? 3e-2 : 2e-3) << "Tsv " << T << " level " << level;
+            EXPECT_LE(median, 1e-4) << "Tsv " << T << " level " << level;
+            std::printf("ibl-runtime at Tsv %.2f, level %zu: max %.3g, median %.3g of the bound\n", T, level, worst, median);
+        }
+    }
 }
 
 }  // namespace

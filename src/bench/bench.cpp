@@ -561,7 +561,7 @@ BenchResult run_bench(const BenchOptions& o) {
     md << "\n## All measurements\n\n| map | family | setting | time (s) | rel L2 | max | most negative | ratio | note |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
     for (const auto& r : rows)
         md << "| " << r.map << " | " << r.family << " | " << r.setting << " | " << fmt(r.seconds) << " | " << fmt(r.rel_l2) << " | " << fmt(r.max_rel) << " | "
-           << fmt(r.most_negative) << " | " << (r.baseline_ratio > 0 ? fmt(r.baseline_ratio, "%.2f") : "") << " | " << r.note << " |\n";
+           << fmt(r.most_negative) << " | " << (r.baseline_ratio > 0 ? fmt(r.baseline_ratio, r.baseline_ratio < 0.1 ? "%.2g" : "%.2f") : "") << " | " << r.note << " |\n";
     if (!result.failed_checks.empty()) {
         md << "\n## Failed checks\n\n";
         for (const auto& f : result.failed_checks) md << "- " << f << "\n";

@@ -140,7 +140,7 @@ void check_options(const ConvolveOptions& o) {
     if (!(o.energy_tolerance > 0.0 && o.energy_tolerance < 1.0)) throw_invalid("energy_tolerance must lie in (0, 1), got " + shortest(o.energy_tolerance));
     if (o.outputs.empty()) throw_invalid("outputs: name at least one output");
     const bool engine = o.outputs.count(OutputKind::Ibl) || o.outputs.count(OutputKind::IblKtx1) || o.outputs.count(OutputKind::IblIrradiance) ||
-                        o.outputs.count(OutputKind::IblExr);
+                        o.outputs.count(OutputKind::IblExr) || o.outputs.count(OutputKind::IblRuntime);
     if (engine && o.method != Method::Split) throw_invalid("outputs: the ibl cubes are made by the split method only (method sh cannot hold the bound at a cube's texels)");
     auto power_of_two = [](int n) { return n > 0 && (n & (n - 1)) == 0; };
     if (o.cube_size != 0 && (!power_of_two(o.cube_size) || o.cube_size > 4096))
@@ -153,7 +153,7 @@ void check_options(const ConvolveOptions& o) {
 
 // The files of the set already in `folder`: those its report.json lists,
 // and, for folders written before report.json listed them, fogmap's own
-// names at the top and whatever basis/ and runtime/ hold (nothing else).
+// names at the top and whatever basis/, runtime/ and ibl_runtime/ hold (nothing else).
 // The run's input is never among them, wherever it lies.
 std::set<std::string> earlier_set(const fs::path& folder, const std::string& input) {
     std::set<std::string> files;
@@ -169,13 +169,13 @@ std::set<std::string> earlier_set(const fs::path& folder, const std::string& inp
     }
     static const std::set<std::string> fixed = {"attenuated.exr", "airlight.exr", "fogged.exr", "irradiance.exr", "runtime.json", "sh.json", "report.json",
                                                 "ibl.ktx2", "ibl.ktx", "ibl_skybox.ktx", "ibl_irradiance.ktx2", "ibl.exr", "ibl_irradiance.exr",
-                                                "dfg.exr", "dfg_multiscatter.exr", "dfg.ktx2", "dfg_multiscatter.ktx2"};
+                                                "dfg.exr", "dfg_multiscatter.exr", "dfg.ktx2", "dfg_multiscatter.ktx2", "ibl_runtime.json"};
     for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
         const std::string name = it->path().filename().string();
         std::error_code e;
         const bool specular = name.rfind("specular_s", 0) == 0 && name.size() > 14 && name.compare(name.size() - 4, 4, ".exr") == 0;
         if (it->is_regular_file(e) && (fixed.count(name) || specular)) files.insert(name);
-        if ((name == "basis" || name == "runtime") && it->is_directory(e) && !it->is_symlink(e))
+        if ((name == "basis" || name == "runtime" || name == "ibl_runtime") && it->is_directory(e) && !it->is_symlink(e))
             for (fs::directory_iterator f(it->path(), e), fend; !e && f != fend; f.increment(e))
                 if (std::error_code r; f->is_regular_file(r)) files.insert(name + "/" + f->path().filename().string());
     }
@@ -238,6 +238,8 @@ private:
     void produce_lobe(const Producer& p, int index, int count);
     void produce_basis(const Producer& p);
     void produce_runtime(const Producer& p);
+    void produce_ibl_runtime(const Producer& p);
+    IblChainOptions chain_options() const;
     void produce_sh(const Producer& p);
     void produce_ibl(const Producer& p);
     // The irradiance E's real SH to l = 2 (sh.json's convention), 9 RGB triples.
@@ -402,7 +404,7 @@ void ConvolveJob::produce_airlight(const Producer& p) {
     for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(attenuation_) * input_.rgb[i];
     if (fogged_out) emit_air(*fogged_out, at_input_size(fogged));
     if (has(ProducerKind::Lobe) || has(ProducerKind::Ibl)) fogged_map_ = replicate_ > 1 ? working_grid(at_input_size(fogged)) : std::move(fogged);
-    if (!has(ProducerKind::Basis) && !has(ProducerKind::Runtime)) input_ = Image{};  // no later producer reads the input itself
+    if (!has(ProducerKind::Basis) && !has(ProducerKind::Runtime) && !has(ProducerKind::IblRuntime)) input_ = Image{};  // no later producer reads the input itself
 }
 
 void ConvolveJob::produce_lobe(const Producer& p, int index, int count) {
@@ -583,6 +585,109 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     write_text_file(staging_->path(p.outputs.at(1).file), runtime_json_text(basis, worst_map_error, maps_met, files));
 }
 
+// The chain at any Tsv (docs/design.md section 17): the run-time basis of
+// the background column alone (objects lit by the environment, Tvp = 0:
+// rank 6 at 1e-3 where every depth takes 15), and the GGX chain of L and
+// of each B_k = L conv M_k, so that by linearity
+//     chain(fogged(Tsv)) = e^-Tsv chain(L) + Tsv e^-Tsv sum_k c_k(Tsv, inf) chain(B_k),
+// with Filament's SH9 of each map for the diffuse term. RGBA32F: the
+// signed coefficients would cancel half's rounding.
+void ConvolveJob::produce_ibl_runtime(const Producer& p) {
+    progress("ibl-runtime", 0.0);
+    RuntimeBasisOptions ro;
+    ro.tsv_min = o_.tsv_range_min;
+    ro.tsv_max = o_.tsv_range_max;
+    ro.tvp_max = 1e-6;  // the background column; objects at the viewer
+    ro.tolerance = o_.tolerance;
+    ro.min_angle = 0.5 * std::numbers::pi / input_height_;
+    const RuntimeBasis basis = build_runtime_basis(ro);
+    if (!basis.met)
+        result_.warnings.push_back("ibl-runtime: rank " + std::to_string(basis.rank) + " reaches " + Json(basis.max_error).dump() + " of the bound, not tolerance " +
+                                   Json(o_.tolerance).dump());
+    const IblChainOptions options = chain_options();
+    const std::vector<std::pair<std::string, std::string>> kv = {
+        {"fogmap:version", FOGMAP_VERSION}, {"fogmap:input", o_.input}, {"fogmap:lobe", "ggx"},
+        {"fogmap:roughness_mapping", to_string(o_.roughness_mapping)}, {"fogmap:tolerance", shortest(o_.tolerance)}};
+    double worst = 0.0;
+    bool met = true;
+    Json maps = Json::array();
+    // One map's chain and SH9, written as ibl_runtime/NAME.ktx2.
+    auto chain_of = [&](const Image& map, const std::string& name) {
+        std::vector<IblLevel> levels = make_ibl_chain(map, options);
+        std::string roughness;
+        std::vector<CubeLevel> cubes;
+        OutputRecord rec;
+        rec.file = "ibl_runtime/" + name + ".ktx2";
+        rec.width = rec.height = levels.front().cube.size;
+        rec.lobe = "ggx";
+        rec.method = "chain";
+        rec.min_value = INFINITY, rec.max_value = -INFINITY;
+        for (const IblLevel& l : levels) {
+            roughness += (roughness.empty() ? "" : " ") + shortest(l.roughness);
+            worst = std::max(worst, l.filter.error_estimate), met &= l.filter.met;
+            rec.error_estimate = std::max(rec.error_estimate, l.filter.error_estimate);
+            rec.bound_met = rec.bound_met && l.filter.met;
+            rec.seconds += l.seconds;
+            for (float v : l.cube.rgb) rec.min_value = std::min<double>(rec.min_value, v), rec.max_value = std::max<double>(rec.max_value, v);
+            cubes.push_back(std::move(l.cube));
+        }
+        std::vector<std::pair<std::string, std::string>> keys = kv;
+        keys.push_back({"fogmap:roughness", roughness});
+        keys.push_back({"fogmap:runtime_map", name});
+        const Ktx2Bytes bytes = ktx2_cube(cubes, KtxFormat::Rgba32f, keys);
+        const auto t_write = Clock::now();
+        write_file(staging_->path(rec.file), bytes.bytes.data(), bytes.bytes.size());
+        write_seconds_ += seconds_since(t_write);
+        record_written(rec);
+        // E/pi's SH9 (Filament's form) of this map: its l <= 2 through the clamped cosine.
+        std::vector<std::array<double, 3>> e(9);
+        const std::vector<double> cosine = zonal_clamped_cosine(2);
+        for (int c = 0; c < 3; ++c) {
+            const std::vector<double> v = real_sh(sh_multiply(analyse_channel(map, c, 2), cosine, 2), 3);
+            for (int i = 0; i < 9; ++i) e[i][c] = v[i];
+        }
+        Json sh = Json::array();
+        for (const auto& t : filament_prescaled_sh(e)) sh.push_back({t[0], t[1], t[2]});
+        maps.push_back({{"name", name}, {"file", rec.file}, {"filament_prescaled_sh", sh}});
+    };
+    chain_of(input_, "L");
+    for (int k = 0; k < basis.rank; ++k) {
+        progress("ibl-runtime", (k + 1.0) / (basis.rank + 1.0));
+        const AirlightResult air = airlight_split(input_, runtime_basis_kernel(basis.tsv_k[k], basis.tvp_k[k]), full_lmax_, {}, o_.tolerance);
+        worst = std::max(worst, air.far_error), met &= air.far_error <= o_.tolerance;
+        char name[16];
+        std::snprintf(name, sizeof name, "b%02d", k);
+        chain_of(air.image, name);
+    }
+    if (!met)
+        result_.warnings.push_back("ibl-runtime: its maps reach an estimated " + Json(worst).dump() + " of the bound's scale, not tolerance " + Json(o_.tolerance).dump());
+    // c_k(Tsv, inf) at the table's rows: the background column.
+    const int cols = basis.depth_columns + 1;
+    Json rows = Json::array();
+    for (int r = 0; r < basis.rows; ++r) {
+        Json row = Json::array();
+        for (int k = 0; k < basis.rank; ++k) row.push_back(basis.table[(static_cast<size_t>(r) * cols + basis.depth_columns) * basis.rank + k]);
+        rows.push_back(row);
+    }
+    Json j;
+    j["formula"] = "chain(Tsv) = e^-Tsv chain(L) + Tsv e^-Tsv sum_k c_k(Tsv) chain(b_k), level by level and texel by texel; "
+                   "the same with filament_prescaled_sh for E/pi";
+    j["rows_formula"] = "row = (r(Tsv) - r(tsv_min)) / (r(tsv_max) - r(tsv_min)) (rows - 1), r(T) = ln T + T, Tsv clamped to the range; "
+                        "Catmull-Rom across rows (a row past either end is extrapolated linearly: 2 c_0 - c_1)";
+    j["tsv_range"] = {basis.options.tsv_min, basis.options.tsv_max};
+    j["tolerance"] = o_.tolerance;
+    j["rank"] = basis.rank;
+    j["basis_kernels"] = Json::array();
+    for (int k = 0; k < basis.rank; ++k) j["basis_kernels"].push_back({{"tsv", basis.tsv_k[k]}, {"tvp", std::isinf(basis.tvp_k[k]) ? Json("inf") : Json(basis.tvp_k[k])}});
+    j["basis_error"] = basis.max_error;
+    j["map_error"] = worst;
+    j["met"] = basis.met && met;
+    j["rows"] = basis.rows;
+    j["coefficients"] = rows;
+    j["maps"] = maps;
+    write_text_file(staging_->path(p.outputs.at(1).file), j.dump(2) + "\n");
+}
+
 void ConvolveJob::produce_sh(const Producer& p) {
     const int bands = sh_json_lmax_ + 1;
     ShCoefficients fogged_sh[3], irradiance_sh[3];
@@ -628,10 +733,19 @@ OutputRecord& ConvolveJob::record_written(OutputRecord record) {
     return outputs.back();
 }
 
+IblChainOptions ConvolveJob::chain_options() const {
+    IblChainOptions c;
+    c.base_size = o_.cube_size > 0 ? o_.cube_size : default_cube_size(input_width_);
+    c.smallest_size = std::min(o_.cube_min_size, c.base_size);
+    c.mapping = o_.roughness_mapping;
+    c.tolerance = o_.tolerance;
+    c.cap = full_lmax_;
+    return c;
+}
+
 // The engine cube maps of the fogged map (docs/design.md section 17): the
 // GGX chain, made once for ibl.ktx2 and ibl.ktx, and the E/pi cube.
 void ConvolveJob::produce_ibl(const Producer& p) {
-    const int base = o_.cube_size > 0 ? o_.cube_size : default_cube_size(input_width_);
     const std::string conventions =
         "cube faces +X -X +Y -Y +Z -Z (OpenGL/Vulkan), axes of the input lat-long map (+y up, longitude 0 = +z), radiance (E/pi for the irradiance cube); "
         "level i: the GGX split-sum lobe (n = v = r) of perceptual roughness r_i, alpha = r_i^2, level 0 the map's mean over each texel";
@@ -643,13 +757,7 @@ void ConvolveJob::produce_ibl(const Producer& p) {
     auto make_chain = [&]() -> std::vector<IblLevel>& {
         if (chain.empty()) {
             progress("cube", 0.0);
-            IblChainOptions c;
-            c.base_size = base;
-            c.smallest_size = std::min(o_.cube_min_size, base);
-            c.mapping = o_.roughness_mapping;
-            c.tolerance = o_.tolerance;
-            c.cap = full_lmax_;
-            chain = make_ibl_chain(fogged_map_, c, o_.progress);
+            chain = make_ibl_chain(fogged_map_, chain_options(), o_.progress);
             for (const IblLevel& l : chain)
                 if (!l.filter.met)
                     result_.warnings.push_back("ibl: level of size " + std::to_string(l.cube.size) + " (roughness " + shortest(l.roughness) +
@@ -953,6 +1061,7 @@ ConvolveResult ConvolveJob::run(Image input, const ReadInfo& info, double read_s
             case ProducerKind::Dfg: produce_dfg(p); break;
             case ProducerKind::Basis: produce_basis(p); break;
             case ProducerKind::Runtime: produce_runtime(p); break;
+            case ProducerKind::IblRuntime: produce_ibl_runtime(p); break;
             case ProducerKind::Sh: produce_sh(p); break;
             case ProducerKind::Report: break;  // last, below: it lists what the others made
         }
@@ -961,6 +1070,7 @@ ConvolveResult ConvolveJob::run(Image input, const ReadInfo& info, double read_s
         if (p.kind == ProducerKind::Lobe || p.kind == ProducerKind::Basis) prefilter_seconds += compute;
         if (p.kind == ProducerKind::Runtime) seconds_["runtime"] = compute;
         if (p.kind == ProducerKind::Ibl) seconds_["cube"] = compute;
+        if (p.kind == ProducerKind::IblRuntime) seconds_["ibl_runtime"] = compute;
         if (p.kind == ProducerKind::Dfg) seconds_["dfg"] = compute;
         if (p.kind == ProducerKind::Sh) write_seconds_ += compute;  // sh.json is a write
     }
@@ -1000,7 +1110,7 @@ const char* to_string(Method method) { return method == Method::Split ? "split" 
 const std::vector<OutputKind>& all_output_kinds() {
     static const std::vector<OutputKind> kinds = {OutputKind::Attenuated, OutputKind::Airlight, OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular,
                                                   OutputKind::Basis,      OutputKind::Runtime,  OutputKind::Sh,     OutputKind::Ibl,
-                                                  OutputKind::IblKtx1, OutputKind::IblIrradiance, OutputKind::IblExr, OutputKind::Dfg, OutputKind::Report};
+                                                  OutputKind::IblKtx1, OutputKind::IblIrradiance, OutputKind::IblExr, OutputKind::IblRuntime, OutputKind::Dfg, OutputKind::Report};
     return kinds;
 }
 
@@ -1018,6 +1128,7 @@ const char* to_string(OutputKind kind) {
         case OutputKind::IblKtx1: return "ibl-ktx1";
         case OutputKind::IblIrradiance: return "ibl-irradiance";
         case OutputKind::IblExr: return "ibl-exr";
+        case OutputKind::IblRuntime: return "ibl-runtime";
         case OutputKind::Dfg: return "dfg";
         case OutputKind::Report: return "report";
     }
@@ -1039,6 +1150,7 @@ const char* to_string(ProducerKind kind) {
         case ProducerKind::Runtime: return "runtime";
         case ProducerKind::Sh: return "sh";
         case ProducerKind::Ibl: return "ibl";
+        case ProducerKind::IblRuntime: return "ibl-runtime";
         case ProducerKind::Dfg: return "dfg";
         case ProducerKind::Report: return "report";
     }
@@ -1115,6 +1227,8 @@ std::vector<Producer> plan_job(const ConvolveOptions& o) {
     // The run-time basis: its rank comes from the fit, so its maps are
     // planned as a folder (every file under runtime/).
     if (wants(OutputKind::Runtime)) plan.push_back({ProducerKind::Runtime, "", {{"runtime/", OutputKind::Runtime, ""}, {"runtime.json", OutputKind::Runtime, ""}}});
+    if (wants(OutputKind::IblRuntime))
+        plan.push_back({ProducerKind::IblRuntime, "", {{"ibl_runtime/", OutputKind::IblRuntime, "ggx"}, {"ibl_runtime.json", OutputKind::IblRuntime, ""}}});
     if (wants(OutputKind::Sh)) plan.push_back({ProducerKind::Sh, "", {{"sh.json", OutputKind::Sh, ""}}});
     // report.json's text is made for every run (ConvolveResult::report_json); the file only when asked for.
     Producer report{ProducerKind::Report, "", {}};

@@ -50,7 +50,9 @@ const char* to_string(Method method);
 // cube, IblExr the chain and the E/pi cube as OpenEXR cube maps, Dfg the
 // environment-BRDF tables (engine/ibl_chain.h, engine/cube_exr.h,
 // engine/dfg.h).
-enum class OutputKind { Attenuated, Airlight, Fogged, Irradiance, Specular, Basis, Runtime, Sh, Ibl, IblKtx1, IblIrradiance, IblExr, Dfg, Report };
+// IblRuntime the chain at any Tsv: the chains of L and of the run-time
+// basis maps of the background (docs/design.md section 17).
+enum class OutputKind { Attenuated, Airlight, Fogged, Irradiance, Specular, Basis, Runtime, Sh, Ibl, IblKtx1, IblIrradiance, IblExr, IblRuntime, Dfg, Report };
 using OutputSet = std::set<OutputKind>;
 const char* to_string(OutputKind kind);
 // "attenuated" ... "report"; throws InvalidArgument naming the unknown name.
@@ -154,7 +156,7 @@ struct PlannedOutput {
     std::string lobe;
 };
 
-enum class ProducerKind { Attenuated, Airlight, Lobe, Basis, Runtime, Sh, Ibl, Dfg, Report };
+enum class ProducerKind { Attenuated, Airlight, Lobe, Basis, Runtime, Sh, Ibl, IblRuntime, Dfg, Report };
 const char* to_string(ProducerKind kind);
 
 struct Producer {
