@@ -135,7 +135,7 @@ const fs::path& engine_dir();  // the engine files (below)
 // (anew each time: an earlier build's maps are not this one's).
 TEST(FogviewFixture, MakeMaps) {
     if (const char* shared = std::getenv("FOGVIEW_FIXTURE_DIR"); shared && *shared)
-        for (const char* name : {"fogview", "fogview-tsv2", "fogview-engine", "input"}) fs::remove_all(fs::path(shared) / name);
+        for (const char* name : {"fogview", "fogview-tsv2", "fogview-engine", "fogview-engine-tsv2", "input"}) fs::remove_all(fs::path(shared) / name);
     EXPECT_TRUE(fs::exists(maps_dir() / "runtime.json"));
     EXPECT_TRUE(fs::exists(engine_dir() / "ibl.ktx2"));
     EXPECT_TRUE(fs::exists(exact_at_other_tsv() / "fogged.exr"));
@@ -599,7 +599,7 @@ namespace {
 const fs::path& engine_dir() {
     static const fs::path dir = fixture_folder("fogview-engine", [](ConvolveOptions& o) {
         o.tsv = 0.5;
-        o.outputs = {OutputKind::Fogged, OutputKind::Ibl, OutputKind::IblIrradiance, OutputKind::Dfg, OutputKind::Sh};
+        o.outputs = {OutputKind::Fogged, OutputKind::Ibl, OutputKind::IblIrradiance, OutputKind::IblRuntime, OutputKind::Dfg, OutputKind::Sh};
         o.cube_size = 64;  // 64, 32, 16: Filament's r = 0, 0.293, 1
         o.ktx_format = KtxFormat::Rgba32f;
     });
@@ -685,4 +685,44 @@ TEST(Fogview, EnginePixelIsTheSplitSumOfTheFiles) {
                 std::printf("engine metal, r %.3f, n.v %.3f: GPU/CPU split sum - 1 = %+.4f%%, split sum/exact GGX - 1 = %+.2f%% (green)\n", roughness, nv,
                             100 * (got[1] / want[1] - 1), 100 * (want[1] / exact[1] - 1));
             }
+}
+
+// With ibl_runtime/ the engine spheres follow Tsv: at Tsv 2 (the folder's
+// ibl.ktx2 is at 0.5) the metal's and the SH9 sphere's centre pixels equal
+// the split sum of a chain and an sh.json made directly at Tsv 2 (2%, as
+// above; the runtime chains are within 2.6e-4 of the bound of it), and the
+// CPU's combination of the runtime chains.
+TEST(Fogview, EngineTsvFollowsTheRuntimeChains) {
+    const fogview::EngineMaps maps = fogview::load_engine_maps(engine_dir().string());
+    ASSERT_TRUE(maps.runtime);
+    const fs::path direct = fixture_folder("fogview-engine-tsv2", [](ConvolveOptions& o) {
+        o.tsv = 2.0;
+        o.outputs = {OutputKind::Ibl, OutputKind::Dfg, OutputKind::Sh};
+        o.cube_size = 64;
+        o.ktx_format = KtxFormat::Rgba32f;
+    });
+    const fogview::EngineMaps at2 = fogview::load_engine_maps(direct.string());
+    const double centres[2][3] = {{-2.2, 0, 0}, {0, 0, 0}};
+    for (int sphere : {1, 2}) {
+        const double* centre = centres[sphere - 1];
+        double n[3], v[3];
+        ASSERT_TRUE(sphere_hit(25, 10, 6.0, centre, centre, n, v));
+        double combined[3], made[3];
+        if (sphere == 1) {
+            fogview::sh_irradiance_over_pi(maps, n, combined, 2.0);
+            fogview::sh_irradiance_over_pi(at2, n, made);
+        } else {
+            fogview::split_sum_specular(maps, n, v, 0.6, 1.0, combined, 2.0);
+            fogview::split_sum_specular(at2, n, v, 0.6, 1.0, made);
+        }
+        char args[256];
+        std::snprintf(args, sizeof args, " --mode engine --tsv 2 --roughness 0.6 --camera 25,10,6 --target %g,%g,%g", centre[0], centre[1], centre[2]);
+        const auto got = centre_pixel(engine_dir().string() + args);
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(got[c] / combined[c], 1.0, 0.02) << "sphere " << sphere << " channel " << c;
+            EXPECT_NEAR(got[c] / made[c], 1.0, 0.02) << "sphere " << sphere << " channel " << c;
+        }
+        std::printf("engine sphere %d at Tsv 2: GPU / CPU combination - 1 = %+.4f%%, GPU / the chain made at Tsv 2 - 1 = %+.4f%% (green)\n", sphere,
+                    100 * (got[1] / combined[1] - 1), 100 * (got[1] / made[1] - 1));
+    }
 }

@@ -60,6 +60,33 @@ EngineMaps load_engine_maps(const std::string& dir) {
             throw Error(Error::Kind::BadInput, (fs::path(dir) / "sh.json").string() + ": " + e.what());
         }
     }
+    if (std::ifstream rj(fs::path(dir) / "ibl_runtime.json"); rj) {
+        const fs::path json_path = fs::path(dir) / "ibl_runtime.json";
+        EngineMaps::Runtime r;
+        try {
+            const auto json = nlohmann::json::parse(rj);
+            r.tsv_min = json.at("tsv_range").at(0).get<double>(), r.tsv_max = json.at("tsv_range").at(1).get<double>();
+            const size_t rank = json.at("rank").get<size_t>();
+            for (const auto& row : json.at("coefficients")) {
+                r.rows.push_back(row.get<std::vector<double>>());
+                if (r.rows.back().size() != rank) throw Error(Error::Kind::BadInput, json_path.string() + ": a row of coefficients is not rank long");
+            }
+            if (r.rows.size() < 2 || json.at("maps").size() != rank + 1) throw Error(Error::Kind::BadInput, json_path.string() + ": rows or maps do not add up");
+            for (const auto& map : json.at("maps")) {
+                r.chains.push_back(read_ktx2_file(fs::path(dir) / map.at("file").get<std::string>(), "--outputs ibl-runtime"));
+                std::vector<std::array<double, 3>> sh;
+                for (const auto& t : map.at("filament_prescaled_sh")) sh.push_back({t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>()});
+                if (sh.size() != 9) throw Error(Error::Kind::BadInput, json_path.string() + ": a map's SH9 is not 9 coefficients");
+                r.sh.push_back(sh);
+                const fogmap::Ktx2Texture& c = r.chains.back();
+                if (c.size != r.chains.front().size || c.levels.size() != r.chains.front().levels.size() || c.faces != 6 || c.channels != 4)
+                    throw Error(Error::Kind::BadInput, json_path.string() + ": its chains differ in size or levels");
+            }
+        } catch (const nlohmann::json::exception& e) {
+            throw Error(Error::Kind::BadInput, json_path.string() + ": " + e.what());
+        }
+        m.runtime = std::move(r);
+    }
     if (!m.irradiance && m.sh.size() != 9)
         throw Error(Error::Kind::UnreadableInput, dir + ": neither ibl_irradiance.ktx2 nor sh.json's filament_prescaled for the diffuse spheres (fogmap convolve --engine)");
     return m;
@@ -98,21 +125,61 @@ void dfg_lookup(const EngineMaps& maps, double n_dot_v, double roughness, double
     }
 }
 
-void sh_irradiance_over_pi(const EngineMaps& maps, const double n[3], double rgb[3]) {
+std::vector<double> runtime_chain_weights(const EngineMaps& maps, double tsv) {
+    const EngineMaps::Runtime& r = *maps.runtime;
+    const int rows = static_cast<int>(r.rows.size()), rank = static_cast<int>(r.rows.front().size());
+    auto coordinate = [](double t) { return std::log(t) + t; };
+    const double t = std::clamp(tsv, r.tsv_min, r.tsv_max);
+    const double u = r.tsv_max > r.tsv_min ? (coordinate(t) - coordinate(r.tsv_min)) / (coordinate(r.tsv_max) - coordinate(r.tsv_min)) * (rows - 1) : 0.0;
+    const int i = std::clamp(static_cast<int>(u), 0, rows - 2);
+    const double f = u - i;
+    auto row = [&](int n, int k) {
+        if (n < 0) return 2.0 * r.rows[0][k] - r.rows[1][k];
+        if (n >= rows) return 2.0 * r.rows[rows - 1][k] - r.rows[rows - 2][k];
+        return r.rows[n][k];
+    };
+    std::vector<double> w(1 + rank);
+    w[0] = std::exp(-tsv);
+    for (int k = 0; k < rank; ++k) {
+        const double p0 = row(i - 1, k), p1 = row(i, k), p2 = row(i + 1, k), p3 = row(i + 2, k);
+        const double c = 0.5 * (2 * p1 + (p2 - p0) * f + (2 * p0 - 5 * p1 + 4 * p2 - p3) * f * f + (3 * p1 - p0 - 3 * p2 + p3) * f * f * f);
+        w[1 + k] = tsv * std::exp(-tsv) * c;
+    }
+    return w;
+}
+
+void sh_irradiance_over_pi(const EngineMaps& maps, const double n[3], double rgb[3], double tsv) {
     const double x = n[0], y = n[1], z = n[2];
     const double basis[9] = {1, y, z, x, y * x, y * z, 3 * z * z - 1, z * x, x * x - y * y};
+    std::vector<std::array<double, 3>> sh = maps.sh;
+    if (tsv >= 0.0 && maps.runtime) {
+        const std::vector<double> w = runtime_chain_weights(maps, tsv);
+        sh.assign(9, {0, 0, 0});
+        for (size_t m = 0; m < w.size(); ++m)
+            for (int i = 0; i < 9; ++i)
+                for (int c = 0; c < 3; ++c) sh[i][c] += w[m] * maps.runtime->sh[m][i][c];
+    }
     for (int c = 0; c < 3; ++c) {
         double sum = 0;
-        for (int i = 0; i < 9; ++i) sum += maps.sh[i][c] * basis[i];
+        for (int i = 0; i < 9; ++i) sum += sh[i][c] * basis[i];
         rgb[c] = std::max(sum, 0.0);
     }
 }
 
-void split_sum_specular(const EngineMaps& maps, const double n[3], const double v[3], double roughness, double f0, double rgb[3]) {
+void split_sum_specular(const EngineMaps& maps, const double n[3], const double v[3], double roughness, double f0, double rgb[3], double tsv) {
     const double nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
     const double r[3] = {2 * nv * n[0] - v[0], 2 * nv * n[1] - v[1], 2 * nv * n[2] - v[2]};
-    double prefiltered[3], ab[2];
-    cube_lookup(maps.chain, r, roughness_lod(maps, roughness), prefiltered);
+    double prefiltered[3] = {0, 0, 0}, ab[2];
+    if (tsv >= 0.0 && maps.runtime) {
+        const std::vector<double> w = runtime_chain_weights(maps, tsv);
+        for (size_t m = 0; m < w.size(); ++m) {
+            double one[3];
+            cube_lookup(maps.runtime->chains[m], r, roughness_lod(maps, roughness), one);
+            for (int c = 0; c < 3; ++c) prefiltered[c] += w[m] * one[c];
+        }
+    } else {
+        cube_lookup(maps.chain, r, roughness_lod(maps, roughness), prefiltered);
+    }
     dfg_lookup(maps, std::clamp(nv, 0.0, 1.0), roughness, ab);
     for (int c = 0; c < 3; ++c) rgb[c] = prefiltered[c] * (f0 * ab[0] + ab[1]);
 }

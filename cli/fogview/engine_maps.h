@@ -21,10 +21,26 @@ struct EngineMaps {
     std::vector<std::array<double, 3>> sh;            // sh.json's filament_prescaled (9), if the folder has it
     fogmap::Ktx2Texture dfg;                          // dfg.ktx2: (A, B) at (n.v, roughness)
     double tsv = 0.0;
+    // The chain at any Tsv (ibl_runtime.json, if the folder has it): the
+    // chains of L and of the basis maps b_k, c_k at the table's rows, and
+    // each map's SH9 (Filament's form).
+    struct Runtime {
+        std::vector<fogmap::Ktx2Texture> chains;           // L, b00, b01, ...
+        std::vector<std::vector<std::array<double, 3>>> sh;  // per chain
+        std::vector<std::vector<double>> rows;              // c_k at row i
+        double tsv_min = 0.05, tsv_max = 10.0;
+    };
+    std::optional<Runtime> runtime;
 };
 
-// Reads ibl.ktx2 and dfg.ktx2 (required) and ibl_irradiance.ktx2 and
-// sh.json (either, for the diffuse spheres) from a fogmap output folder.
+// The weights of chain(Tsv) = sum_i w_i chains[i]: w_0 = e^-Tsv, w_(1+k) =
+// Tsv e^-Tsv c_k(Tsv), c_k by Catmull-Rom across the rows in ln Tsv + Tsv
+// (ibl_runtime.json's rows_formula). Needs maps.runtime.
+std::vector<double> runtime_chain_weights(const EngineMaps& maps, double tsv);
+
+// Reads ibl.ktx2 and dfg.ktx2 (required), ibl_irradiance.ktx2 and
+// sh.json (either, for the diffuse spheres), and ibl_runtime.json with its
+// chains (optional) from a fogmap output folder.
 // Throws fogmap::Error naming the missing or damaged file and the command
 // that makes it.
 EngineMaps load_engine_maps(const std::string& dir);
@@ -41,11 +57,13 @@ void cube_lookup(const fogmap::Ktx2Texture& cube, const double d[3], double lod,
 // The DFG table's (A, B) at n.v and roughness, bilinear, clamped.
 void dfg_lookup(const EngineMaps& maps, double n_dot_v, double roughness, double ab[2]);
 
-// Filament's pre-scaled SH9: E/pi = max(0, sum f_i Y_i(n)) (sh.json).
-void sh_irradiance_over_pi(const EngineMaps& maps, const double n[3], double rgb[3]);
+// Filament's pre-scaled SH9: E/pi = max(0, sum f_i Y_i(n)) (sh.json, or at
+// `tsv` the runtime maps' SH9 combined; tsv < 0: sh.json's).
+void sh_irradiance_over_pi(const EngineMaps& maps, const double n[3], double rgb[3], double tsv = -1.0);
 
 // The split sum's specular radiance for normal n and view vector v (unit,
-// v towards the viewer): prefiltered(r = reflect(-v, n), lod(roughness)) (F0 A + B).
-void split_sum_specular(const EngineMaps& maps, const double n[3], const double v[3], double roughness, double f0, double rgb[3]);
+// v towards the viewer): prefiltered(r = reflect(-v, n), lod(roughness)) (F0 A + B),
+// the prefiltered light from ibl.ktx2, or at `tsv` >= 0 from the runtime chains.
+void split_sum_specular(const EngineMaps& maps, const double n[3], const double v[3], double roughness, double f0, double rgb[3], double tsv = -1.0);
 
 }  // namespace fogview

@@ -172,6 +172,12 @@ void environment_panel(ViewState& s, const EnvironmentMaps& maps) {
 // Engine mode's controls: the roughness of the specular spheres, and what the files hold.
 void engine_panel(ViewState& s, const EngineMaps& engine) {
     ImGui::SliderFloat("roughness", &s.roughness, 0.0f, 1.0f, "%.3f");
+    if (engine.runtime) {
+        ImGui::SliderFloat("Tsv ([ ])", &s.tsv, 0.0f, static_cast<float>(engine.runtime->tsv_max), "%.3f", ImGuiSliderFlags_Logarithmic);
+        ImGui::TextDisabled("the chain at Tsv from ibl_runtime/: %d chains", static_cast<int>(engine.runtime->chains.size()));
+    } else {
+        ImGui::TextDisabled("Tsv %.3g only (for any Tsv: fogmap convolve --outputs ...,ibl-runtime)", engine.tsv);
+    }
     ImGui::Text("mip level %.2f of %d (%s mapping), Tsv %.3g", roughness_lod(engine, s.roughness), static_cast<int>(engine.chain.levels.size()) - 1,
                 fogmap::to_string(engine.mapping), engine.tsv);
     ImGui::TextDisabled("spheres: E/pi (irradiance cube) | E/pi (SH9) | metal F0 = 1 | the chain alone | dielectric F0 = 0.04");
@@ -292,8 +298,9 @@ void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* map
             if (key == GLFW_KEY_COMMA && std::isfinite(s.env_distance)) s.env_distance = std::max(1.0f, s.env_distance / 1.25f);
             if (key == GLFW_KEY_EQUAL || key == GLFW_KEY_KP_ADD) s.exposure *= 1.25f;
             if (key == GLFW_KEY_MINUS || key == GLFW_KEY_KP_SUBTRACT) s.exposure /= 1.25f;
-            if (key == GLFW_KEY_RIGHT_BRACKET && maps && s.basis != ViewState::Basis::Exact) s.tsv = std::min(20.0f, s.tsv * 1.1f + 0.01f);
-            if (key == GLFW_KEY_LEFT_BRACKET && maps && s.basis != ViewState::Basis::Exact) s.tsv = std::max(0.0f, s.tsv / 1.1f - 0.01f);
+            const bool tsv_free = s.mode == ViewState::Mode::Engine ? engine && engine->runtime : maps && s.basis != ViewState::Basis::Exact;
+            if (key == GLFW_KEY_RIGHT_BRACKET && tsv_free) s.tsv = std::min(20.0f, s.tsv * 1.1f + 0.01f);
+            if (key == GLFW_KEY_LEFT_BRACKET && tsv_free) s.tsv = std::max(0.0f, s.tsv / 1.1f - 0.01f);
             if (key == GLFW_KEY_R) s.yaw = initial.yaw, s.pitch = initial.pitch, s.distance = initial.distance, s.target = initial.target;
         }
         pressed_keys.clear();
@@ -354,6 +361,14 @@ int run(const std::vector<std::string>& argv) {
         s.tsv = static_cast<float>(maps->exact_tsv);
         // The best basis the folder has, unless --basis asks for another.
         s.basis = maps->has_runtime() ? ViewState::Basis::Runtime : maps->has_rank1() ? ViewState::Basis::Rank1 : ViewState::Basis::Exact;
+    }
+    if (engine_mode && engine) {
+        s.tsv = static_cast<float>(engine->tsv);
+        if (auto v = o.tsv) {
+            if (!engine->runtime && std::abs(*v - engine->tsv) > 1e-6)
+                fogmap::throw_invalid("--tsv: ibl.ktx2 holds Tsv = " + std::to_string(engine->tsv) + " only (a folder with ibl_runtime/ shows any Tsv)");
+            s.tsv = static_cast<float>(*v);
+        }
     }
     if (o.basis && maps) {
         if (*o.basis == ViewState::Basis::Runtime && !maps->has_runtime()) fogmap::throw_invalid("--basis runtime: this folder has no runtime/ maps (fogmap convolve --outputs ...,runtime)");

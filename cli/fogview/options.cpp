@@ -20,7 +20,7 @@ const std::vector<OptionSpec>& options() {
         {"mode", "env|points|scene|engine", "environment maps (default), the point-light model, a mesh with PRT (--mesh), or the engine files shaded by the split sum (ibl.ktx2, dfg.ktx2: fogmap convolve --engine)"},
         {"roughness", "R", "engine mode: perceptual roughness of the specular spheres, 0..1 (default 0.5)"},
         {"mesh", "FILE", "scene mode: a fogmap transfer file (fogmap transfer MESH --ground -o FILE), or a mesh (its transfer made first)"},
-        {"tsv", "T", "environment mode: optical thickness (default: fogged.exr's; 0.5 for an input map)"},
+        {"tsv", "T", "environment and engine modes: optical thickness (default: fogged.exr's or ibl.ktx2's; 0.5 for an input map); any Tsv needs runtime/ or ibl_runtime/"},
         {"model", "NAME", "environment mode: clear, glfog, lighting (fog lighting only) or paper (default: fog lighting and airlight in front)"},
         {"basis", "NAME", "environment mode: the lighting at Tsv from runtime (default), rank1 (the paper's NPSF) or exact (fogged.exr's Tsv only)"},
         {"env-distance", "D", "environment and scene modes: the environment's distance in scene units, so Tvp = Tsv * distance / D (default 25, scene mode 10 mesh extents; inf: none)"},

@@ -329,8 +329,29 @@ void draw_scene(GLuint env_program, GLuint mesh_program, const DisplayTransform&
 // (every level; fogmap's faces are GL's, uploaded as they are), the DFG
 // table as an RG texture.
 struct EngineGpu {
-    GLuint chain = 0, irradiance = 0, dfg = 0;
+    GLuint chain = 0, irradiance = 0, dfg = 0, runtime = 0;
 };
+
+// The runtime chains as one cube map array: layer i, faces in GL's order, every level.
+GLuint upload_cube_array(const std::vector<fogmap::Ktx2Texture>& chains) {
+    GLuint tex;
+    glGenTextures(1, &tex);
+    glBindTexture(GL_TEXTURE_CUBE_MAP_ARRAY, tex);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    const int levels = static_cast<int>(chains.front().levels.size()), layers = static_cast<int>(chains.size());
+    for (int level = 0; level < levels; ++level) {
+        const int size = std::max(1, chains.front().size >> level);
+        std::vector<float> texels;
+        for (const fogmap::Ktx2Texture& c : chains) texels.insert(texels.end(), c.levels[level].begin(), c.levels[level].end());
+        glTexImage3D(GL_TEXTURE_CUBE_MAP_ARRAY, level, GL_RGBA32F, size, size, 6 * layers, 0, GL_RGBA, GL_FLOAT, texels.data());
+    }
+    glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_BASE_LEVEL, 0);
+    glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_MAX_LEVEL, levels - 1);
+    glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_MIN_FILTER, levels > 1 ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, wrap, GL_CLAMP_TO_EDGE);
+    return tex;
+}
 
 GLuint upload_cube(const fogmap::Ktx2Texture& cube) {
     GLuint tex;
@@ -377,15 +398,32 @@ void draw_engine(GLuint program, const DisplayTransform& display, const EngineMa
     bind_cube("chain", 0, gpu.chain);
     bind_cube("irradiance_cube", 1, gpu.irradiance ? gpu.irradiance : gpu.chain);
     bind(program, "dfg", 2, gpu.dfg);
+    // At another Tsv than ibl.ktx2's, through the runtime chains when the
+    // folder has them: the weights once a frame, the SH9 combined likewise.
+    const bool runtime = maps.runtime && gpu.runtime && std::abs(s.tsv - maps.tsv) > 1e-6;
+    std::vector<std::array<double, 3>> sh9 = maps.sh;
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_CUBE_MAP_ARRAY, gpu.runtime);
+    glUniform1i(glGetUniformLocation(program, "runtime_chains"), 3);
+    if (runtime) {
+        const std::vector<double> w = runtime_chain_weights(maps, s.tsv);
+        std::vector<float> wf(w.begin(), w.end());
+        glUniform1fv(glGetUniformLocation(program, "runtime_weights"), static_cast<GLsizei>(wf.size()), wf.data());
+        sh9.assign(9, {0, 0, 0});
+        for (size_t m = 0; m < w.size(); ++m)
+            for (int i = 0; i < 9; ++i)
+                for (int c = 0; c < 3; ++c) sh9[i][c] += w[m] * maps.runtime->sh[m][i][c];
+    }
+    glUniform1i(glGetUniformLocation(program, "runtime_layers"), runtime ? static_cast<int>(maps.runtime->chains.size()) : 0);
     glUniform1f(glGetUniformLocation(program, "lod_scale"), static_cast<float>(maps.chain.levels.size() - 1));
     glUniform1i(glGetUniformLocation(program, "linear_mapping"), maps.mapping == fogmap::RoughnessMapping::Linear ? 1 : 0);
     glUniform1f(glGetUniformLocation(program, "roughness"), s.roughness);
-    glUniform1i(glGetUniformLocation(program, "has_irradiance_cube"), maps.irradiance ? 1 : 0);
-    glUniform1i(glGetUniformLocation(program, "has_sh"), maps.sh.size() == 9 ? 1 : 0);
-    if (maps.sh.size() == 9) {
+    glUniform1i(glGetUniformLocation(program, "has_irradiance_cube"), maps.irradiance && !runtime ? 1 : 0);
+    glUniform1i(glGetUniformLocation(program, "has_sh"), sh9.size() == 9 ? 1 : 0);
+    if (sh9.size() == 9) {
         float sh[27];
         for (int i = 0; i < 9; ++i)
-            for (int c = 0; c < 3; ++c) sh[3 * i + c] = static_cast<float>(maps.sh[i][c]);
+            for (int c = 0; c < 3; ++c) sh[3 * i + c] = static_cast<float>(sh9[i][c]);
         glUniform3fv(glGetUniformLocation(program, "sh"), 9, sh);
     }
     const float spheres[5][4] = {{-4.4f, 0, 0, 1}, {-2.2f, 0, 0, 1}, {0, 0, 0, 1}, {2.2f, 0, 0, 1}, {4.4f, 0, 0, 1}};
@@ -425,6 +463,7 @@ Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps,
         gpu_->engine.chain = upload_cube(engine->chain);
         if (engine->irradiance) gpu_->engine.irradiance = upload_cube(*engine->irradiance);
         gpu_->engine.dfg = upload_rg_table(engine->dfg);
+        if (engine->runtime && engine->runtime->chains.size() <= 16) gpu_->engine.runtime = upload_cube_array(engine->runtime->chains);
     }
     EnvironmentGpu& env = gpu_->env;
     if (maps) {
@@ -476,7 +515,7 @@ Renderer::~Renderer() {
         for (GLuint& t : stack->filters) delete_texture(t);
     delete_texture(e.coefficients);
     for (GLuint* t : {&gpu_->points.air, &gpu_->points.g0, &gpu_->points.gn, &gpu_->points.brdf}) delete_texture(*t);
-    for (GLuint* t : {&gpu_->engine.chain, &gpu_->engine.irradiance, &gpu_->engine.dfg}) delete_texture(*t);
+    for (GLuint* t : {&gpu_->engine.chain, &gpu_->engine.irradiance, &gpu_->engine.dfg, &gpu_->engine.runtime}) delete_texture(*t);
     if (gpu_->engine_program) glDeleteProgram(gpu_->engine_program);
     SceneGpu& g = gpu_->scene;
     if (g.positions) {

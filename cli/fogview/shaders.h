@@ -160,7 +160,10 @@ void main() {
 // diffuse = albedo E/pi, from the irradiance cube or Filament's SH9.
 // Spheres: 0 white Lambertian (irradiance cube), 1 the same from SH9, 2 a
 // metal (F0 = 1), 3 the chain alone (the GGX lobe, no DFG), 4 a dielectric
-// (F0 = 0.04 over albedo 0.5). engine_maps.cpp is the CPU twin.
+// (F0 = 0.04 over albedo 0.5). With ibl_runtime the chain and SH9 follow
+// Tsv away from ibl.ktx2's (there the irradiance cube, made at one Tsv,
+// gives way to the SH9).
+// engine_maps.cpp is the CPU twin.
 inline const char* kEngineFragment = R"(
 in vec2 ndc;
 out vec4 color;
@@ -172,6 +175,18 @@ uniform float roughness;
 uniform int has_irradiance_cube, has_sh;
 uniform vec3 sh[9];             // Filament's pre-scaled SH9 (E/pi)
 uniform vec4 spheres[5];
+// The chain at any Tsv (ibl_runtime): layer i of the array weighted by
+// runtime_weights[i] (e^-Tsv for L, Tsv e^-Tsv c_k(Tsv) for b_k); 0 layers: ibl.ktx2.
+uniform samplerCubeArray runtime_chains;
+uniform int runtime_layers;
+uniform float runtime_weights[16];
+
+vec3 chain_at(vec3 r, float lod) {
+    if (runtime_layers == 0) return textureLod(chain, r, lod).rgb;
+    vec3 sum = vec3(0.0);
+    for (int i = 0; i < runtime_layers; ++i) sum += runtime_weights[i] * textureLod(runtime_chains, vec4(r, float(i)), lod).rgb;
+    return max(sum, 0.0);
+}
 
 vec3 sh_irradiance(vec3 n) {
     float basis[9] = float[9](1.0, n.y, n.z, n.x, n.y * n.x, n.y * n.z, 3.0 * n.z * n.z - 1.0, n.z * n.x, n.x * n.x - n.y * n.y);
@@ -186,7 +201,7 @@ vec3 irradiance_over_pi(vec3 n) {
 
 vec3 prefiltered(vec3 r, float rough) {
     float x = linear_mapping == 1 ? rough : rough * (2.0 - rough);
-    return textureLod(chain, r, lod_scale * x).rgb;
+    return chain_at(r, lod_scale * x);
 }
 
 void main() {
@@ -199,7 +214,7 @@ void main() {
     }
     vec3 c;
     if (hit < 0) {
-        c = textureLod(chain, d, 0.0).rgb;
+        c = chain_at(d, 0.0);
     } else {
         vec3 p = eye + best * d, n = normalize(p - spheres[hit].xyz), v = -d;
         float nv = clamp(dot(n, v), 0.0, 1.0);
