@@ -176,7 +176,7 @@ void cubes_at(double tsv, const std::string& folder) {
         }
         float lowest;
         const test::Stats s = check_level(read_ktx2((fs::path(o.output_dir) / "ibl_irradiance.ktx2").string()).at(0), fogged, cosine_over_pi(), lowest);
-        report("ibl_irradiance (E/pi)", s, lowest, "ibl_irradiance.ktx2:");
+        report("ibl_irradiance (E/pi)", s, lowest, "the irradiance cube");
         for (const std::string& w : result.warnings) std::printf("    warning: %s\n", w.c_str());
     }
     EXPECT_EQ(failures, 0);

@@ -66,12 +66,17 @@ std::vector<std::array<double, 3>> parse_cmgen_sh(const fs::path& path) {
     return out;
 }
 
+// The sample map box-filtered to `width` x width/2, written into `dir`: the input of a test's run.
+std::string city_input(const fs::path& dir, int width) {
+    const Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
+    const std::string input = (dir / ("city" + std::to_string(width) + ".exr")).string();
+    EXPECT_TRUE(test::write_rgb(input, test::box_filtered(city, city.width / width)));
+    return input;
+}
+
 TEST(EngineFiles, KtxBundleReadsTheKtx1AndItsSh) {
     const fs::path dir = test::scratch_dir("engine-files");
-    const Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
-    const Image map = test::box_filtered(city, city.width / 256);
-    const std::string input = (dir / "city256.exr").string();
-    ASSERT_TRUE(test::write_rgb(input, map));
+    const std::string input = city_input(dir, 256);
     ConvolveOptions o;
     o.input = input;
     o.output_dir = (dir / "out").string();
@@ -153,10 +158,7 @@ std::vector<float> read_level(OIIO::ImageInput& in, int level, OIIO::ImageSpec& 
 
 TEST(EngineFiles, CubeExrIsTheChainAndTheLatLongLobesInOpenExrsLayout) {
     const fs::path dir = test::scratch_dir("engine-cube-exr");
-    const Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
-    const Image map = test::box_filtered(city, city.width / 128);
-    const std::string input = (dir / "city128.exr").string();
-    ASSERT_TRUE(test::write_rgb(input, map));
+    const std::string input = city_input(dir, 128);
     // A chain 16 .. 2 at the linear mapping (r = 0, 1/3, 2/3, 1), and the
     // lat-long maps of the same GGX lobes to compare in each direction.
     char r23[64];
@@ -250,9 +252,7 @@ TEST(EngineFiles, CubeExrIsTheChainAndTheLatLongLobesInOpenExrsLayout) {
 // (levels above 0; level 0 below).
 TEST(EngineFiles, RuntimeChainIsTheChainAtAnyTsv) {
     const fs::path dir = test::scratch_dir("engine-ibl-runtime");
-    const Image city = test::read_rgb(FOGMAP_SAMPLE_MAP);
-    const std::string input = (dir / "city256.exr").string();
-    ASSERT_TRUE(test::write_rgb(input, test::box_filtered(city, city.width / 256)));
+    const std::string input = city_input(dir, 256);
     ConvolveOptions o;
     o.input = input;
     o.output_dir = (dir / "runtime").string();
@@ -272,7 +272,7 @@ TEST(EngineFiles, RuntimeChainIsTheChainAtAnyTsv) {
     const Ktx2Texture L = read(dir / "runtime" / "ibl_runtime" / "L.ktx2");
     std::vector<Ktx2Texture> b;
     for (int k = 0; k < rank; ++k) {
-        char name[16];
+        char name[32];
         std::snprintf(name, sizeof name, "b%02d.ktx2", k);
         b.push_back(read(dir / "runtime" / "ibl_runtime" / name));
     }

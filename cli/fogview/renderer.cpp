@@ -332,6 +332,16 @@ struct EngineGpu {
     GLuint chain = 0, irradiance = 0, dfg = 0, runtime = 0;
 };
 
+// A bound cube texture's filtering as engines sample a chain: trilinear
+// across its `levels`, clamped at face edges (seamless filtering is on).
+void set_mip_chain_filtering(GLenum target, int levels) {
+    glTexParameteri(target, GL_TEXTURE_BASE_LEVEL, 0);
+    glTexParameteri(target, GL_TEXTURE_MAX_LEVEL, levels - 1);
+    glTexParameteri(target, GL_TEXTURE_MIN_FILTER, levels > 1 ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
+    glTexParameteri(target, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) glTexParameteri(target, wrap, GL_CLAMP_TO_EDGE);
+}
+
 // The runtime chains as one cube map array: layer i, faces in GL's order, every level.
 GLuint upload_cube_array(const std::vector<fogmap::Ktx2Texture>& chains) {
     GLuint tex;
@@ -345,11 +355,7 @@ GLuint upload_cube_array(const std::vector<fogmap::Ktx2Texture>& chains) {
         for (const fogmap::Ktx2Texture& c : chains) texels.insert(texels.end(), c.levels[level].begin(), c.levels[level].end());
         glTexImage3D(GL_TEXTURE_CUBE_MAP_ARRAY, level, GL_RGBA32F, size, size, 6 * layers, 0, GL_RGBA, GL_FLOAT, texels.data());
     }
-    glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_BASE_LEVEL, 0);
-    glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_MAX_LEVEL, levels - 1);
-    glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_MIN_FILTER, levels > 1 ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, wrap, GL_CLAMP_TO_EDGE);
+    set_mip_chain_filtering(GL_TEXTURE_CUBE_MAP_ARRAY, levels);
     return tex;
 }
 
@@ -365,11 +371,7 @@ GLuint upload_cube(const fogmap::Ktx2Texture& cube) {
             glTexImage2D(GL_TEXTURE_CUBE_MAP_POSITIVE_X + f, level, GL_RGBA32F, size, size, 0, GL_RGBA, GL_FLOAT,
                          cube.levels[level].data() + static_cast<size_t>(4) * f * size * size);
     }
-    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_BASE_LEVEL, 0);
-    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MAX_LEVEL, levels - 1);
-    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MIN_FILTER, levels > 1 ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) glTexParameteri(GL_TEXTURE_CUBE_MAP, wrap, GL_CLAMP_TO_EDGE);
+    set_mip_chain_filtering(GL_TEXTURE_CUBE_MAP, levels);
     return tex;
 }
 

@@ -437,22 +437,42 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
     const KernelFeatures& f = lobe.features();
     const int needed = needed_band(lobe.multipliers(std::max(8 * cap, 64)), tolerance);
 
-    // A narrow heavy-tailed lobe beyond the band (pixel/split.h): the peak in
-    // pixel space, the tail through SH. A broader one: the split.
-    if (splits_near_far(lobe, tolerance, cap, true)) {
+    // The split (section 8 of docs/design.md): the bright pixels exact at
+    // each direction, the remainder through SH read at the directions.
+    auto by_split = [&](std::vector<double>& sums, DirectionFilterResult& out) {
+        std::vector<BrightPixel> bright;
+        PrefilterResult r = prefilter_split(map, lobe, tolerance, cap, interpolation_rows(lobe, kKinkRows), {}, nullptr, &bright);
+        report(progress, "cube", 0.5);
+        parallel_for(static_cast<int>(dirs.size()), [&](int i) {
+            for (int c = 0; c < 3; ++c) sums[3 * static_cast<size_t>(i) + c] = interpolate_latlong(r.image, dirs[i], c);
+        });
+        bright_at_directions(bright, map.width, map.height, lobe, dirs, sums);
+        out.method = "split";
+        out.lmax = r.lmax;
+        out.bright_pixels = bright.size();
+        // The ladder measures the remainder on its grid; reading it at the
+        // directions and the bright pixels' cell rules add their own (each
+        // rule within 1e-5 of its weight, the bicubic reading ~2e-6 of a
+        // lobe's peak): on sunset (1024x512, roughness 0.5) the ladder said
+        // 8.8e-5 where 9.1e-5 was measured.
+        out.error_estimate = r.error_estimate >= 0.0 ? r.error_estimate + kDirectionReadError : -1.0;
+        out.met = r.met && out.error_estimate <= tolerance;
+    };
+    // The near-far split of a narrow heavy-tailed lobe: the peak in pixel
+    // space, the tail through SH.
+    auto by_near_far = [&](const FarChoice& choice, std::vector<double>& sums, DirectionFilterResult& out) {
         // The tail through SH at band L on a grid of 2 (L + 1) rows: the far
         // kernel is smooth over its transition, so its image is read there
         // by bicubic interpolation. L is the input's band or up to 4 times
         // it (the map replicated, the same function on the sphere): a
         // higher band shrinks the near disc, whose taps every direction pays.
-        const FarChoice choice = choose_far_split(map, lobe, cap, tolerance, dirs.size());
         const FarSplit& split = choice.split;
         const int lmax = choice.factor * (cap + 1) - 1;
-        result.method = "near-far";
-        result.lmax = lmax;
-        result.near_radius = split.near.radius;
-        result.error_estimate = split.far_error;
-        result.met = split.far_error <= tolerance;
+        out.method = "near-far";
+        out.lmax = lmax;
+        out.near_radius = split.near.radius;
+        out.error_estimate = split.far_error;
+        out.met = split.far_error <= tolerance;
         if (!split.zero) {
             const int rows = 2 * (lmax + 1);
             Image far{2 * rows, rows, PixelBuffer(static_cast<size_t>(4) * rows * rows * 3, 0.0f)};
@@ -471,10 +491,34 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
             }
             report(progress, "cube", 0.1);
             parallel_for(static_cast<int>(dirs.size()), [&](int i) {
-                for (int c = 0; c < 3; ++c) acc[3 * static_cast<size_t>(i) + c] = interpolate_latlong(far, dirs[i], c);
+                for (int c = 0; c < 3; ++c) sums[3 * static_cast<size_t>(i) + c] = interpolate_latlong(far, dirs[i], c);
             });
-            near_field_at_directions(map, lobe, split.near, dirs, acc, progress);
+            near_field_at_directions(map, lobe, split.near, dirs, sums, progress);
         }
+    };
+
+    // A narrow heavy-tailed lobe beyond the band (pixel/split.h) takes the
+    // near-far split; a broader one the split.
+    if (splits_near_far(lobe, tolerance, cap, true)) {
+        const FarChoice choice = choose_far_split(map, lobe, cap, tolerance, dirs.size());
+        bool done = false;
+        // Where no band meets the tolerance (a map of few rows: the far
+        // kernel's ringing at the horizon against a point source's floor),
+        // the split is tried as well, if pixels x directions stay cheap, and
+        // kept where it meets the tolerance (a one-pixel sun on black: 2.6e-3
+        // of the bound through the near-far split, 1.9e-6 through the split;
+        // where neither meets it the near-far split measured better).
+        if (!choice.split.zero && choice.split.far_error > tolerance && static_cast<double>(map.pixels()) * static_cast<double>(dirs.size()) <= 2e9) {
+            DirectionFilterResult split_result;
+            std::vector<double> split_acc(acc.size(), 0.0);
+            by_split(split_acc, split_result);
+            if (split_result.met) {
+                result = std::move(split_result);
+                acc = std::move(split_acc);
+                done = true;
+            }
+        }
+        if (!done) by_near_far(choice, acc, result);
     } else if (needed > cap && f.kink < 0.0) {
         // Compact and narrower than the band: exact sums over its support.
         NearField near;
@@ -482,23 +526,7 @@ DirectionFilterResult filter_at_directions(const Image& map, const ZonalKernel& 
         near_field_at_directions(map, lobe, near, dirs, acc, progress);
         result.method = "stencil";
     } else {
-        std::vector<BrightPixel> bright;
-        PrefilterResult r = prefilter_split(map, lobe, tolerance, cap, interpolation_rows(lobe, kKinkRows), {}, nullptr, &bright);
-        report(progress, "cube", 0.5);
-        parallel_for(static_cast<int>(dirs.size()), [&](int i) {
-            for (int c = 0; c < 3; ++c) acc[3 * static_cast<size_t>(i) + c] = interpolate_latlong(r.image, dirs[i], c);
-        });
-        bright_at_directions(bright, map.width, map.height, lobe, dirs, acc);
-        result.method = "split";
-        result.lmax = r.lmax;
-        result.bright_pixels = bright.size();
-        // The ladder measures the remainder on its grid; reading it at the
-        // directions and the bright pixels' cell rules add their own (each
-        // rule within 1e-5 of its weight, the bicubic reading ~2e-6 of a
-        // lobe's peak): on sunset (1024x512, roughness 0.5) the ladder said
-        // 8.8e-5 where 9.1e-5 was measured.
-        result.error_estimate = r.error_estimate >= 0.0 ? r.error_estimate + kDirectionReadError : -1.0;
-        result.met = r.met && result.error_estimate <= tolerance;
+        by_split(acc, result);
     }
     // A non-negative lobe on a non-negative map gives no negative light;
     // interpolation and the far field's taper may dip below 0 by rounding.

@@ -772,7 +772,7 @@ void ConvolveJob::produce_ibl(const Producer& p) {
             progress("irradiance-cube", 0.0);
             irradiance = {make_irradiance_cube(fogged_map_, o_.irradiance_cube_size, o_.tolerance, full_lmax_)};
             if (!irradiance.front().filter.met)
-                result_.warnings.push_back("ibl: the irradiance cube's estimated error " + Json(irradiance.front().filter.error_estimate).dump() +
+                result_.warnings.push_back("ibl: the irradiance cube (ibl_irradiance.*): estimated error " + Json(irradiance.front().filter.error_estimate).dump() +
                                            " of the bound's scale, not tolerance " + Json(o_.tolerance).dump());
         }
         return irradiance;
