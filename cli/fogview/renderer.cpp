@@ -49,12 +49,19 @@ GLuint compile(const std::string& display_glsl, const std::string& fragment_body
     return program;
 }
 
-GLuint upload_table(const std::vector<float>& values, int width, int height) {
+// A new texture bound to `target`, rows unpadded.
+GLuint new_texture(GLenum target) {
     GLuint tex;
     glGenTextures(1, &tex);
-    glBindTexture(GL_TEXTURE_2D, tex);
+    glBindTexture(target, tex);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_R32F, width, height, 0, GL_RED, GL_FLOAT, values.data());
+    return tex;
+}
+
+// A float table (one channel, or two for the DFG table), bilinear, clamped.
+GLuint upload_table(const std::vector<float>& values, int width, int height, GLint internal = GL_R32F, GLenum format = GL_RED) {
+    const GLuint tex = new_texture(GL_TEXTURE_2D);
+    glTexImage2D(GL_TEXTURE_2D, 0, internal, width, height, 0, format, GL_FLOAT, values.data());
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
@@ -64,10 +71,7 @@ GLuint upload_table(const std::vector<float>& values, int width, int height) {
 
 // One filter's maps as a texture array: layer i is stack[i].
 GLuint upload_stack(const std::vector<fogmap::Image>& stack) {
-    GLuint tex;
-    glGenTextures(1, &tex);
-    glBindTexture(GL_TEXTURE_2D_ARRAY, tex);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    const GLuint tex = new_texture(GL_TEXTURE_2D_ARRAY);
     const int w = stack.front().width, h = stack.front().height, layers = static_cast<int>(stack.size());
     glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGB32F, w, h, layers, 0, GL_RGB, GL_FLOAT, nullptr);
     for (int i = 0; i < layers; ++i) glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, i, w, h, 1, GL_RGB, GL_FLOAT, stack[i].rgb.data());
@@ -344,10 +348,7 @@ void set_mip_chain_filtering(GLenum target, int levels) {
 
 // The runtime chains as one cube map array: layer i, faces in GL's order, every level.
 GLuint upload_cube_array(const std::vector<fogmap::Ktx2Texture>& chains) {
-    GLuint tex;
-    glGenTextures(1, &tex);
-    glBindTexture(GL_TEXTURE_CUBE_MAP_ARRAY, tex);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    const GLuint tex = new_texture(GL_TEXTURE_CUBE_MAP_ARRAY);
     const int levels = static_cast<int>(chains.front().levels.size()), layers = static_cast<int>(chains.size());
     for (int level = 0; level < levels; ++level) {
         const int size = std::max(1, chains.front().size >> level);
@@ -360,10 +361,7 @@ GLuint upload_cube_array(const std::vector<fogmap::Ktx2Texture>& chains) {
 }
 
 GLuint upload_cube(const fogmap::Ktx2Texture& cube) {
-    GLuint tex;
-    glGenTextures(1, &tex);
-    glBindTexture(GL_TEXTURE_CUBE_MAP, tex);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    const GLuint tex = new_texture(GL_TEXTURE_CUBE_MAP);
     const int levels = static_cast<int>(cube.levels.size());
     for (int level = 0; level < levels; ++level) {
         const int size = std::max(1, cube.size >> level);
@@ -375,18 +373,6 @@ GLuint upload_cube(const fogmap::Ktx2Texture& cube) {
     return tex;
 }
 
-GLuint upload_rg_table(const fogmap::Ktx2Texture& table) {
-    GLuint tex;
-    glGenTextures(1, &tex);
-    glBindTexture(GL_TEXTURE_2D, tex);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_RG32F, table.size, table.size, 0, GL_RG, GL_FLOAT, table.levels.front().data());
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    return tex;
-}
 
 void draw_engine(GLuint program, const DisplayTransform& display, const EngineMaps& maps, const EngineGpu& gpu, const ViewState& s, int w, int h, bool linear) {
     glViewport(0, 0, w, h);
@@ -464,7 +450,7 @@ Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps,
         glEnable(GL_TEXTURE_CUBE_MAP_SEAMLESS);  // as engines sample cube maps: filtered across face edges
         gpu_->engine.chain = upload_cube(engine->chain);
         if (engine->irradiance) gpu_->engine.irradiance = upload_cube(*engine->irradiance);
-        gpu_->engine.dfg = upload_rg_table(engine->dfg);
+        gpu_->engine.dfg = upload_table(engine->dfg.levels.front(), engine->dfg.size, engine->dfg.size, GL_RG32F, GL_RG);
         if (engine->runtime && engine->runtime->chains.size() <= 16) gpu_->engine.runtime = upload_cube_array(engine->runtime->chains);
     }
     EnvironmentGpu& env = gpu_->env;
