@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <tuple>
 #include <nlohmann/json.hpp>
+#include <sys/resource.h>
 
 #include "core/error.h"
 #include "core/runtime_basis.h"
@@ -1079,6 +1080,12 @@ ConvolveResult ConvolveJob::run(Image input, const ReadInfo& info, double read_s
     seconds_["write"] = write_seconds_;
     result_.seconds_total = seconds_since(t_start);
     seconds_["total"] = result_.seconds_total;
+    // The run's I/O (read and every write) beside its total, and the CPU
+    // time of the whole process so far (all threads: user + system), so a
+    // user sees how busy the cores were: cpu / (total x cores).
+    seconds_["io"] = read_seconds + write_seconds_;
+    if (rusage use{}; getrusage(RUSAGE_SELF, &use) == 0)
+        seconds_["cpu"] = use.ru_utime.tv_sec + use.ru_stime.tv_sec + 1e-6 * (use.ru_utime.tv_usec + use.ru_stime.tv_usec);
     for (const Producer& p : plan_)
         if (p.kind == ProducerKind::Report) produce_report(p, info);
     staging_->commit();
