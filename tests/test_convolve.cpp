@@ -205,6 +205,11 @@ TEST(Convolve, HalfOutputClampsAndCounts) {
     const ConvolveResult r = run_convolve(o);
     const auto report = nlohmann::json::parse(r.report_json);
     EXPECT_GT(report.at("half_clamped_values").get<int>(), 0) << r.report_json;
+    // Its times: the I/O within the total, the process's CPU seconds positive.
+    const auto& seconds = report.at("seconds");
+    EXPECT_GE(seconds.at("io").get<double>(), seconds.at("write").get<double>());
+    EXPECT_LE(seconds.at("io").get<double>(), seconds.at("total").get<double>() + seconds.at("read").get<double>());
+    EXPECT_GT(seconds.at("cpu").get<double>(), 0.0);
     int w, h;
     for (float v : read_pixels((dir / "out" / "fogged.exr").string(), w, h)) ASSERT_TRUE(std::isfinite(v) && v <= 65504.0f);
 }
