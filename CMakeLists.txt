@@ -148,11 +148,11 @@ add_library(fogmap_bench STATIC src/bench/bench.cpp src/bench/bench_convolve.cpp
 fogmap_layer(fogmap_bench bench pipeline engine pixel io sh reference core)
 target_link_libraries(fogmap_bench PUBLIC fogmap_pipeline fogmap_reference PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json $<BUILD_INTERFACE:fogmap_warnings>)
 
-# The data (OCIO config, sample map) as the executables look for it: in
+# The data (OCIO config, sample map, the default DFG table) as the executables look for it: in
 # PREFIX/share/fogmap beside PREFIX/bin, and, in the build tree, in
 # share/fogmap beside the build folder's executables.
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/fogmap)
-foreach(item ocio city.exr)
+foreach(item ocio city.exr dfg128.bin)
   file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/data/${item} ${CMAKE_BINARY_DIR}/share/fogmap/${item} SYMBOLIC)
 endforeach()
 
@@ -185,7 +185,7 @@ if(FOGMAP_BUILD_VIEWER)
   install(FILES man/fogview.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 endif()
 install(DIRECTORY data/ocio DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
-install(FILES data/city.exr data/README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
+install(FILES data/city.exr data/dfg128.bin data/README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/fogmap)
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(TARGETS fogmap_core fogmap_sh fogmap_io fogmap_pixel fogmap_engine fogmap_pipeline fogmap_prt fogmap_all EXPORT fogmapTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

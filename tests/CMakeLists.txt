@@ -23,6 +23,7 @@ gtest_discover_tests(fogmap_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LA
 # The engine layer's units (GGX, cubes, half, DFG, KTX2 layout).
 add_executable(fogmap_engine_tests test_engine.cpp)
 target_link_libraries(fogmap_engine_tests PRIVATE fogmap_engine fogmap_reference fogmap_warnings GTest::gtest GTest::gtest_main OpenEXR::OpenEXR)
+target_compile_definitions(fogmap_engine_tests PRIVATE FOGMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 gtest_discover_tests(fogmap_engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS fast)
 
 # The engine cubes against direct quadrature at every texel (slow: the truths).

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <cstring>
 #include <numbers>
 #include <random>
@@ -254,6 +255,29 @@ TEST(Dfg, MatchesQuadratureOverL) {
             EXPECT_NEAR(a.scale, b.scale, 5e-6) << "roughness " << r << " n.v " << nv;
             EXPECT_NEAR(a.bias, b.bias, 5e-6) << "roughness " << r << " n.v " << nv;
         }
+}
+
+// The default DFG table ships in data/ (convolve reads it instead of
+// computing it): it must be this build's quadrature to the bit. When the
+// quadrature changes, the test writes the new file beside itself and says
+// where to copy it.
+TEST(Dfg, ShippedTableIsTheQuadrature) {
+    const std::vector<DfgValue> computed = dfg_values(128);
+    std::vector<DfgValue> shipped;
+    const bool read = read_dfg_values(FOGMAP_DATA_DIR "/dfg128.bin", 128, shipped);
+    bool same = read && shipped.size() == computed.size();
+    for (size_t i = 0; same && i < computed.size(); ++i) same = shipped[i].scale == computed[i].scale && shipped[i].bias == computed[i].bias;
+    if (!same) {
+        const std::vector<unsigned char> bytes = dfg_values_bytes(computed, 128);
+        std::ofstream("dfg128.bin", std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+        ADD_FAILURE() << FOGMAP_DATA_DIR "/dfg128.bin is " << (read ? "another quadrature's" : "missing or damaged")
+                      << ": copy the fresh one, dfg128.bin in the test's working folder, over it";
+    }
+    // A damaged or other-size file is refused, the values left alone.
+    std::vector<DfgValue> untouched{{0.5, 0.25}};
+    EXPECT_FALSE(read_dfg_values(FOGMAP_DATA_DIR "/dfg128.bin", 64, untouched));
+    EXPECT_FALSE(read_dfg_values(FOGMAP_DATA_DIR "/no-such-file.bin", 128, untouched));
+    EXPECT_EQ(untouched.size(), 1u);
 }
 
 TEST(Dfg, IsBoundedAndSmoothWhereLobesAreSharp) {

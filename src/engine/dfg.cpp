@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <iterator>
 #include <numbers>
 
 #include "core/parallel.h"
@@ -89,6 +93,47 @@ std::vector<DfgValue> dfg_values(int size) {
         for (int x = 0; x < size; ++x) values[static_cast<size_t>(y) * size + x] = dfg_integral((x + 0.5) / size, (y + 0.5) / size);
     });
     return values;
+}
+
+namespace {
+constexpr char kDfgTag[16] = "fogmap dfg v1";
+}  // namespace
+
+std::vector<unsigned char> dfg_values_bytes(const std::vector<DfgValue>& values, int size) {
+    std::vector<unsigned char> bytes(kDfgTag, kDfgTag + 16);
+    const uint32_t n = static_cast<uint32_t>(size);
+    for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<unsigned char>(n >> (8 * i)));
+    bytes.insert(bytes.end(), 4, 0);
+    for (const DfgValue& v : values)
+        for (double d : {v.scale, v.bias}) {
+            uint64_t bits;
+            std::memcpy(&bits, &d, 8);
+            for (int i = 0; i < 8; ++i) bytes.push_back(static_cast<unsigned char>(bits >> (8 * i)));
+        }
+    return bytes;
+}
+
+bool read_dfg_values(const std::string& path, int size, std::vector<DfgValue>& values) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return false;
+    const std::vector<unsigned char> bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    const size_t texels = static_cast<size_t>(size) * size;
+    if (bytes.size() != 24 + 16 * texels || std::memcmp(bytes.data(), kDfgTag, 16) != 0) return false;
+    uint32_t n = 0;
+    for (int i = 0; i < 4; ++i) n |= static_cast<uint32_t>(bytes[16 + i]) << (8 * i);
+    if (n != static_cast<uint32_t>(size)) return false;
+    std::vector<DfgValue> out(texels);
+    for (size_t t = 0; t < texels; ++t)
+        for (int k = 0; k < 2; ++k) {
+            uint64_t bits = 0;
+            for (int i = 0; i < 8; ++i) bits |= static_cast<uint64_t>(bytes[24 + 16 * t + 8 * k + i]) << (8 * i);
+            double d;
+            std::memcpy(&d, &bits, 8);
+            if (!std::isfinite(d) || d < 0.0 || d > 1.0) return false;
+            (k == 0 ? out[t].scale : out[t].bias) = d;
+        }
+    values = std::move(out);
+    return true;
 }
 
 std::vector<float> dfg_table(const std::vector<DfgValue>& values, DfgLayout layout) {

@@ -13,6 +13,7 @@
 // n.l > 0 (found in closed form), Gauss-Legendre in both, with panel edges
 // in xi where that arc starts to close and where it closes.
 #pragma once
+#include <string>
 #include <vector>
 
 namespace fogmap {
@@ -30,6 +31,15 @@ DfgValue dfg_integral(double n_dot_v, double roughness);
 enum class DfgLayout { Split, Multiscatter };
 // dfg_integral at every texel centre, row-major.
 std::vector<DfgValue> dfg_values(int size);
+
+// dfg_values as a file (the default size ships in data/, made once: the
+// table depends on no input): a 16-byte tag "fogmap dfg v1", the size as a
+// 32-bit integer and 4 bytes of zero, then (A, B) per texel as little-endian
+// doubles, row-major. dfg_values_bytes makes it; read_dfg_values returns
+// false (and leaves `values` alone) for a file missing, of another size or
+// damaged.
+std::vector<unsigned char> dfg_values_bytes(const std::vector<DfgValue>& values, int size);
+bool read_dfg_values(const std::string& path, int size, std::vector<DfgValue>& values);
 std::vector<float> dfg_table(const std::vector<DfgValue>& values, DfgLayout layout);
 
 }  // namespace fogmap

@@ -882,7 +882,11 @@ void ConvolveJob::produce_ibl(const Producer& p) {
 // The environment-BRDF tables (engine/dfg.h): they depend on no input.
 void ConvolveJob::produce_dfg(const Producer& p) {
     const auto t_values = Clock::now();
-    const std::vector<DfgValue> values = dfg_values(o_.dfg_size);
+    // The default size's table ships in data/ (it depends on no input; the
+    // tests hold it to dfg_values bit for bit); any other size is computed.
+    std::vector<DfgValue> values;
+    const std::string data = data_dir();
+    if (data.empty() || !read_dfg_values(data + "/dfg" + std::to_string(o_.dfg_size) + ".bin", o_.dfg_size, values)) values = dfg_values(o_.dfg_size);
     const double value_seconds = seconds_since(t_values);
     for (const PlannedOutput& out : p.outputs) {
         const auto t = Clock::now();
