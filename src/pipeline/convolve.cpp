@@ -886,7 +886,8 @@ void ConvolveJob::produce_dfg(const Producer& p) {
     // tests hold it to dfg_values bit for bit); any other size is computed.
     std::vector<DfgValue> values;
     const std::string data = data_dir();
-    if (data.empty() || !read_dfg_values(data + "/dfg" + std::to_string(o_.dfg_size) + ".bin", o_.dfg_size, values)) values = dfg_values(o_.dfg_size);
+    const bool shipped = !data.empty() && read_dfg_values(data + "/dfg" + std::to_string(o_.dfg_size) + ".bin", o_.dfg_size, values);
+    if (!shipped) values = dfg_values(o_.dfg_size);
     const double value_seconds = seconds_since(t_values);
     for (const PlannedOutput& out : p.outputs) {
         const auto t = Clock::now();
@@ -898,7 +899,7 @@ void ConvolveJob::produce_dfg(const Producer& p) {
         OutputRecord rec;
         rec.file = out.file;
         rec.width = rec.height = o_.dfg_size;
-        rec.method = "quadrature";
+        rec.method = shipped ? "quadrature (data/dfg" + std::to_string(o_.dfg_size) + ".bin)" : "quadrature";
         rec.seconds = seconds_since(t) + value_seconds / static_cast<double>(p.outputs.size());
         std::tie(rec.min_value, rec.max_value) = value_range(table);
         const std::vector<std::pair<std::string, std::string>> described = {
@@ -1022,7 +1023,7 @@ ConvolveResult ConvolveJob::run(Image input, const ReadInfo& info, double read_s
     input_height_ = input.height;
     // A cube whose texels are far finer than the input's pixels holds nothing
     // more and costs the square of its size: refused before any work.
-    if (has(ProducerKind::Ibl) && o_.cube_size > 4 * default_cube_size(input.width))
+    if ((has(ProducerKind::Ibl) || has(ProducerKind::IblRuntime)) && o_.cube_size > 4 * default_cube_size(input.width))
         throw_invalid("cube_size " + std::to_string(o_.cube_size) + " is more than 4 times what " + label + " (" + std::to_string(input.width) + "x" +
                       std::to_string(input.height) + ") resolves (" + std::to_string(default_cube_size(input.width)) + ")");
     input_peak_ = value_range(input).second;
