@@ -115,8 +115,7 @@ EnvironmentMaps load_output_folder(const std::string& dir_name) {
     for (const SpecularLobe& lobe : m.lobes) m.exact.push_back(read_exr(dir / (lobe.stem + ".exr")));
     if (m.lobes.empty())
         std::fprintf(stderr, "fogview: warning: %s has no prefiltered maps but the irradiance; only the diffuse sphere is drawn\n", dir.c_str());
-    std::vector<std::string> stems = {"background", "irradiance"};
-    for (const SpecularLobe& lobe : m.lobes) stems.push_back(lobe.stem);
+    const std::vector<std::string> stems = filter_stems(m);
 
     // basis/: the paper's rank-1 factorisation, {X[L], X[L conv NPSF]} per filter.
     const fs::path basis = dir / "basis";
@@ -132,47 +131,87 @@ EnvironmentMaps load_output_folder(const std::string& dir_name) {
         for (const auto& f : rank1_files) m.rank1.push_back(read_stack({f[0], f[1]}));
 
     // runtime/ and runtime.json: the run-time basis over (Tsv, Tvp).
-    if (fs::exists(dir / "runtime.json")) {
-        fogmap::RuntimeOutput table = fogmap::read_runtime_output(dir.string());
-        std::string missing;
-        for (const std::string& stem : stems)
-            if (!table.maps.count(stem)) missing += (missing.empty() ? "" : ", ") + stem;
-        if (table.basis.rank > kMaxRuntimeRank) {
-            std::fprintf(stderr, "fogview: warning: %s has rank %d, more than fogview's %d; no run-time basis\n", (dir / "runtime.json").c_str(),
-                         table.basis.rank, kMaxRuntimeRank);
-        } else if (!missing.empty()) {
-            std::fprintf(stderr, "fogview: warning: %s has no run-time maps for %s; no live depth airlight or run-time basis\n", (dir / "runtime.json").c_str(),
-                         missing.c_str());
-        } else {
-            for (const std::string& stem : stems) {
-                std::vector<fs::path> files = {dir / table.maps[stem].L};
-                for (const std::string& b : table.maps[stem].basis) files.push_back(dir / b);
-                m.runtime.push_back(read_stack(files));
-            }
-            m.runtime_table = std::move(table);
-        }
-    }
+    RuntimeMaps runtime = load_runtime_maps(dir.string(), stems);
+    m.runtime = std::move(runtime.runtime);
+    m.runtime_table = std::move(runtime.table);
     if (!m.has_clear_day())
         std::fprintf(stderr, "fogview: warning: %s has neither runtime/ nor basis/; showing the exact maps only (no live Tsv, no clear-day view)\n", dir.c_str());
     return m;
 }
 
-EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress) {
+std::vector<std::string> filter_stems(const EnvironmentMaps& maps) {
+    std::vector<std::string> stems = {"background", "irradiance"};
+    for (const SpecularLobe& lobe : maps.lobes) stems.push_back(lobe.stem);
+    return stems;
+}
+
+RuntimeMaps load_runtime_maps(const std::string& dir_name, const std::vector<std::string>& stems) {
+    const fs::path dir(dir_name);
+    RuntimeMaps m;
+    if (!fs::exists(dir / "runtime.json")) return m;
+    fogmap::RuntimeOutput table = fogmap::read_runtime_output(dir.string());
+    std::string missing;
+    for (const std::string& stem : stems)
+        if (!table.maps.count(stem)) missing += (missing.empty() ? "" : ", ") + stem;
+    if (table.basis.rank > kMaxRuntimeRank) {
+        std::fprintf(stderr, "fogview: warning: %s has rank %d, more than fogview's %d; no run-time basis\n", (dir / "runtime.json").c_str(), table.basis.rank,
+                     kMaxRuntimeRank);
+    } else if (!missing.empty()) {
+        std::fprintf(stderr, "fogview: warning: %s has no run-time maps for %s; no live depth airlight or run-time basis\n", (dir / "runtime.json").c_str(),
+                     missing.c_str());
+    } else {
+        for (const std::string& stem : stems) {
+            std::vector<fs::path> files = {dir / table.maps[stem].L};
+            for (const std::string& b : table.maps[stem].basis) files.push_back(dir / b);
+            m.runtime.push_back(read_stack(files));
+        }
+        m.table = std::move(table);
+    }
+    return m;
+}
+
+namespace {
+// The convolve options of a viewer's own run on an input map.
+fogmap::ConvolveOptions viewer_run(const std::string& input, double tsv, const std::string& work_dir) {
     fogmap::ConvolveOptions o;
     o.input = input;
     o.output_dir = work_dir;
     o.tsv = tsv;
-    using fogmap::OutputKind;
-    o.outputs = {OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Basis, OutputKind::Runtime, OutputKind::Report};
     o.lobes = fogmap::phong_lobes({16, 64, 256, 1024});
+    // A viewer shows the map: NaN/Inf pixels are repaired from their
+    // neighbours (fogmap convolve refuses them unless --fix-nonfinite).
+    o.nonfinite = fogmap::NonFinitePolicy::Neighbors;
+    return o;
+}
+struct Cancelled {};
+}  // namespace
+
+RuntimeMaps convolve_runtime(const std::string& input, double tsv, const std::string& work_dir, const std::vector<std::string>& stems,
+                             const std::atomic<bool>& cancelled) {
+    fogmap::ConvolveOptions o = viewer_run(input, tsv, work_dir);
+    o.outputs = {fogmap::OutputKind::Runtime, fogmap::OutputKind::Report};
+    o.progress = [&cancelled](const std::string&, double) {
+        if (cancelled) throw Cancelled{};  // unwinds the job, which removes what it staged
+    };
+    try {
+        const fogmap::ConvolveResult result = fogmap::run_convolve(o);
+        for (const std::string& w : result.warnings) std::fprintf(stderr, "fogview: warning: %s\n", w.c_str());
+    } catch (const Cancelled&) {
+        return {};
+    }
+    return load_runtime_maps(work_dir, stems);
+}
+
+EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress, bool with_runtime) {
+    fogmap::ConvolveOptions o = viewer_run(input, tsv, work_dir);
+    using fogmap::OutputKind;
+    o.outputs = {OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Basis, OutputKind::Report};
+    if (with_runtime) o.outputs.insert(OutputKind::Runtime);
     if (progress)
         o.progress = [](const std::string& stage, double f) {
             std::fprintf(stderr, "\rfogview: convolving: %-10s %3d%%", stage.c_str(), static_cast<int>(std::lround(100 * f)));
             if (stage == "done") std::fputc('\n', stderr);
         };
-    // A viewer shows the map: NaN/Inf pixels are repaired from their
-    // neighbours (fogmap convolve refuses them unless --fix-nonfinite).
-    o.nonfinite = fogmap::NonFinitePolicy::Neighbors;
     const fogmap::ConvolveResult result = fogmap::run_convolve(o);
     for (const std::string& w : result.warnings) std::fprintf(stderr, "fogview: warning: %s\n", w.c_str());
     return load_output_folder(work_dir);

@@ -1,6 +1,7 @@
 // What fogview's environment mode shows: fogmap's maps, loaded from an
 // output folder (or made in-process from an input map).
 #pragma once
+#include <atomic>
 #include <optional>
 #include <string>
 #include <vector>
@@ -44,8 +45,25 @@ struct EnvironmentMaps {
 EnvironmentMaps load_output_folder(const std::string& dir);
 
 // Runs fogmap's convolve pipeline on an input map into `work_dir` (outputs
-// fogged, irradiance, Phong 16/64/256/1024, basis, runtime and the report), then loads it.
-EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress);
+// fogged, irradiance, Phong 16/64/256/1024, basis, runtime unless
+// `with_runtime` is false, and the report), then loads it.
+EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress, bool with_runtime = true);
+
+// The run-time basis alone: its maps for `stems` (the filters of maps made
+// by convolve_and_load from the same input) and runtime.json's table.
+struct RuntimeMaps {
+    std::vector<std::vector<fogmap::Image>> runtime;
+    std::optional<fogmap::RuntimeOutput> table;
+};
+// Reads them from a folder (empty where it has no complete set; warnings on stderr).
+RuntimeMaps load_runtime_maps(const std::string& dir, const std::vector<std::string>& stems);
+// Makes them for `input` into `work_dir` (the slow part of convolve_and_load,
+// for a viewer that shows its first frame first). Polls `cancelled` as it
+// goes; returns empty maps when it was set.
+RuntimeMaps convolve_runtime(const std::string& input, double tsv, const std::string& work_dir, const std::vector<std::string>& stems,
+                             const std::atomic<bool>& cancelled);
+// The filters' stems in the order EnvironmentMaps keeps them: background, irradiance, the lobes.
+std::vector<std::string> filter_stems(const EnvironmentMaps& maps);
 
 // The Phong exponent whose mean cosine is the kernel's (0 for the broadest).
 double equivalent_phong_exponent(const std::string& spec);

@@ -18,6 +18,8 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <atomic>
+#include <future>
 
 #include "../exit_codes.h"
 #include "core/error.h"
@@ -74,6 +76,22 @@ private:
 
 // fogview's work folder for an input map it convolves itself: removed when
 // fogview ends, whatever the path out, an interrupt included.
+// When the process started (static initialisation, after dynamic loading):
+// --time-frames measures the first frame from it.
+const auto kProcessStart = std::chrono::steady_clock::now();
+
+// The run-time basis of an input map, made after the first frame on a
+// thread of its own; cancelled (and waited for) when the viewer closes.
+struct PendingRuntime {
+    std::atomic<bool> cancelled{false};
+    std::future<RuntimeMaps> maps;
+    bool user_chose_basis = false;  // --basis given: keep it when the basis arrives
+    ~PendingRuntime() {
+        cancelled = true;
+        if (maps.valid()) maps.wait();
+    }
+};
+
 struct WorkFolder {
     fs::path path;
     fogmap::RemoveOnInterrupt on_interrupt;
@@ -107,7 +125,9 @@ public:
 
 // Environment mode's controls: the basis, Tsv, the environment's distance
 // (the objects' depth in fog), the model or split view.
-void environment_panel(ViewState& s, const EnvironmentMaps& maps) {
+void environment_panel(ViewState& s, const EnvironmentMaps& maps, bool runtime_pending) {
+    if (runtime_pending && !maps.has_runtime())
+        ImGui::TextColored(ImVec4(0.6f, 0.8f, 1, 1), "making the run-time basis: any Tsv and the airlight in front when it is ready");
     using Basis = ViewState::Basis;
     int basis = static_cast<int>(s.basis);
     if (maps.has_runtime()) {
@@ -184,7 +204,8 @@ void engine_panel(ViewState& s, const EngineMaps& engine) {
     ImGui::TextDisabled("specular = chain(reflect, lod(r)) (F0 A + B), (A, B) = dfg.ktx2(n.v, r)");
 }
 
-void panel(ViewState& s, const EnvironmentMaps* maps, const EngineMaps* engine, bool has_scene, const std::string& display_name, double frame_ms) {
+void panel(ViewState& s, const EnvironmentMaps* maps, const EngineMaps* engine, bool has_scene, bool runtime_pending, const std::string& display_name,
+           double frame_ms) {
     ImGui::Begin("fogview");
     ImGui::Text("frame %.2f ms (%.0f fps)", frame_ms, 1000.0 / std::max(frame_ms, 1e-3));
     int mode = static_cast<int>(s.mode);
@@ -205,7 +226,7 @@ void panel(ViewState& s, const EnvironmentMaps* maps, const EngineMaps* engine, 
     ImGui::SliderFloat("exposure (+/-)", &s.exposure, 0.01f, 16.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
     ImGui::TextUnformatted(display_name.c_str());
     if (s.mode == ViewState::Mode::Engine && engine) engine_panel(s, *engine);
-    else if (s.mode != ViewState::Mode::Points && maps) environment_panel(s, *maps);
+    else if (s.mode != ViewState::Mode::Points && maps) environment_panel(s, *maps, runtime_pending);
     else {
         ImGui::SliderFloat("beta", &s.beta, 0.0f, 1.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
         ImGui::SliderFloat("kd", &s.kd, 0.0f, 1.0f);
@@ -256,8 +277,10 @@ void take_screenshot(Renderer& renderer, const ViewerOptions& o, const ViewState
 }
 
 // The window's event loop: keys, mouse, the panel, a frame per refresh.
-void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* maps, const EngineMaps* engine, bool has_scene, const DisplayTransform& display,
-              ViewState& s) {
+// `pending`: the run-time basis still being made (or null); `time_frames`:
+// draw that many frames, print the first's delay and the median frame, quit.
+void interact(GLFWwindow* window, Renderer& renderer, EnvironmentMaps* maps, const EngineMaps* engine, bool has_scene, const DisplayTransform& display,
+              ViewState& s, PendingRuntime* pending, std::optional<int> time_frames) {
     // What the callbacks saw since the last frame, reached through the
     // window's user pointer. Our callbacks go in before ImGui's, which chain to them.
     struct Input {
@@ -274,6 +297,7 @@ void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* map
     const ImGuiSession imgui(window);
     const ViewState initial = s;
     double last = glfwGetTime(), frame_ms = 0;
+    std::vector<double> frames;  // --time-frames
     double drag_x = 0, drag_y = 0;
     bool dragging = false;
     while (!glfwWindowShouldClose(window)) {
@@ -317,7 +341,24 @@ void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* map
             if (scroll != 0) s.distance = std::clamp(s.distance * std::pow(0.9f, scroll), 1.5f, 200.0f);
         }
         scroll = 0;
-        panel(s, maps, engine, has_scene, display.description(), frame_ms);
+        // The run-time basis, once made: uploaded, and shown unless --basis chose another.
+        if (pending && pending->maps.valid() && pending->maps.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+            try {
+                RuntimeMaps r = pending->maps.get();
+                if (r.table) {
+                    maps->runtime = std::move(r.runtime);
+                    maps->runtime_table = std::move(r.table);
+                    renderer.maps_changed();
+                    if (!pending->user_chose_basis) s.basis = ViewState::Basis::Runtime;
+                    std::fprintf(stderr, "fogview: the run-time basis is ready, %.1f s after start: any Tsv\n",
+                                 std::chrono::duration<double>(std::chrono::steady_clock::now() - kProcessStart).count());
+                }
+            } catch (const std::exception& e) {
+                std::fprintf(stderr, "fogview: warning: the run-time basis could not be made: %s\n", e.what());
+            }
+        }
+        const bool runtime_pending = pending && pending->maps.valid();
+        panel(s, maps, engine, has_scene, runtime_pending, display.description(), frame_ms);
         int fw, fh;
         glfwGetFramebufferSize(window, &fw, &fh);
         if (fw > 0 && fh > 0) renderer.render(s, fw, fh, false);
@@ -326,6 +367,18 @@ void interact(GLFWwindow* window, Renderer& renderer, const EnvironmentMaps* map
         glfwSwapBuffers(window);
         const double now = glfwGetTime();
         frame_ms = 0.9 * frame_ms + 0.1 * 1000.0 * (now - last);
+        if (time_frames) {
+            glFinish();
+            if (frames.empty())
+                std::printf("fogview: first frame %.2f s after start\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - kProcessStart).count());
+            frames.push_back(1000.0 * (now - last));
+            if (static_cast<int>(frames.size()) >= *time_frames) {
+                std::sort(frames.begin(), frames.end());
+                std::printf("fogview: %zu frames in the window: median %.2f ms; renderer %s\n", frames.size(), frames[frames.size() / 2],
+                            reinterpret_cast<const char*>(glGetString(GL_RENDERER)));
+                glfwSetWindowShouldClose(window, 1);
+            }
+        }
         last = now;
     }
 }
@@ -341,6 +394,7 @@ int run(const std::vector<std::string>& argv) {
     std::unique_ptr<EnvironmentMaps> maps;
     std::unique_ptr<EngineMaps> engine;
     std::optional<WorkFolder> work;
+    bool make_runtime_later = false;
     const bool engine_mode = s.mode == ViewState::Mode::Engine;
     if (engine_mode && !fs::is_directory(o.source))
         fogmap::throw_invalid("--mode engine needs a fogmap output folder with ibl.ktx2 and dfg.ktx2 (fogmap convolve MAP -o DIR --engine), got " + o.source);
@@ -356,7 +410,12 @@ int run(const std::vector<std::string>& argv) {
         } else {
             fogmap::remove_stale_partials(fs::temp_directory_path(), "fogview-");  // left by fogviews that were killed
             work.emplace(fs::temp_directory_path() / ("fogview-" + std::to_string(getpid())));
-            maps = std::make_unique<EnvironmentMaps>(convolve_and_load(source, o.tsv.value_or(0.5), work->path.string(), isatty(STDERR_FILENO)));
+            // In a window the run-time basis (the slow part: 20 s at 1024 x 512)
+            // is made after the first frame, unless the view needs it at once.
+            make_runtime_later = o.screenshot.empty() && !(o.basis && *o.basis == ViewState::Basis::Runtime) && s.split != ViewState::Split::Depth &&
+                                 s.mode != ViewState::Mode::Scene;
+            maps = std::make_unique<EnvironmentMaps>(
+                convolve_and_load(source, o.tsv.value_or(0.5), work->path.string(), isatty(STDERR_FILENO), !make_runtime_later));
         }
         s.tsv = static_cast<float>(maps->exact_tsv);
         // The best basis the folder has, unless --basis asks for another.
@@ -407,8 +466,19 @@ int run(const std::vector<std::string>& argv) {
         glfwSwapInterval(o.screenshot.empty() ? 1 : 0);
         const DisplayTransform display(o.ocio_config, o.display, o.view);
         Renderer renderer(display, maps.get(), brdf.get(), scene.get(), engine.get());
+        // Declared after the work folder: cancelled and waited for before it is removed.
+        std::optional<PendingRuntime> pending;
+        if (make_runtime_later) {
+            pending.emplace();
+            pending->user_chose_basis = o.basis.has_value();
+            const std::string input = o.source, folder = (work->path / "runtime").string();
+            const double tsv = o.tsv.value_or(0.5);
+            const std::vector<std::string> stems = filter_stems(*maps);
+            std::atomic<bool>& cancelled = pending->cancelled;
+            pending->maps = std::async(std::launch::async, [input, folder, tsv, stems, &cancelled] { return convolve_runtime(input, tsv, folder, stems, cancelled); });
+        }
         if (!o.screenshot.empty()) take_screenshot(renderer, o, s);
-        else interact(window.get(), renderer, maps.get(), engine.get(), scene != nullptr, display, s);
+        else interact(window.get(), renderer, maps.get(), engine.get(), scene != nullptr, display, s, pending ? &*pending : nullptr, o.time_frames);
     } catch (const GlfwWindow::NoOpenGL& e) {
         std::cerr << "fogview: " << e.what() << "\n";
         return kExitNoOpenGL;

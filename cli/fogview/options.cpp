@@ -40,7 +40,7 @@ const std::vector<OptionSpec>& options() {
         {"brdf", "DIR", "points mode: shade the spheres with a tabulated BRDF, a fogmap brdf output folder (section 6.3)"},
         {"screenshot", "FILE", "render one frame offscreen to FILE (.png display-referred, .exr scene-linear) and exit"},
         {"size", "WxH", "window or screenshot size (default 1280x720)"},
-        {"time-frames", "N", "with --screenshot: render N frames first and print the median frame time"},
+        {"time-frames", "N", "render N frames (offscreen with --screenshot, else in the window), print the median frame time (in the window also the first frame's delay from start) and exit"},
         {"help", "", "show this help", "h"},
         {"version", "", "print the version"},
     };

@@ -459,12 +459,8 @@ Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps,
         for (const fogmap::Image& map : maps->exact) exact.push_back({map});
         env.exact.upload(exact);
         if (maps->has_rank1()) env.rank1.upload(maps->rank1);
-        if (maps->has_runtime()) {
-            env.runtime.upload(maps->runtime);
-            const fogmap::RuntimeBasis& rb = maps->runtime_table->basis;
-            env.coefficients = upload_table(std::vector<float>(static_cast<size_t>(rb.depth_columns + 1) * rb.rank, 0.0f), rb.depth_columns + 1, rb.rank);
-        }
     }
+    maps_changed();
     if (scene && maps) {
         SceneGpu& g = gpu_->scene;
         std::vector<float> positions;
@@ -494,6 +490,16 @@ Renderer::Renderer(const DisplayTransform& display, const EnvironmentMaps* maps,
         }
         g.count = static_cast<GLsizei>(scene->mesh.indices.size());
         glBindVertexArray(gpu_->vao);
+    }
+}
+
+void Renderer::maps_changed() {
+    EnvironmentGpu& env = gpu_->env;
+    if (maps_ && maps_->has_runtime() && env.runtime.empty()) {
+        env.runtime.upload(maps_->runtime);
+        const fogmap::RuntimeBasis& rb = maps_->runtime_table->basis;
+        env.coefficients = upload_table(std::vector<float>(static_cast<size_t>(rb.depth_columns + 1) * rb.rank, 0.0f), rb.depth_columns + 1, rb.rank);
+        env.coefficients_tsv = -1;
     }
 }
 

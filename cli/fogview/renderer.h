@@ -31,6 +31,9 @@ public:
     // Draws a w x h frame into the bound framebuffer; linear: scene-linear
     // output (for EXR screenshots) instead of the display transform.
     void render(const ViewState& state, int w, int h, bool linear);
+    // Uploads what the environment maps gained since (the run-time basis a
+    // viewer made after its first frame).
+    void maps_changed();
 
 private:
     struct Gpu;
