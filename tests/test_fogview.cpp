@@ -9,6 +9,7 @@
 #include <fstream>
 #include <functional>
 #include <sys/stat.h>
+#include <iterator>
 #include <limits>
 #include <numbers>
 
@@ -724,5 +725,24 @@ TEST(Fogview, EngineTsvFollowsTheRuntimeChains) {
         }
         std::printf("engine sphere %d at Tsv 2: GPU / CPU combination - 1 = %+.4f%%, GPU / the chain made at Tsv 2 - 1 = %+.4f%% (green)\n", sphere,
                     100 * (got[1] / combined[1] - 1), 100 * (got[1] / made[1] - 1));
+    }
+}
+
+// On an input map in a window, the first frame comes before the run-time
+// basis (made on a thread of its own); closing the window cancels that
+// thread and the work folder goes with the viewer.
+TEST(Fogview, InputMapDrawsBeforeTheRuntimeBasis) {
+    const fs::path out = test::scratch_dir("fogview-first-frame") / "stdout.txt";
+    const std::string cmd = std::string(FOGVIEW_EXE) + " " + fixture_input() + " --time-frames 3 --size 64x36 > " + out.string() + " 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    std::ifstream in(out);
+    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    EXPECT_NE(text.find("fogview: first frame"), std::string::npos) << text;
+    EXPECT_EQ(text.find("run-time basis is ready"), std::string::npos) << "the basis came before three frames: " << text;
+    // fogview's work folder is TMP/fogview-PID: none may remain whose viewer has exited.
+    for (const auto& entry : fs::directory_iterator(fs::temp_directory_path())) {
+        const std::string name = entry.path().filename().string();
+        const bool work_folder = name.rfind("fogview-", 0) == 0;
+        EXPECT_FALSE(work_folder && !fs::exists("/proc/" + name.substr(8))) << entry.path() << " left behind";
     }
 }
