@@ -122,6 +122,24 @@ public:
             for (int j = 0; j < 4; ++j) c.s4[j] = std::sin(ml + hl * kGauss4Nodes[j]), c.c4[j] = std::cos(ml + hl * kGauss4Nodes[j]);
         }
         hl_ = hl;
+        // A clamped lobe's horizon rule integrates g(t) t+ (t = cos gamma),
+        // g = K / t smooth there: read from a table over the t its cells
+        // reach (twice the largest cell radius), in which g is far from its
+        // peak at t = 1 (the acos and the kernel per point cost most of a
+        // run with thousands of bright pixels).
+        if (horizon_) {
+            double largest = 0.0;
+            for (const Row& r : rows_) largest = std::max(largest, r.radius);
+            g_max_ = std::min(1.0, 2.5 * largest);
+            const int n = 2048;
+            g_step_ = g_max_ / (n - 1);
+            g_table_.resize(n + 3);
+            for (int k = 1; k < n + 3; ++k) {
+                const double t = std::min(1.0, std::max(1e-12, (k - 1) * g_step_));  // node k at t = (k - 1) step
+                g_table_[k] = kernel.value(std::acos(t)) / t;
+            }
+            g_table_[0] = 3.0 * g_table_[1] - 3.0 * g_table_[2] + g_table_[3];  // the node before t = 0, by the quadratic through the next three
+        }
     }
 
     double cell_radius(int y) const { return rows_[y].radius; }
@@ -170,10 +188,7 @@ public:
         const Cell cell = pixel_cell(g_, x, y);
         if (horizon_ && (at_kink || at_edge)) {
             // K = g(t) t+ with t = cos gamma and g smooth (GGX's N D(gamma/2)).
-            const double w = cell_clamped_lobe(d, cell, [this](double t) {
-                const double gamma = std::acos(std::clamp(t, 1e-12, 1.0));
-                return kernel_->value(gamma) / std::cos(gamma);
-            });
+            const double w = cell_clamped_lobe(d, cell, [this](double t) { return horizon_factor(t); });
             return far_ ? w - cell_integral(*far_, d, cell) : w;
         }
         double w = cell_integral(*kernel_, d, cell);
@@ -207,6 +222,19 @@ private:
         }
     }
     double reach_of_table() const { return 2.0 * std::asin(std::min(1.0, 0.5 * std::sqrt(q_max_))); }
+    // g(t) = K(acos t) / t: the table within its reach (cubic Lagrange), else the kernel.
+    double horizon_factor(double t) const {
+        if (t >= 0.0 && t < g_max_ - 2.0 * g_step_) {
+            const double u = t / g_step_ + 1.0;  // index of t (node k at (k - 1) step)
+            const int i = std::clamp(static_cast<int>(u) - 1, 0, static_cast<int>(g_table_.size()) - 4);
+            double w[4];
+            lagrange_weights(u - i - 1.0, w);
+            const double* f = &g_table_[i];
+            return w[0] * f[0] + w[1] * f[1] + w[2] * f[2] + w[3] * f[3];
+        }
+        const double gamma = std::acos(std::clamp(t, 1e-12, 1.0));
+        return kernel_->value(gamma) / std::cos(gamma);
+    }
     // Cubic Lagrange through the four nodes around q.
     double lookup(double q) const {
         const double t = q / step_;
@@ -236,6 +264,8 @@ private:
     double width_ = 1.0, kink_ = -1.0, support_ = kPi, q_max_ = 0.0, step_ = 0.0, hl_ = 0.0;
     bool horizon_ = false;  // K is a smooth factor times max(cos gamma, 0), zero beyond the horizon
     std::vector<double> table_;
+    double g_max_ = 0.0, g_step_ = 0.0;  // horizon_factor's table: t in [0, g_max_]
+    std::vector<double> g_table_;
     std::vector<Row> rows_;
     std::vector<Column> columns_;
 };
