@@ -65,13 +65,18 @@ EngineMaps load_engine_maps(const std::string& dir) {
         EngineMaps::Runtime r;
         try {
             const auto json = nlohmann::json::parse(rj);
-            r.tsv_min = json.at("tsv_range").at(0).get<double>(), r.tsv_max = json.at("tsv_range").at(1).get<double>();
-            const size_t rank = json.at("rank").get<size_t>();
+            fogmap::RuntimeBasis& b = r.basis;
+            b.options.tsv_min = json.at("tsv_range").at(0).get<double>(), b.options.tsv_max = json.at("tsv_range").at(1).get<double>();
+            b.rank = json.at("rank").get<int>();
+            b.depth_columns = 0;  // the background column alone
             for (const auto& row : json.at("coefficients")) {
-                r.rows.push_back(row.get<std::vector<double>>());
-                if (r.rows.back().size() != rank) throw Error(Error::Kind::BadInput, json_path.string() + ": a row of coefficients is not rank long");
+                const std::vector<double> c = row.get<std::vector<double>>();
+                if (c.size() != static_cast<size_t>(b.rank)) throw Error(Error::Kind::BadInput, json_path.string() + ": a row of coefficients is not rank long");
+                b.table.insert(b.table.end(), c.begin(), c.end());
+                ++b.rows;
             }
-            if (r.rows.size() < 2 || json.at("maps").size() != rank + 1) throw Error(Error::Kind::BadInput, json_path.string() + ": rows or maps do not add up");
+            if (b.rank < 1 || b.rows < 2 || json.at("maps").size() != static_cast<size_t>(b.rank) + 1)
+                throw Error(Error::Kind::BadInput, json_path.string() + ": rows or maps do not add up");
             for (const auto& map : json.at("maps")) {
                 r.chains.push_back(read_ktx2_file(fs::path(dir) / map.at("file").get<std::string>(), "--outputs ibl-runtime"));
                 std::vector<std::array<double, 3>> sh;
@@ -125,40 +130,20 @@ void dfg_lookup(const EngineMaps& maps, double n_dot_v, double roughness, double
     }
 }
 
-std::vector<double> runtime_chain_weights(const EngineMaps& maps, double tsv) {
-    const EngineMaps::Runtime& r = *maps.runtime;
-    const int rows = static_cast<int>(r.rows.size()), rank = static_cast<int>(r.rows.front().size());
-    auto coordinate = [](double t) { return std::log(t) + t; };
-    const double t = std::clamp(tsv, r.tsv_min, r.tsv_max);
-    const double u = r.tsv_max > r.tsv_min ? (coordinate(t) - coordinate(r.tsv_min)) / (coordinate(r.tsv_max) - coordinate(r.tsv_min)) * (rows - 1) : 0.0;
-    const int i = std::clamp(static_cast<int>(u), 0, rows - 2);
-    const double f = u - i;
-    auto row = [&](int n, int k) {
-        if (n < 0) return 2.0 * r.rows[0][k] - r.rows[1][k];
-        if (n >= rows) return 2.0 * r.rows[rows - 1][k] - r.rows[rows - 2][k];
-        return r.rows[n][k];
-    };
-    std::vector<double> w(1 + rank);
-    w[0] = std::exp(-tsv);
-    for (int k = 0; k < rank; ++k) {
-        const double p0 = row(i - 1, k), p1 = row(i, k), p2 = row(i + 1, k), p3 = row(i + 2, k);
-        const double c = 0.5 * (2 * p1 + (p2 - p0) * f + (2 * p0 - 5 * p1 + 4 * p2 - p3) * f * f + (3 * p1 - p0 - 3 * p2 + p3) * f * f * f);
-        w[1 + k] = tsv * std::exp(-tsv) * c;
-    }
-    return w;
+std::vector<std::array<double, 3>> sh9_at(const EngineMaps& maps, double tsv) {
+    if (tsv < 0.0 || !maps.runtime) return maps.sh;
+    const std::vector<double> w = maps.runtime->basis.background_weights(tsv);
+    std::vector<std::array<double, 3>> sh(9, {0, 0, 0});
+    for (size_t m = 0; m < w.size(); ++m)
+        for (int i = 0; i < 9; ++i)
+            for (int c = 0; c < 3; ++c) sh[i][c] += w[m] * maps.runtime->sh[m][i][c];
+    return sh;
 }
 
 void sh_irradiance_over_pi(const EngineMaps& maps, const double n[3], double rgb[3], double tsv) {
     const double x = n[0], y = n[1], z = n[2];
     const double basis[9] = {1, y, z, x, y * x, y * z, 3 * z * z - 1, z * x, x * x - y * y};
-    std::vector<std::array<double, 3>> sh = maps.sh;
-    if (tsv >= 0.0 && maps.runtime) {
-        const std::vector<double> w = runtime_chain_weights(maps, tsv);
-        sh.assign(9, {0, 0, 0});
-        for (size_t m = 0; m < w.size(); ++m)
-            for (int i = 0; i < 9; ++i)
-                for (int c = 0; c < 3; ++c) sh[i][c] += w[m] * maps.runtime->sh[m][i][c];
-    }
+    const std::vector<std::array<double, 3>> sh = sh9_at(maps, tsv);
     for (int c = 0; c < 3; ++c) {
         double sum = 0;
         for (int i = 0; i < 9; ++i) sum += sh[i][c] * basis[i];
@@ -171,7 +156,7 @@ void split_sum_specular(const EngineMaps& maps, const double n[3], const double 
     const double r[3] = {2 * nv * n[0] - v[0], 2 * nv * n[1] - v[1], 2 * nv * n[2] - v[2]};
     double prefiltered[3] = {0, 0, 0}, ab[2];
     if (tsv >= 0.0 && maps.runtime) {
-        const std::vector<double> w = runtime_chain_weights(maps, tsv);
+        const std::vector<double> w = maps.runtime->basis.background_weights(tsv);
         for (size_t m = 0; m < w.size(); ++m) {
             double one[3];
             cube_lookup(maps.runtime->chains[m], r, roughness_lod(maps, roughness), one);

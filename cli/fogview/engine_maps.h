@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/runtime_basis.h"
 #include "engine/ibl_chain.h"
 #include "engine/ktx2.h"
 
@@ -22,21 +23,17 @@ struct EngineMaps {
     fogmap::Ktx2Texture dfg;                          // dfg.ktx2: (A, B) at (n.v, roughness)
     double tsv = 0.0;
     // The chain at any Tsv (ibl_runtime.json, if the folder has it): the
-    // chains of L and of the basis maps b_k, c_k at the table's rows, and
-    // each map's SH9 (Filament's form).
+    // chains of L and of the basis maps b_k, and each map's SH9 (Filament's
+    // form). `basis` holds the table's background column as a run-time basis
+    // of one column: chain(Tsv) = sum_i w_i chains[i] with w =
+    // basis.background_weights(Tsv) (e^-Tsv, then Tsv e^-Tsv c_k(Tsv)).
     struct Runtime {
         std::vector<fogmap::Ktx2Texture> chains;           // L, b00, b01, ...
         std::vector<std::vector<std::array<double, 3>>> sh;  // per chain
-        std::vector<std::vector<double>> rows;              // c_k at row i
-        double tsv_min = 0.05, tsv_max = 10.0;
+        fogmap::RuntimeBasis basis;
     };
     std::optional<Runtime> runtime;
 };
-
-// The weights of chain(Tsv) = sum_i w_i chains[i]: w_0 = e^-Tsv, w_(1+k) =
-// Tsv e^-Tsv c_k(Tsv), c_k by Catmull-Rom across the rows in ln Tsv + Tsv
-// (ibl_runtime.json's rows_formula). Needs maps.runtime.
-std::vector<double> runtime_chain_weights(const EngineMaps& maps, double tsv);
 
 // Reads ibl.ktx2 and dfg.ktx2 (required), ibl_irradiance.ktx2 and
 // sh.json (either, for the diffuse spheres), and ibl_runtime.json with its
@@ -57,8 +54,11 @@ void cube_lookup(const fogmap::Ktx2Texture& cube, const double d[3], double lod,
 // The DFG table's (A, B) at n.v and roughness, bilinear, clamped.
 void dfg_lookup(const EngineMaps& maps, double n_dot_v, double roughness, double ab[2]);
 
-// Filament's pre-scaled SH9: E/pi = max(0, sum f_i Y_i(n)) (sh.json, or at
-// `tsv` the runtime maps' SH9 combined; tsv < 0: sh.json's).
+// Filament's pre-scaled SH9 coefficients: sh.json's, or at `tsv` >= 0 the
+// runtime maps' combined with their weights.
+std::vector<std::array<double, 3>> sh9_at(const EngineMaps& maps, double tsv = -1.0);
+
+// Filament's pre-scaled SH9: E/pi = max(0, sum f_i Y_i(n)) (sh9_at's coefficients).
 void sh_irradiance_over_pi(const EngineMaps& maps, const double n[3], double rgb[3], double tsv = -1.0);
 
 // The split sum's specular radiance for normal n and view vector v (unit,

@@ -193,7 +193,7 @@ void environment_panel(ViewState& s, const EnvironmentMaps& maps, bool runtime_p
 void engine_panel(ViewState& s, const EngineMaps& engine) {
     ImGui::SliderFloat("roughness", &s.roughness, 0.0f, 1.0f, "%.3f");
     if (engine.runtime) {
-        ImGui::SliderFloat("Tsv ([ ])", &s.tsv, 0.0f, static_cast<float>(engine.runtime->tsv_max), "%.3f", ImGuiSliderFlags_Logarithmic);
+        ImGui::SliderFloat("Tsv ([ ])", &s.tsv, 0.0f, static_cast<float>(engine.runtime->basis.options.tsv_max), "%.3f", ImGuiSliderFlags_Logarithmic);
         ImGui::TextDisabled("the chain at Tsv from ibl_runtime/: %d chains", static_cast<int>(engine.runtime->chains.size()));
     } else {
         ImGui::TextDisabled("Tsv %.3g only (for any Tsv: fogmap convolve --outputs ...,ibl-runtime)", engine.tsv);

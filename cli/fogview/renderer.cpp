@@ -389,18 +389,14 @@ void draw_engine(GLuint program, const DisplayTransform& display, const EngineMa
     // At another Tsv than ibl.ktx2's, through the runtime chains when the
     // folder has them: the weights once a frame, the SH9 combined likewise.
     const bool runtime = maps.runtime && gpu.runtime && std::abs(s.tsv - maps.tsv) > 1e-6;
-    std::vector<std::array<double, 3>> sh9 = maps.sh;
+    const std::vector<std::array<double, 3>> sh9 = sh9_at(maps, runtime ? s.tsv : -1.0);
     glActiveTexture(GL_TEXTURE3);
     glBindTexture(GL_TEXTURE_CUBE_MAP_ARRAY, gpu.runtime);
     glUniform1i(glGetUniformLocation(program, "runtime_chains"), 3);
     if (runtime) {
-        const std::vector<double> w = runtime_chain_weights(maps, s.tsv);
-        std::vector<float> wf(w.begin(), w.end());
+        const std::vector<double> w = maps.runtime->basis.background_weights(s.tsv);
+        const std::vector<float> wf(w.begin(), w.end());
         glUniform1fv(glGetUniformLocation(program, "runtime_weights"), static_cast<GLsizei>(wf.size()), wf.data());
-        sh9.assign(9, {0, 0, 0});
-        for (size_t m = 0; m < w.size(); ++m)
-            for (int i = 0; i < 9; ++i)
-                for (int c = 0; c < 3; ++c) sh9[i][c] += w[m] * maps.runtime->sh[m][i][c];
     }
     glUniform1i(glGetUniformLocation(program, "runtime_layers"), runtime ? static_cast<int>(maps.runtime->chains.size()) : 0);
     glUniform1f(glGetUniformLocation(program, "lod_scale"), static_cast<float>(maps.chain.levels.size() - 1));

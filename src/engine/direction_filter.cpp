@@ -415,25 +415,10 @@ namespace {
 // through its moment; one the horizon crosses, pixel by pixel (exact).
 void bright_cosine_at_directions(const std::vector<BrightPixel>& pixels, const LatLongGrid& g, const ZonalKernel& kernel, const std::vector<Vec3>& dirs,
                                  std::vector<double>& acc) {
-    const double cosine = kernel.features().clamped_cosine;
     const std::vector<BrightCluster> clusters = cluster_bright(pixels, g.width, g.height);
     parallel_for(static_cast<int>(dirs.size()), [&](int i) {
-        const Vec3& d = dirs[i];
         double sum[3] = {0, 0, 0};
-        for (const BrightCluster& cl : clusters) {
-            const double c = dot(d, cl.centre);
-            if (c <= -cl.sin_radius) continue;  // wholly below the horizon
-            if (c > cl.sin_radius) {            // wholly above: linear
-                for (int k = 0; k < 3; ++k) sum[k] += cosine * dot(d, cl.moment[k]);
-                continue;
-            }
-            for (const BrightCluster::Source& s : cl.sources) {
-                const double cs = dot(d, s.centre);
-                if (cs <= -s.sin_radius) continue;
-                const double w = cs > s.sin_radius ? cosine * dot(d, s.moment) : cell_integral(kernel, d, s.cell);
-                for (int k = 0; k < 3; ++k) sum[k] += w * s.rgb[k];
-            }
-        }
+        clusters_at(clusters, kernel, dirs[i], sum);
         for (int k = 0; k < 3; ++k) acc[3 * static_cast<size_t>(i) + k] += sum[k];
     });
 }

@@ -538,6 +538,24 @@ std::vector<BrightCluster> cluster_bright(const std::vector<BrightPixel>& pixels
     return clusters;
 }
 
+void clusters_at(const std::vector<BrightCluster>& clusters, const ZonalKernel& kernel, const Vec3& n, double sum[3]) {
+    const double cosine = kernel.features().clamped_cosine;
+    for (const BrightCluster& cl : clusters) {
+        const double c = dot(n, cl.centre);
+        if (c <= -cl.sin_radius) continue;  // wholly below the horizon
+        if (c > cl.sin_radius) {             // wholly above: linear
+            for (int k = 0; k < 3; ++k) sum[k] += cosine * dot(n, cl.moment[k]);
+            continue;
+        }
+        for (const BrightCluster::Source& s : cl.sources) {  // the horizon crosses the cap
+            const double cs = dot(n, s.centre);
+            if (cs <= -s.sin_radius) continue;
+            const double w = cs > s.sin_radius ? cosine * dot(n, s.moment) : cell_integral(kernel, n, s.cell);
+            for (int k = 0; k < 3; ++k) sum[k] += w * s.rgb[k];
+        }
+    }
+}
+
 namespace {
 
 // The clamped cosine c max(n . omega, 0) is linear in omega wherever a cell
@@ -549,7 +567,6 @@ namespace {
 // 2.58 s and takes 0.63 s.
 void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, int height, const ZonalKernel& kernel, Image& out) {
     const LatLongGrid og{out.width, out.height};
-    const double cosine = kernel.features().clamped_cosine;
     const std::vector<BrightCluster> clusters = cluster_bright(pixels, width, height);
     const size_t stride = 3 * static_cast<size_t>(out.width);
     parallel_for(out.height, [&](int y) {
@@ -557,20 +574,7 @@ void scatter_bright_cosine(const std::vector<BrightPixel>& pixels, int width, in
         for (int x = 0; x < out.width; ++x) {
             const Vec3 n = og.centre(x, y);
             double* a = acc.data() + 3 * static_cast<size_t>(x);
-            for (const BrightCluster& cl : clusters) {
-                const double c = dot(n, cl.centre);
-                if (c <= -cl.sin_radius) continue;  // wholly below the horizon
-                if (c > cl.sin_radius) {             // wholly above: linear
-                    for (int k = 0; k < 3; ++k) a[k] += cosine * dot(n, cl.moment[k]);
-                    continue;
-                }
-                for (const BrightCluster::Source& s : cl.sources) {  // the horizon crosses the cap
-                    const double cs = dot(n, s.centre);
-                    if (cs <= -s.sin_radius) continue;
-                    const double w = cs > s.sin_radius ? cosine * dot(n, s.moment) : cell_integral(kernel, n, s.cell);
-                    for (int k = 0; k < 3; ++k) a[k] += w * s.rgb[k];
-                }
-            }
+            clusters_at(clusters, kernel, n, a);
         }
         float* o = out.rgb.data() + y * stride;
         for (size_t k = 0; k < stride; ++k) o[k] += static_cast<float>(acc[k]);

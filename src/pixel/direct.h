@@ -55,6 +55,11 @@ struct BrightCluster {
     std::vector<Source> sources;
 };
 std::vector<BrightCluster> cluster_bright(const std::vector<BrightPixel>& pixels, int width, int height);
+// Adds to sum[3] the clusters' light through `kernel` (c times the clamped
+// cosine, c = its features' clamped_cosine) at unit direction n: a cluster
+// wholly above n's horizon through its moment, wholly below none, one the
+// horizon crosses pixel by pixel (exact).
+void clusters_at(const std::vector<BrightCluster>& clusters, const ZonalKernel& kernel, const Vec3& n, double sum[3]);
 
 // Adds to `out` (a lat-long grid of any size) the convolution of the given
 // pixels of a width x height input with the kernel, each pixel's value taken
