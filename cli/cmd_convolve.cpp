@@ -27,6 +27,8 @@ const std::vector<OptionSpec>& convolve_options() {
         {"beta", "B", "scattering coefficient (with --distance, instead of --tsv)"},
         {"distance", "D", "distance to the environment (with --beta)"},
         {"psf", "MODEL", "exact (default: the exact PSF for this Tsv) or npsf (the paper's factorisation, eq. 22)"},
+        {"phase", "NAME", "phase function of the medium: isotropic (default, the paper's) or hg:g=G (Henyey-Greenstein, -1 < G < 1; haze 0.7-0.8, fog 0.85-0.9)"},
+        {"albedo", "A", "single-scattering albedo, scattering over extinction, in [0, 1] (default 1)"},
         {"outputs", "LIST", "comma list of attenuated,airlight,fogged,irradiance,specular,basis,runtime,sh,ibl,ibl-ktx1,ibl-irradiance,ibl-exr,ibl-runtime,dfg,report (default airlight,fogged,irradiance,specular,sh,report)"},
         {"engine", "", "the engine set: ibl (ibl.ktx2), ibl-irradiance (ibl_irradiance.ktx2), dfg (dfg.exr, dfg_multiscatter.exr, dfg.ktx2, dfg_multiscatter.ktx2), sh, report (added to --outputs if given)"},
         {"cube-size", "N", "ibl: base size of the GGX chain's cube, a power of two (default: nearest a quarter of the input's width, 16..2048)"},
@@ -57,6 +59,20 @@ const std::vector<OptionSpec>& convolve_options() {
         {"help", "", "show this help", "h"},
     };
     return spec;
+}
+
+// --phase isotropic | hg:g=G: the HG asymmetry g (0 for isotropic).
+double parse_phase(const std::string& text) {
+    if (text == "isotropic") return 0.0;
+    const std::string prefix = "hg:g=";
+    if (text.rfind(prefix, 0) == 0) {
+        const std::string number = text.substr(prefix.size());
+        char* end = nullptr;
+        const double g = std::strtod(number.c_str(), &end);
+        if (!number.empty() && *end == '\0' && g > -1.0 && g < 1.0) return g;
+        throw_invalid("--phase: g must be a number in (-1, 1), got '" + number + "'");
+    }
+    throw_invalid("--phase: expected isotropic or hg:g=G, got '" + text + "'");
 }
 
 OutputSet parse_outputs(const std::vector<std::string>& items) {
@@ -115,6 +131,11 @@ int run_convolve_command(const std::vector<std::string>& args) {
         if (*v == "exact") o.psf = PsfModel::Exact;
         else if (*v == "npsf" || *v == "factored") o.psf = PsfModel::Factored;
         else throw_invalid("--psf: expected exact or npsf, got '" + *v + "'");
+    }
+    if (auto v = a.value("phase")) o.hg_g = parse_phase(*v);
+    if (a.has("albedo")) {
+        o.albedo = *a.number("albedo");
+        if (!(o.albedo >= 0.0 && o.albedo <= 1.0)) throw_invalid("--albedo must lie in [0, 1]");
     }
     if (a.has("outputs")) o.outputs = parse_outputs(a.string_list("outputs"));
     if (a.has("engine")) {

@@ -155,7 +155,8 @@ int run_list(const std::string& format) {
         for (const KernelInfo& k : kernel_registry()) {
             std::cout << (first_kernel ? "\n" : ",\n") << "  {\"name\": " << json_string(k.name) << ", \"params\": [";
             for (size_t i = 0; i < k.params.size(); ++i)
-                std::cout << (i ? ", " : "") << "{\"name\": " << json_string(k.params[i].name) << ", \"description\": " << json_string(k.params[i].description) << "}";
+                std::cout << (i ? ", " : "") << "{\"name\": " << json_string(k.params[i].name) << ", \"description\": " << json_string(k.params[i].description)
+                          << (k.params[i].default_value ? ", \"default\": " + json_number(*k.params[i].default_value) : std::string()) << "}";
             std::cout << "], \"description\": " << json_string(k.description) << "}";
             first_kernel = false;
         }
@@ -164,9 +165,14 @@ int run_list(const std::string& format) {
     }
     for (const KernelInfo& k : kernel_registry()) {
         std::string usage = k.name;
-        for (size_t i = 0; i < k.params.size(); ++i) usage += (i ? "," : ":") + k.params[i].name + "=VALUE";
+        for (size_t i = 0; i < k.params.size(); ++i)
+            if (!k.params[i].default_value) usage += (i ? "," : ":") + k.params[i].name + "=VALUE";
+        for (const auto& p : k.params)
+            if (p.default_value) usage += "[," + p.name + "=VALUE]";
         std::printf("%-26s %s\n", usage.c_str(), k.description.c_str());
-        for (const auto& p : k.params) std::printf("%-26s   %s: %s\n", "", p.name.c_str(), p.description.c_str());
+        for (const auto& p : k.params)
+            std::printf("%-26s   %s: %s%s\n", "", p.name.c_str(), p.description.c_str(),
+                        p.default_value ? (" (default " + json_number(*p.default_value) + ")").c_str() : "");
     }
     return kExitOk;
 }

@@ -12,6 +12,7 @@ add_executable(fogmap_tests
   test_special_f.cpp
   test_airlight.cpp
   test_psf_zonal.cpp
+  test_hg.cpp
   test_surface.cpp
   test_latlong.cpp
   test_kernels.cpp

@@ -23,12 +23,12 @@ inline double integrate_panels(const std::function<double(double)>& f, std::vect
     return sum;
 }
 
-// Eq. 5 as printed: La = beta I0 / (4 pi) int_0^Dvp e^{-beta d} / d^2 e^{-beta x} dx,
-// d^2 = Dsv^2 + x^2 - 2 x Dsv cos(gamma), integrated in x itself.
-// Breakpoints grade geometrically around the closest approach x* = Dsv cos g
-// (the 1/d^2 peak has width h = Dsv sin g), and panels are at most 1/beta
-// wide so the exponentials stay resolved; past beta x = 60 the rest is < e^-60.
-inline double airlight_eq5(double gamma, double dsv, double dvp, double beta, double i0 = 1.0) {
+// Breakpoints for eq. 5 integrated in x itself: they grade geometrically
+// around the closest approach x* = Dsv cos g (the 1/d^2 peak has width
+// h = Dsv sin g, and there a phase function turns from forward to back),
+// and panels are at most 1/(2 beta) wide so the exponentials stay resolved;
+// past beta x = 60 the rest is < e^-60.
+inline std::vector<double> eq5_breaks(double gamma, double dsv, double dvp, double beta) {
     const double h = dsv * std::sin(gamma), xs = dsv * std::cos(gamma);
     const double end = std::min(dvp, std::max(xs, 0.0) + 60.0 / beta + 60.0 * dsv);
     std::vector<double> breaks{0.0, end};
@@ -39,11 +39,35 @@ inline double airlight_eq5(double gamma, double dsv, double dvp, double beta, do
     for (double x = 0.5 / beta; x < end; x += 0.5 / beta) breaks.push_back(x);
     for (double x = dsv / 64.0; x < end; x *= 1.5) breaks.push_back(x);
     if (xs > 0.0 && xs < end) breaks.push_back(xs);
+    return breaks;
+}
+
+// Eq. 5 as printed: La = beta I0 / (4 pi) int_0^Dvp e^{-beta d} / d^2 e^{-beta x} dx,
+// d^2 = Dsv^2 + x^2 - 2 x Dsv cos(gamma), integrated in x itself.
+inline double airlight_eq5(double gamma, double dsv, double dvp, double beta, double i0 = 1.0) {
+    const double h = dsv * std::sin(gamma), xs = dsv * std::cos(gamma);
     auto f = [&](double x) {
         const double d2 = (x - xs) * (x - xs) + h * h;  // = Dsv^2 + x^2 - 2 x Dsv cos g
         return std::exp(-beta * (std::sqrt(d2) + x)) / d2;
     };
-    return beta * i0 / (4.0 * kPi) * integrate_panels(f, breaks);
+    return beta * i0 / (4.0 * kPi) * integrate_panels(f, eq5_breaks(gamma, dsv, dvp, beta));
+}
+
+// Eq. 5 with a phase function p(cos theta) in place of 1 / (4 pi):
+// theta is the angle between the light's path from the source to the
+// point x and on from there to the viewer, cos theta = (x* - x) / d.
+inline double airlight_eq5_phase(double gamma, double dsv, double dvp, double beta, const std::function<double(double)>& phase) {
+    const double h = dsv * std::sin(gamma), xs = dsv * std::cos(gamma);
+    auto f = [&](double x) {
+        const double d2 = (x - xs) * (x - xs) + h * h, d = std::sqrt(d2);
+        return phase((xs - x) / d) * std::exp(-beta * (d + x)) / d2;
+    };
+    return beta * integrate_panels(f, eq5_breaks(gamma, dsv, dvp, beta));
+}
+
+// The Henyey-Greenstein phase function, normalised over the sphere.
+inline double henyey_greenstein(double g, double cos_theta) {
+    return (1.0 - g * g) / (4.0 * kPi * std::pow(1.0 + g * g - 2.0 * g * cos_theta, 1.5));
 }
 
 // Lambda_l of a zonal kernel by brute force in t = sqrt(gamma / pi): the

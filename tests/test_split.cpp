@@ -35,18 +35,27 @@ constexpr double kPi = std::numbers::pi;
 constexpr int kW = 128, kH = 64;
 
 
-// PSF(gamma) = Dsv^2 La / I0 at beta Dsv = Tsv, from brute-force eq. 5,
-// tabulated in log gamma (linear in log(gamma K), error < 1e-6).
-reference::RefKernel reference_psf(double tsv) {
-    const int n = 1500;
+// PSF(gamma) = Dsv^2 La / I0 at beta Dsv = Tsv, from brute-force eq. 5
+// (with the Henyey-Greenstein phase of asymmetry g in place of 1/(4 pi)
+// when g != 0), tabulated in log gamma (linear in log(gamma K), error < 1e-6;
+// 4000 nodes for the HG forward lobe, whose log-log curvature is ~1).
+reference::RefKernel reference_psf(double tsv, double hg = 0.0) {
+    const int n = hg == 0.0 ? 1500 : 4000;
     const double t0 = std::log(1e-7), t1 = std::log(kPi);
     auto table = std::make_shared<std::vector<double>>(n);
     for (int i = 0; i < n; ++i) {
         const double g = std::exp(t0 + (t1 - t0) * i / (n - 1));
-        (*table)[i] = std::log(g * test::airlight_eq5(std::min(g, kPi - 1e-12), 1.0, INFINITY, tsv));
+        const double x = std::min(g, kPi - 1e-12);
+        const double value = hg == 0.0 ? test::airlight_eq5(x, 1.0, INFINITY, tsv)
+                                       : test::airlight_eq5_phase(x, 1.0, INFINITY, tsv, [hg](double c) { return test::henyey_greenstein(hg, c); });
+        (*table)[i] = std::log(g * value);
     }
     reference::RefKernel k;
-    k.core = tsv * std::exp(-tsv) / 4;
+    // gamma K -> Tsv e^-Tsv integral_0^pi p(theta) dtheta (1/4 when isotropic).
+    std::vector<double> breaks{0.0, kPi};
+    for (double s = 1e-4; s < kPi; s *= 1.5) breaks.push_back(s);
+    k.core = tsv * std::exp(-tsv) * test::integrate_panels([hg](double th) { return test::henyey_greenstein(hg, std::cos(th)); }, breaks);
+    if (hg > 0.0) k.width = 2.0 * (1.0 - hg) / (1.0 + hg);  // the forward lobe (refines the truth's cells there)
     k.k = [table, t0, t1, n, core = k.core](double g) {
         if (g < 1e-7) return core / g;
         const double t = (std::log(g) - t0) / (t1 - t0) * (n - 1);
@@ -92,11 +101,11 @@ reference::RefKernel reference_vmf(double kappa) {
 // (airlight, fogged and a prefiltered map per lobe) against the
 // brute-force truth at every pixel; returns the failures.
 int check_default_outputs(const Image& map, const std::string& name, double tsv, const fs::path& dir, double X,
-                          const std::vector<LobeCheck>& lobe_checks = default_lobe_checks()) {
+                          const std::vector<LobeCheck>& lobe_checks = default_lobe_checks(), double hg = 0.0) {
     std::vector<std::pair<std::string, reference::RefKernel>> lobes;
     std::vector<std::string> specs;
     for (const LobeCheck& l : lobe_checks) lobes.emplace_back(lobe_stem(make_kernel(l.spec)), l.truth), specs.push_back(l.spec);
-    const reference::RefKernel psf = reference_psf(std::max(tsv, 1e-9));
+    const reference::RefKernel psf = reference_psf(std::max(tsv, 1e-9), hg);
     const std::string in = (dir / (name + ".exr")).string();
     write_exr(in, map);
     ConvolveOptions o;
@@ -105,6 +114,7 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
     o.tsv = tsv;
     o.tolerance = X;
     o.lobes = specs;
+    o.hg_g = hg;
     const ConvolveResult result = run_convolve(o);
     auto warned = [&](const std::string& file) {
         for (const auto& w : result.warnings)
@@ -116,7 +126,7 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
     // The cell weights of each kernel on each pair of grids are made once and
     // serve every map (they do not depend on the map).
     static reference::WeightCache weights;
-    Image air = tsv > 0 ? reference::brute_force_convolution(map, psf, w, h, &weights, "psf:tsv=" + std::to_string(tsv)) : Image{w, h, PixelBuffer(map.rgb.size(), 0.0f)};
+    Image air = tsv > 0 ? reference::brute_force_convolution(map, psf, w, h, &weights, "psf:tsv=" + std::to_string(tsv) + ",g=" + std::to_string(hg)) : Image{w, h, PixelBuffer(map.rgb.size(), 0.0f)};
     Image fogged = air;
     for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(std::exp(-tsv)) * map.rgb[i];
     int failures = 0;
@@ -125,7 +135,7 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
         const Stats s = compare(got, truth);
         float lowest = INFINITY;
         for (float v : got.rgb) lowest = std::min(lowest, v);
-        std::printf("  Tsv %-3g %-14s %-20s %4dx%-4d max %.2e p99 %.2e median %.2e%s\n", tsv, name.c_str(), file.c_str(), got.width, got.height, s.max,
+        std::printf("  g %-4g Tsv %-3g %-14s %-20s %4dx%-4d max %.2e p99 %.2e median %.2e%s\n", hg, tsv, name.c_str(), file.c_str(), got.width, got.height, s.max,
                     s.p99, s.median, lowest < 0 ? "  NEGATIVE" : "");
         // An output the input's bands cannot bring within the bound must say so.
         const bool within = s.max <= 2 * X && s.median <= X / 10;
@@ -188,6 +198,19 @@ TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixelThickFog) { every_default_outp
 // Any registry kernel is a prefiltered output (--lobes): the vMF lobe, a
 // Phong lobe and, with the airlight's 1/gamma core, the PSF of Tsv 1 as a
 // lobe, on the fogged map of the maps with a sun, within the bound at every pixel.
+// The Henyey-Greenstein airlight (docs/design.md section 19) through the
+// same split: its 1/gamma core and forward lobe in the near field, at the
+// g of mist and fog, against eq. 5 with the phase integrated in x.
+void hg_outputs_at(double hg, double tsv, const std::string& folder) {
+    const fs::path dir = test::scratch_dir(folder);
+    const std::vector<LobeCheck> lobes = {{"cosine", reference::clamped_cosine()}, {phong_kernel(64.0).spec(), reference::phong(64.0)}};
+    int failures = 0;
+    for (const auto& [name, map] : test_maps()) failures += check_default_outputs(map, name, tsv, dir, 1e-3, lobes, hg);
+    EXPECT_EQ(failures, 0);
+}
+TEST(SplitAccuracy, HgPhaseMist) { hg_outputs_at(0.85, 0.5, "split-hg0.85"); }
+TEST(SplitAccuracy, HgPhaseFog) { hg_outputs_at(0.95, 3.0, "split-hg0.95"); }
+
 TEST(SplitAccuracy, RegistryLobesAtEveryPixel) {
     const fs::path dir = test::scratch_dir("split-lobes");
     const std::vector<LobeCheck> lobes = {{"cosine", reference::clamped_cosine()},

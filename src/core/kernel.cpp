@@ -1,3 +1,4 @@
+#include <charconv>
 #include "core/kernel.h"
 
 #include <cmath>
@@ -17,7 +18,6 @@ constexpr int kTableNodes = 2048;
 // 1e-7 near gamma = pi; a uniform table there keeps every value within 1e-9.
 constexpr int kFarNodes = 512;
 constexpr double kFarStart = 1.0;
-constexpr double kFarStep = (kPi - kFarStart) / (kFarNodes - 1);
 
 // Four-point Lagrange through f[0..3] at nodes 0..3, at x.
 double lagrange4(const double* f, double x) {
@@ -46,23 +46,28 @@ ZonalKernel scaled_kernel(const ZonalKernel& kernel, double factor, std::string 
 std::string ZonalKernel::spec() const {
     std::string s = name_;
     for (size_t i = 0; i < params_.size(); ++i) {
+        // The shortest text that reads back as the same double: 0.85, not 0.84999999999999998.
         char buf[64];
-        std::snprintf(buf, sizeof buf, "%.17g", params_[i].second);
-        s += (i ? "," : ":") + params_[i].first + "=" + buf;
+        const auto end = std::to_chars(buf, buf + sizeof buf, params_[i].second).ptr;
+        s += (i ? "," : ":") + params_[i].first + "=" + std::string(buf, end);
     }
     return s;
 }
 
-LogGammaTable::LogGammaTable(const std::function<double(double)>& kernel)
-    : t0_(std::log(kTableMinGamma)), dt_((std::log(kPi) - std::log(kTableMinGamma)) / (kTableNodes - 1)) {
-    g_times_k_.resize(kTableNodes);
-    for (int i = 0; i < kTableNodes; ++i) {
-        const double g = i == kTableNodes - 1 ? kPi : std::exp(t0_ + i * dt_);
+LogGammaTable::LogGammaTable(const std::function<double(double)>& kernel, int density)
+    : t0_(std::log(kTableMinGamma)),
+      dt_((std::log(kPi) - std::log(kTableMinGamma)) / (kTableNodes * density - 1)),
+      far_step_((kPi - kFarStart) / (kFarNodes * density - 1)) {
+    if (density < 1) throw_invalid("LogGammaTable: density must be >= 1");
+    const int nodes = kTableNodes * density, far_nodes = kFarNodes * density;
+    g_times_k_.resize(nodes);
+    for (int i = 0; i < nodes; ++i) {
+        const double g = i == nodes - 1 ? kPi : std::exp(t0_ + i * dt_);
         g_times_k_[i] = g * kernel(g);
     }
-    far_.resize(kFarNodes);
-    for (int i = 0; i < kFarNodes; ++i) {
-        const double g = i == kFarNodes - 1 ? kPi : kFarStart + i * kFarStep;
+    far_.resize(far_nodes);
+    for (int i = 0; i < far_nodes; ++i) {
+        const double g = i == far_nodes - 1 ? kPi : kFarStart + i * far_step_;
         far_[i] = g * kernel(g);
     }
 }
@@ -71,12 +76,12 @@ double LogGammaTable::operator()(double gamma) const {
     if (!(gamma > kTableMinGamma)) return g_times_k_[0] / std::max(gamma, 1e-300);
     // Four-point Lagrange on the nodes around gamma (clamped at the ends).
     if (gamma >= kFarStart) {
-        const double t = (std::min(gamma, kPi) - kFarStart) / kFarStep;
-        const int i = std::clamp(static_cast<int>(t) - 1, 0, kFarNodes - 4);
+        const double t = (std::min(gamma, kPi) - kFarStart) / far_step_;
+        const int i = std::clamp(static_cast<int>(t) - 1, 0, static_cast<int>(far_.size()) - 4);
         return lagrange4(&far_[i], t - i) / gamma;
     }
     const double t = (std::log(gamma) - t0_) / dt_;
-    const int i = std::clamp(static_cast<int>(t) - 1, 0, kTableNodes - 4);
+    const int i = std::clamp(static_cast<int>(t) - 1, 0, static_cast<int>(g_times_k_.size()) - 4);
     return lagrange4(&g_times_k_[i], t - i) / gamma;
 }
 
@@ -123,8 +128,11 @@ ZonalKernel make_kernel(const std::string& spec) {
         values[i] = v;
         given[i] = true;
     }
-    for (size_t i = 0; i < info->params.size(); ++i)
-        if (!given[i]) throw_invalid("kernel '" + name + "' needs " + info->params[i].name + "=VALUE");
+    for (size_t i = 0; i < info->params.size(); ++i) {
+        if (given[i]) continue;
+        if (!info->params[i].default_value) throw_invalid("kernel '" + name + "' needs " + info->params[i].name + "=VALUE");
+        values[i] = *info->params[i].default_value;
+    }
     return info->make(values);
 }
 

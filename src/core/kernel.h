@@ -7,6 +7,7 @@
 #pragma once
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -62,16 +63,17 @@ ZonalKernel scaled_kernel(const ZonalKernel& kernel, double factor, std::string 
 struct KernelInfo {
     struct Param {
         std::string name, description;
+        std::optional<double> default_value = {};  // none: required
     };
     std::string name;
-    std::vector<Param> params;  // all required, in this order
+    std::vector<Param> params;  // in this order
     std::string description;
     // Builds the kernel from values in the order of `params` (already named
     // and counted by make_kernel; make checks their ranges).
     std::function<ZonalKernel(const std::vector<double>& values)> make;
 };
 
-// Every kernel: psf (exact airlight PSF, eq. 20), depth (its finite-Dvp
+// Every kernel: psf (exact airlight PSF, eq. 20; with the HG phase and an albedo), depth (its finite-Dvp
 // form, the airlight in front of a surface), psf-factored (eq. 22),
 // npsf (eq. 21), cosine (clamped cosine, irradiance), phong (normalised
 // lobe), vmf (von Mises-Fisher lobe), ggx (the split-sum GGX lobe), in the
@@ -84,6 +86,10 @@ ZonalKernel make_kernel(const std::string& spec);
 
 // Direct constructors (what the registry's entries build).
 ZonalKernel psf_kernel(double tsv);
+// Single scattering with the Henyey-Greenstein phase of asymmetry g and a
+// single-scattering albedo (scattering over extinction): psf_kernel(tsv)
+// itself at g = 0, albedo = 1 (docs/design.md section 19).
+ZonalKernel psf_hg_kernel(double tsv, double g, double albedo = 1.0);
 ZonalKernel depth_kernel(double tsv, double tvp);  // airlight in front of a surface at optical depth tvp
 ZonalKernel psf_factored_kernel(double tsv);
 ZonalKernel npsf_kernel();
@@ -99,13 +105,15 @@ double ggx_lobe_normalisation(double alpha);
 // bounded and smooth in log gamma, tabulated on 2048 nodes of log gamma in
 // [1e-9, pi] (and 512 uniform nodes of gamma in [1, pi], where log gamma's
 // are sparse) and interpolated by cubic Lagrange (relative error < 1e-9).
+// `density` multiplies both node counts, for a kernel with a narrower
+// feature (the HG phase's forward lobe: 2 keeps it below 1e-9).
 class LogGammaTable {
 public:
-    explicit LogGammaTable(const std::function<double(double)>& kernel);
+    explicit LogGammaTable(const std::function<double(double)>& kernel, int density = 1);
     double operator()(double gamma) const;
 
 private:
-    double t0_, dt_;
+    double t0_, dt_, far_step_;
     std::vector<double> g_times_k_, far_;
 };
 

@@ -7,6 +7,7 @@
 #include "core/airlight.h"
 #include "core/angles.h"
 #include "core/error.h"
+#include "core/quadrature.h"
 
 namespace fogmap {
 namespace {
@@ -47,6 +48,68 @@ double npsf(double gamma) { return psf_exact(gamma, 1.0) * std::numbers::e; }
 double psf_factored(double gamma, double tsv) {
     check(gamma, tsv);
     return tsv * std::exp(-tsv) * npsf(gamma);
+}
+
+namespace {
+void check_g(double g) {
+    if (!(g > -1.0 && g < 1.0)) throw_invalid("HG phase: g must lie in (-1, 1)");
+}
+double hg_scale(double g) { return (1.0 - g) / (1.0 + g); }
+}  // namespace
+
+namespace {
+// T c J' of docs/design.md section 19, so that PSF_hg = T e^-T T c J' / (2 pi (1 - g)):
+//   J' = integral_0^inf sqrt(B^2 + c^2 r^2) / (r^2 + B^2)^1.5 e^-u du,
+//   r = u + A, A = T (1 - cos gamma), B = T c sin gamma,
+// u being the optical path the light loses beyond the direct one (source to
+// viewer). Bounded and smooth: its poles lie at r = +-iB and +-iB/c, at
+// least hypot(A, B) from u >= 0, so 15-point Gauss on panels that double
+// from 0.05 hypot(A, B) converges to rounding (rho >= 5.8); past u = 44 the
+// rest is below e^-44.
+double hg_path_integral(double gamma, double tsv, double c) {
+    const double x = std::max(gamma, kMinGamma);
+    const double sin_half = std::sin(0.5 * x), cos_half = std::sin(0.5 * supplement(x));  // cos(x/2) to full digits near pi
+    const double a = 2.0 * tsv * sin_half * sin_half, b = 2.0 * tsv * c * sin_half * cos_half;
+    const auto integrand = [a, b, c](double u) {
+        const double r = u + a, q = r * r + b * b;
+        return std::sqrt(b * b + c * c * r * r) / (q * std::sqrt(q)) * std::exp(-u);
+    };
+    const GaussRule& rule = gauss_legendre_15();
+    double sum = 0.0, lo = 0.0;
+    for (double hi = std::min(0.05 * std::hypot(a, b), 4.0); lo < 44.0; hi = hi < 4.0 ? std::min(2.0 * hi, 4.0) : hi + 4.0) {
+        sum += integrate_fixed(integrand, lo, hi, rule);
+        lo = hi;
+    }
+    return tsv * c * sum;
+}
+}  // namespace
+
+double psf_hg(double gamma, double tsv, double g) {
+    check(gamma, tsv);
+    check_g(g);
+    if (tsv == 0.0) return 0.0;
+    // docs/design.md section 19: eq. 5 with the HG phase, in the scattering
+    // angle along the ray and then in the optical path lost, u.
+    return tsv * std::exp(-tsv) * hg_path_integral(gamma, tsv, hg_scale(g)) / (2.0 * std::numbers::pi * (1.0 - g));
+}
+
+double psf_hg_times_sin(double gamma, double tsv, double g) {
+    return psf_hg(gamma, tsv, g) * stable_sin(std::max(gamma, kMinGamma));
+}
+
+double psf_hg_core(double tsv, double g) {
+    check_g(g);
+    if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid("PSF: Tsv must be finite and >= 0");
+    // integral_0^(pi/2) sqrt(sin^2 d + c^2 cos^2 d) dd: E(sqrt(1 - c^2)) for
+    // c <= 1, c E(sqrt(1 - 1/c^2)) for c > 1 (backward scattering).
+    const double c = hg_scale(g);
+    const double e = c <= 1.0 ? std::comp_ellint_2(std::sqrt(1.0 - c * c)) : c * std::comp_ellint_2(std::sqrt(1.0 - 1.0 / (c * c)));
+    return tsv * std::exp(-tsv) * e / (2.0 * std::numbers::pi * (1.0 - g));
+}
+
+double psf_hg_width(double g) {
+    check_g(g);
+    return g > 0.0 ? 2.0 * hg_scale(g) : 0.0;
 }
 
 PsfModel parse_psf_model(const std::string& name) {

@@ -28,6 +28,20 @@ double psf_depth_times_sin(double gamma, double tsv, double tvp);
 double psf_exact_times_sin(double gamma, double tsv);
 double npsf_times_sin(double gamma);
 
+// Single scattering with the Henyey-Greenstein phase function
+//     p(theta) = (1 - g^2) / (4 pi (1 + g^2 - 2 g cos theta)^1.5)
+// in place of the isotropic 1 / (4 pi): eq. 5 with the phase inside the
+// integral, Dvp = inf, scaled like the PSF (docs/design.md section 19).
+// g in (-1, 1); g = 0 is psf_exact to rounding. Tends to
+// psf_hg_core(tsv, g) / gamma as gamma -> 0.
+double psf_hg(double gamma, double tsv, double g);
+double psf_hg_times_sin(double gamma, double tsv, double g);
+// lim gamma PSF_hg: Tsv e^-Tsv E(g) / (2 pi (1 - g)), E the complete
+// elliptic integral of the second kind of the phase's scale c = (1-g)/(1+g).
+double psf_hg_core(double tsv, double g);
+// The forward lobe's angular scale in gamma, 2 (1 - g) / (1 + g) (0 for g <= 0).
+double psf_hg_width(double g);
+
 // The airlight PSF a run uses: the exact one for its Tsv (eq. 20), or the
 // paper's factorisation Tsv e^-Tsv NPSF (eq. 22), named "factored" or, as
 // the paper names its kernel, "npsf".

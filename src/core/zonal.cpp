@@ -20,14 +20,15 @@ void check_lmax(int lmax) {
 }
 }  // namespace
 
-std::vector<double> zonal_multipliers(const std::function<double(double)>& kernel_times_sin, int lmax, double upper) {
+std::vector<double> zonal_multipliers(const std::function<double(double)>& kernel_times_sin, int lmax, double upper, double max_panel) {
     check_lmax(lmax);
     if (!(upper > 0.0 && upper <= kPi)) throw_invalid("zonal_multipliers: upper limit must lie in (0, pi]");
     // Panel edges: uniform panels of one wavelength of P_lmax (at most pi/16),
     // the first of them split geometrically towards 0.
     // A 20-point rule integrates two wavelengths of cos((l + 1/2) g) to
     // ~1e-16 (degree-39 polynomial), so panels span two wavelengths of P_lmax.
-    const double width = std::min({kPi / 16, 4.0 * kPi / (lmax + 1.0), upper});
+    if (!(max_panel > 0.0)) throw_invalid("zonal_multipliers: panel width must be > 0");
+    const double width = std::min({max_panel, 4.0 * kPi / (lmax + 1.0), upper});
     std::vector<double> edges;
     edges.push_back(0.0);
     for (int k = 48; k >= 1; --k) edges.push_back(width * std::ldexp(1.0, -k));

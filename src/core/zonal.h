@@ -14,7 +14,10 @@ namespace fogmap {
 // gamma log(gamma) term in K sin gamma. Relative error ~1e-10 for the PSF.
 // A kernel that vanishes beyond `upper` (a clamped lobe: pi/2) is
 // integrated over [0, upper] only, so that its kink there is a panel edge.
-std::vector<double> zonal_multipliers(const std::function<double(double)>& kernel_times_sin, int lmax, double upper = 3.141592653589793);
+// `max_panel` caps the panels' width for a kernel with a feature narrower
+// than pi/16 away from gamma = 0 (the HG phase's forward lobe).
+std::vector<double> zonal_multipliers(const std::function<double(double)>& kernel_times_sin, int lmax, double upper = 3.141592653589793,
+                                      double max_panel = 3.141592653589793 / 16);
 
 std::vector<double> zonal_psf_exact(double tsv, int lmax);
 std::vector<double> zonal_npsf(int lmax);

@@ -140,6 +140,15 @@ void check_options(const ConvolveOptions& o) {
     if (!(o.tolerance > 0.0 && o.tolerance < 1.0)) throw_invalid("tolerance must lie in (0, 1), got " + shortest(o.tolerance));
     if (!(o.energy_tolerance > 0.0 && o.energy_tolerance < 1.0)) throw_invalid("energy_tolerance must lie in (0, 1), got " + shortest(o.energy_tolerance));
     if (o.outputs.empty()) throw_invalid("outputs: name at least one output");
+    if (!(o.hg_g > -1.0 && o.hg_g < 1.0)) throw_invalid("phase: g must lie in (-1, 1), got " + shortest(o.hg_g));
+    if (!(o.albedo >= 0.0 && o.albedo <= 1.0)) throw_invalid("albedo must lie in [0, 1], got " + shortest(o.albedo));
+    if (o.hg_g != 0.0 || o.albedo != 1.0) {
+        // The factorisation (eq. 22) and the run-time bases are the paper's isotropic medium.
+        if (o.psf != PsfModel::Exact) throw_invalid("psf: the factorisation npsf is the paper's isotropic medium; phase hg and albedo take the exact PSF");
+        for (OutputKind k : {OutputKind::Basis, OutputKind::Runtime, OutputKind::IblRuntime})
+            if (o.outputs.count(k))
+                throw_invalid(std::string("outputs: ") + to_string(k) + " is built for the isotropic medium of albedo 1; phase hg and albedo are not available for it yet");
+    }
     const bool engine = o.outputs.count(OutputKind::Ibl) || o.outputs.count(OutputKind::IblKtx1) || o.outputs.count(OutputKind::IblIrradiance) ||
                         o.outputs.count(OutputKind::IblExr) || o.outputs.count(OutputKind::IblRuntime);
     if (engine && o.method != Method::Split) throw_invalid("outputs: the ibl cubes are made by the split method only (method sh cannot hold the bound at a cube's texels)");
@@ -311,7 +320,8 @@ void ConvolveJob::analyse() {
 void ConvolveJob::make_kernels(const ReadInfo& info) {
     const auto t = Clock::now();
     attenuation_ = std::exp(-o_.tsv);  // eq. 27
-    psf_ = o_.psf == PsfModel::Exact ? psf_kernel(o_.tsv) : psf_factored_kernel(o_.tsv);  // eq. 20 or 22
+    // eq. 20 (with the HG phase and albedo, docs/design.md section 19) or eq. 22
+    psf_ = o_.psf == PsfModel::Exact ? psf_hg_kernel(o_.tsv, o_.hg_g, o_.albedo) : psf_factored_kernel(o_.tsv);
     npsf_lambda_ = zonal_npsf(analysis_lmax_);  // the multipliers alone: no table of the kernel
     psf_lambda_ = psf_->multipliers(analysis_lmax_);
     fogged_lambda_ = psf_lambda_;  // attenuated + airlight in SH (eq. 26)
@@ -322,6 +332,8 @@ void ConvolveJob::make_kernels(const ReadInfo& info) {
     meta_.strings = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:psf", to_string(o_.psf)}, {"fogmap:kernel", psf_->spec()}, {"fogmap:window", to_string(o_.window)},
                      {"fogmap:input", o_.input}, {"fogmap:colorspace", info.colorspace}, {"oiio:ColorSpace", "Linear Rec.709 (sRGB)"}};
     meta_.floats = {{"fogmap:tsv", static_cast<float>(o_.tsv)}};
+    if (o_.hg_g != 0.0) meta_.floats.push_back({"fogmap:hg_g", static_cast<float>(o_.hg_g)});
+    if (o_.albedo != 1.0) meta_.floats.push_back({"fogmap:albedo", static_cast<float>(o_.albedo)});
     if (o_.beta >= 0) meta_.floats.push_back({"fogmap:beta", static_cast<float>(o_.beta)});
     if (o_.distance >= 0) meta_.floats.push_back({"fogmap:distance", static_cast<float>(o_.distance)});
 }
@@ -704,6 +716,7 @@ void ConvolveJob::produce_sh(const Producer& p) {
     sh["bands"] = bands;
     sh["tsv"] = o_.tsv;
     sh["psf"] = to_string(o_.psf);
+    sh["kernel"] = psf_->spec();  // the medium: psf:tsv=T[,g=G][,albedo=A]
     sh["fogged"] = real_sh_json(fogged_sh, bands);
     sh["irradiance"] = real_sh_json(irradiance_sh, bands);
     sh["irradiance_units"] = "E (divide by pi for the radiance of a white Lambertian surface)";
@@ -938,6 +951,10 @@ void ConvolveJob::produce_report(const Producer& p, const ReadInfo& info) {
     report["colorspace_source"] = info.colorspace_source;
     report["tsv"] = o_.tsv;
     report["psf"] = to_string(o_.psf);
+    report["phase"] = o_.hg_g == 0.0 ? "isotropic" : "hg";
+    report["g"] = o_.hg_g;
+    report["albedo"] = o_.albedo;
+    report["scattering"] = "single";
     report["method"] = to_string(o_.method);
     report["window"] = to_string(o_.window);
     report["tolerance"] = o_.tolerance;

@@ -78,6 +78,11 @@ struct ConvolveOptions {
     double beta = -1.0;         // recorded in metadata when given (with distance)
     double distance = -1.0;
     PsfModel psf = PsfModel::Exact;  // Exact, or Factored: the paper's Tsv e^-Tsv NPSF (eq. 22)
+    // The medium's phase function: Henyey-Greenstein of asymmetry hg_g (0:
+    // isotropic, the paper's), and its single-scattering albedo
+    // (docs/design.md section 19). Exact PSF, single scattering.
+    double hg_g = 0.0;
+    double albedo = 1.0;
     OutputSet outputs = {OutputKind::Airlight, OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Sh, OutputKind::Report};
     // Registry kernel specs (core/kernel.h) of the prefiltered maps, in the
     // order they are made; the basis and the run-time basis filter with all of them.

@@ -1,4 +1,5 @@
-// The airlight kernels: the exact PSF of Dvp = inf (eq. 20), the paper's
+// The airlight kernels: the exact PSF of Dvp = inf (eq. 20) and its
+// Henyey-Greenstein form (docs/design.md section 19), the paper's
 // normalised NPSF (eq. 21) and its factorisation Tsv e^-Tsv NPSF (eq. 22).
 #include <cmath>
 #include <memory>
@@ -31,6 +32,36 @@ ZonalKernel psf_kernel(double tsv) {
                        [tsv](int lmax) { return zonal_psf_exact(tsv, lmax); }, f);
 }
 
+ZonalKernel psf_hg_kernel(double tsv, double g, double albedo) {
+    check_tsv(tsv, "psf");
+    if (!(g > -1.0 && g < 1.0)) throw_invalid("psf: g must lie in (-1, 1)");
+    if (!(albedo >= 0.0 && albedo <= 1.0)) throw_invalid("psf: albedo must lie in [0, 1]");
+    std::vector<std::pair<std::string, double>> params{{"tsv", tsv}};
+    if (g != 0.0) params.emplace_back("g", g);
+    if (albedo != 1.0) params.emplace_back("albedo", albedo);
+    if (g == 0.0) {
+        if (albedo == 1.0) return psf_kernel(tsv);  // the same kernel, to the bit
+        return scaled_kernel(psf_kernel(tsv), albedo, "psf", std::move(params));  // scattering = albedo x extinction
+    }
+    KernelFeatures f;
+    f.core = albedo * psf_hg_core(tsv, g);
+    f.width = psf_hg_width(g);  // the forward lobe, 2 (1-g)/(1+g)
+    f.support = kPi;
+    if (tsv == 0.0 || albedo == 0.0)
+        return ZonalKernel("psf", std::move(params), [](double) { return 0.0; }, [](int lmax) { return std::vector<double>(lmax + 1, 0.0); }, {});
+    auto table = std::make_shared<LogGammaTable>([tsv, g](double x) { return psf_hg(x, tsv, g); }, 2);
+    // Panels no wider than the forward lobe's half-width, c = (1-g)/(1+g),
+    // so the 20-point rule resolves it (Lambda_l to ~1e-12 of Lambda_0).
+    const double max_panel = g > 0.0 ? std::min(kPi / 16, 0.5 * psf_hg_width(g)) : kPi / 16;
+    return ZonalKernel("psf", std::move(params), [table, albedo](double x) { return albedo * (*table)(x); },
+                       [tsv, g, albedo, max_panel](int lmax) {
+                           std::vector<double> lambda = zonal_multipliers([&](double x) { return psf_hg_times_sin(x, tsv, g); }, lmax, kPi, max_panel);
+                           for (double& v : lambda) v *= albedo;
+                           return lambda;
+                       },
+                       f);
+}
+
 ZonalKernel npsf_kernel() {
     KernelFeatures f;
     f.core = 0.25;  // NPSF = PSF(Tsv = 1) e: core e^-1 / 4 * e
@@ -45,8 +76,12 @@ ZonalKernel psf_factored_kernel(double tsv) {
 }
 
 KernelInfo kernel_info_psf() {
-    return {"psf", {{"tsv", "optical thickness viewer-environment, >= 0"}}, "exact airlight point-spread function (eq. 20, Dvp = inf)",
-            [](const std::vector<double>& v) { return psf_kernel(v[0]); }};
+    return {"psf",
+            {{"tsv", "optical thickness viewer-environment, >= 0"},
+             {"g", "Henyey-Greenstein asymmetry in (-1, 1); 0: isotropic (the paper's)", 0.0},
+             {"albedo", "single-scattering albedo in [0, 1]", 1.0}},
+            "exact airlight point-spread function (eq. 20, Dvp = inf), single scattering with the HG phase",
+            [](const std::vector<double>& v) { return psf_hg_kernel(v[0], v[1], v[2]); }};
 }
 
 KernelInfo kernel_info_psf_factored() {
