@@ -20,6 +20,12 @@ run_expect(2 "--cube-size 4096 is more than 4 times what" ${FOGMAP} convolve ${M
 if(EXISTS ${WORK}/engine-too-fine)
   message(FATAL_ERROR "a refused --cube-size left ${WORK}/engine-too-fine behind")
 endif()
+# The medium's phase and albedo: named flags, and the isotropic-only outputs refuse them.
+run_expect(2 "--phase: g must be a number in \\(-1, 1\\), got '1'" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --phase hg:g=1)
+run_expect(2 "--phase: expected isotropic or hg:g=G, got 'mie'" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --phase mie)
+run_expect(2 "--albedo must lie in \\[0, 1\\]" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --albedo 2)
+run_expect(2 "--outputs: runtime is built for the isotropic medium" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --phase hg:g=0.85 --outputs runtime)
+run_expect(2 "--psf: the factorisation npsf is the paper's isotropic medium" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --albedo 0.8 --psf npsf)
 run_expect(2 "--beta times --distance overflows" ${FOGMAP} convolve ${map} -o ${WORK}/o --beta 1e200 --distance 1e200)
 run_expect(2 "--tsv is given twice" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --tsv 2)
 run_expect(2 "--point and --accuracy are different reports" ${FOGMAP} kernel --point --accuracy)

@@ -140,7 +140,11 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
         // An output the input's bands cannot bring within the bound must say so.
         const bool within = s.max <= 2 * X && s.median <= X / 10;
         const bool ok = (within || warned(file)) && lowest >= 0.0f;
-        if (!within) std::printf("    (outside the bound; report.json warns: %s)\n", warned(file) ? "yes" : "NO");
+        if (!within) {
+            std::printf("    (outside the bound; report.json warns: %s)\n", warned(file) ? "yes" : "NO");
+            for (const auto& w : result.warnings)
+                if (w.rfind(file + ":", 0) == 0) std::printf("    %s\n", w.c_str());
+        }
         EXPECT_TRUE(ok) << name << " Tsv " << tsv << " " << file << ": max " << s.max << " median " << s.median << " min " << lowest;
         failures += !ok;
     };
