@@ -61,20 +61,6 @@ const std::vector<OptionSpec>& convolve_options() {
     return spec;
 }
 
-// --phase isotropic | hg:g=G: the HG asymmetry g (0 for isotropic).
-double parse_phase(const std::string& text) {
-    if (text == "isotropic") return 0.0;
-    const std::string prefix = "hg:g=";
-    if (text.rfind(prefix, 0) == 0) {
-        const std::string number = text.substr(prefix.size());
-        char* end = nullptr;
-        const double g = std::strtod(number.c_str(), &end);
-        if (!number.empty() && *end == '\0' && g > -1.0 && g < 1.0) return g;
-        throw_invalid("--phase: g must be a number in (-1, 1), got '" + number + "'");
-    }
-    throw_invalid("--phase: expected isotropic or hg:g=G, got '" + text + "'");
-}
-
 OutputSet parse_outputs(const std::vector<std::string>& items) {
     OutputSet out;
     for (const std::string& item : items) {
@@ -132,7 +118,11 @@ int run_convolve_command(const std::vector<std::string>& args) {
         else if (*v == "npsf" || *v == "factored") o.psf = PsfModel::Factored;
         else throw_invalid("--psf: expected exact or npsf, got '" + *v + "'");
     }
-    if (auto v = a.value("phase")) o.hg_g = parse_phase(*v);
+    try {
+        if (auto v = a.value("phase")) o.hg_g = parse_phase(*v);
+    } catch (...) {
+        rethrow_naming_flags(convolve_options());
+    }
     if (a.has("albedo")) {
         o.albedo = *a.number("albedo");
         if (!(o.albedo >= 0.0 && o.albedo <= 1.0)) throw_invalid("--albedo must lie in [0, 1]");

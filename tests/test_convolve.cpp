@@ -307,9 +307,12 @@ double worst_relative(const std::vector<double>& got, const PixelBuffer& truth) 
 // T e^-T sum_k c_k(T, inf) X[B_k] gives fogged.exr and irradiance.exr,
 // made for that Tsv alone, to 2X at every pixel (X = 1e-3 the basis, plus
 // each map's own split error); Tvp = 0 gives no airlight.
-TEST(Convolve, RuntimeBasisGivesTheExactMapsAtAnyTsv) {
-    const fs::path dir = scratch("runtime");
+// The run-time basis's maps combined at Tsv 0.5 against the run's own
+// maps at that Tsv, for the medium of HG asymmetry `hg` (0: isotropic).
+void runtime_gives_the_exact_maps(double hg, const std::string& folder) {
+    const fs::path dir = scratch(folder);
     ConvolveOptions o;
+    o.hg_g = hg;
     o.input = write_latlong(dir, "sun.exr", 128, 64, [](const double* d) {
         const double sun = d[0] * 0.8 + d[1] * 0.6 > std::cos(0.03) ? 1e4 : 0.0;
         return sun + 0.2 + 0.8 * std::max(d[1], 0.0);
@@ -334,24 +337,29 @@ TEST(Convolve, RuntimeBasisGivesTheExactMapsAtAnyTsv) {
         ASSERT_EQ(w, tw) << stem;
         const double worst = worst_relative(got, truth);
         EXPECT_LE(worst, 2e-3) << stem;
-        std::printf("runtime %s at Tsv 0.5: worst %.3g of the bound\n", stem, worst);
+        std::printf("runtime (g %g) %s at Tsv 0.5: worst %.3g of the bound\n", hg, stem, worst);
     }
     // An object at Tvp = 0.3: La_env = min(Tvp, Tsv) e^-Tsv sum_k c_k B_k
     // against the depth kernel's own airlight (the split method), per pixel.
     {
         const Image input = test::read_rgb(o.input);
-        const Image exact = airlight_split(input, depth_kernel(0.5, 0.3), max_exact_band(input.height)).image;
+        const Image exact = airlight_split(input, depth_kernel(0.5, 0.3, hg), max_exact_band(input.height)).image;
         for (double tvp : {0.3}) {
             int w, h;
             const std::vector<double> got = combine_maps(out, rt["maps"]["background"], documented_coefficients(rt, 0.5, tvp), tvp * e, 0.0, w, h);
             const double worst = worst_relative(got, exact.rgb);
             EXPECT_LE(worst, 2e-3);
-            std::printf("runtime La_env at Tsv 0.5, Tvp %g: worst %.3g of the bound\n", tvp, worst);
+            std::printf("runtime (g %g) La_env at Tsv 0.5, Tvp %g: worst %.3g of the bound\n", hg, tvp, worst);
         }
     }
     // Tvp = 0: min(Tvp, Tsv) = 0, no airlight; the coefficients stay finite.
     for (double v : documented_coefficients(rt, 0.5, 0.0)) EXPECT_TRUE(std::isfinite(v));
+    EXPECT_EQ(rt["hg_g"].get<double>(), hg);
 }
+
+TEST(Convolve, RuntimeBasisGivesTheExactMapsAtAnyTsv) { runtime_gives_the_exact_maps(0.0, "runtime"); }
+// docs/design.md section 19: the basis of a forward-scattering medium.
+TEST(Convolve, RuntimeBasisOfAForwardScatteringMedium) { runtime_gives_the_exact_maps(0.85, "runtime-hg"); }
 
 // Each filter's run-time maps share one size (an engine binds them as one
 // texture array). On a one-pixel sun over black the basis maps (glows) need a larger

@@ -3,10 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <random>
 
 #include "core/error.h"
 #include "core/kernel.h"
 #include "core/psf.h"
+#include "core/runtime_basis.h"
 #include "reference.h"
 
 using namespace fogmap;
@@ -136,4 +139,75 @@ TEST(HgPhase, HardCasesFiniteAndPositive) {
                 EXPECT_TRUE(std::isfinite(v) && v > 0.0) << g << " " << tsv << " " << gamma << " " << v;
             }
     EXPECT_EQ(psf_hg(0.3, 0.0, 0.85), 0.0);  // beta = 0: no scattering
+}
+
+// The ray that ends at a surface of optical depth Tvp: eq. 5 with the phase
+// integrated in x to Dvp = Tvp / beta, before, at and past the source.
+TEST(HgPhase, DepthIsEq5WithThePhaseToTheSurface) {
+    for (double g : {-0.5, 0.85, 0.95})
+        for (double tsv : {0.1, 1.0, 5.0})
+            for (double ratio : {1e-3, 0.3, 0.999, 1.0, 2.0})
+                for (double gamma : {1e-6, 1e-3, 0.05, 0.3, 1.0, 2.0, kPi - 1e-6}) {
+                    const double tvp = ratio * tsv;
+                    const double ref = test::airlight_eq5_phase(gamma, 1.0, tvp / tsv, tsv, [g](double c) { return test::henyey_greenstein(g, c); });
+                    EXPECT_NEAR(psf_hg_depth(gamma, tsv, tvp, g) / ref, 1.0, 1e-9) << "g=" << g << " tsv=" << tsv << " tvp=" << tvp << " gamma=" << gamma;
+                }
+    // g = 0 is the isotropic depth kernel (through F), Tvp = inf the psf:
+    // measured 5.7e-11 apart where the ray ends at the source (Tsv 3), both
+    // sides quadratures good to ~1e-10 there, 1e-13 elsewhere.
+    for (double tsv : {0.1, 3.0})
+        for (double tvp : {0.01, 3.0, 7.0})
+            for (double gamma : {1e-6, 0.3, 3.0}) EXPECT_NEAR(psf_hg_depth(gamma, tsv, tvp, 0.0) / psf_depth(gamma, tsv, tvp), 1.0, 1e-10) << tsv << " " << tvp << " " << gamma;
+    EXPECT_EQ(psf_hg_depth(0.4, 2.0, INFINITY, 0.85), psf_hg(0.4, 2.0, 0.85));
+    const ZonalKernel iso = make_kernel("depth:tsv=0.5,tvp=0.2"), zero = make_kernel("depth:tsv=0.5,tvp=0.2,g=0");
+    EXPECT_EQ(iso.spec(), zero.spec());
+    EXPECT_EQ(iso.multipliers(16), zero.multipliers(16));
+}
+
+// A ray that ends at the source (Tvp = Tsv) sees the scattering angles
+// 0..pi/2 of the core; short of it the kernel is bounded; as Tvp -> 0 the
+// segment at the viewer scatters by gamma itself: K / Tvp -> e^-Tsv p(gamma).
+TEST(HgPhase, DepthCoreAndShortSegmentLimit) {
+    for (double g : {-0.5, 0.85}) {
+        std::vector<double> breaks{0.0, kPi / 2};
+        for (double s = 1e-4; s < kPi / 2; s *= 1.5) breaks.push_back(s);
+        const double half = test::integrate_panels([g](double th) { return test::henyey_greenstein(g, std::cos(th)); }, breaks);
+        EXPECT_NEAR(psf_hg_core_at_depth(1.0, 1.0, g) / (std::exp(-1.0) * half), 1.0, 1e-12) << g;
+        EXPECT_NEAR(1e-9 * psf_hg_depth(1e-9, 1.0, 1.0, g) / psf_hg_core_at_depth(1.0, 1.0, g), 1.0, 1e-5) << g;
+        EXPECT_EQ(psf_hg_core_at_depth(1.0, 0.5, g), 0.0);
+        for (double gamma : {1e-3, 0.5, 2.0}) {
+            const double limit = std::exp(-2.0) * test::henyey_greenstein(g, std::cos(gamma));
+            EXPECT_NEAR(psf_hg_depth(gamma, 2.0, 1e-8, g) / 1e-8, limit, 1e-6 * limit) << g << " " << gamma;
+            const ZonalKernel at_viewer = runtime_basis_kernel(2.0, 0.0, g);
+            EXPECT_NEAR(at_viewer.value(gamma), test::henyey_greenstein(g, std::cos(gamma)), 1e-15);
+        }
+        const std::vector<double> lambda = runtime_basis_kernel(2.0, 0.0, g).multipliers(5);  // HG's Legendre moments are g^l
+        for (int l = 0; l <= 5; ++l) EXPECT_NEAR(lambda[l], std::pow(g, l), 1e-15);
+    }
+}
+
+// The run-time basis of a forward-scattering medium: fog of any Tsv and
+// objects at any depth from R maps, within the bound off the table's nodes.
+TEST(HgPhase, RuntimeBasisMeetsTheToleranceOffTheNodes) {
+    RuntimeBasisOptions o;
+    o.tsv_min = 0.2;
+    o.tsv_max = 2.0;
+    o.min_angle = 6e-3;
+    o.hg_g = 0.85;
+    const RuntimeBasis b = build_runtime_basis(o);
+    ASSERT_TRUE(b.met) << b.max_error;
+    std::printf("  g 0.85: rank %d, max error %.2e of the bound\n", b.rank, b.max_error);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int i = 0; i < 24; ++i) {
+        const double tsv = o.tsv_min * std::pow(o.tsv_max / o.tsv_min, u(rng));
+        const double tvp = i % 6 == 0 ? INFINITY : tsv * (i % 3 == 0 ? 1.0 - std::pow(10.0, -5.0 * u(rng)) : u(rng));
+        EXPECT_LE(runtime_basis_error(b, tsv, tvp), 1.5 * o.tolerance) << tsv << " " << tvp;
+    }
+    // Its kernels are the HG kernels: the background column at Tsv_k is psf:tsv=Tsv_k,g=0.85 over Tsv_k e^-Tsv_k.
+    for (int k = 0; k < b.rank; ++k)
+        if (std::isinf(b.tvp_k[k])) {
+            const double t = b.tsv_k[k];
+            EXPECT_NEAR(runtime_basis_kernel(t, INFINITY, 0.85).value(0.2) * t * std::exp(-t) / psf_hg(0.2, t, 0.85), 1.0, 1e-8);
+        }
 }

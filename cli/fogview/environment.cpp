@@ -172,11 +172,12 @@ RuntimeMaps load_runtime_maps(const std::string& dir_name, const std::vector<std
 
 namespace {
 // The convolve options of a viewer's own run on an input map.
-fogmap::ConvolveOptions viewer_run(const std::string& input, double tsv, const std::string& work_dir) {
+fogmap::ConvolveOptions viewer_run(const std::string& input, double tsv, double hg_g, const std::string& work_dir) {
     fogmap::ConvolveOptions o;
     o.input = input;
     o.output_dir = work_dir;
     o.tsv = tsv;
+    o.hg_g = hg_g;
     o.lobes = fogmap::phong_lobes({16, 64, 256, 1024});
     // A viewer shows the map: NaN/Inf pixels are repaired from their
     // neighbours (fogmap convolve refuses them unless --fix-nonfinite).
@@ -186,9 +187,9 @@ fogmap::ConvolveOptions viewer_run(const std::string& input, double tsv, const s
 struct Cancelled {};
 }  // namespace
 
-RuntimeMaps convolve_runtime(const std::string& input, double tsv, const std::string& work_dir, const std::vector<std::string>& stems,
+RuntimeMaps convolve_runtime(const std::string& input, double tsv, double hg_g, const std::string& work_dir, const std::vector<std::string>& stems,
                              const std::atomic<bool>& cancelled) {
-    fogmap::ConvolveOptions o = viewer_run(input, tsv, work_dir);
+    fogmap::ConvolveOptions o = viewer_run(input, tsv, hg_g, work_dir);
     o.outputs = {fogmap::OutputKind::Runtime, fogmap::OutputKind::Report};
     o.progress = [&cancelled](const std::string&, double) {
         if (cancelled) throw Cancelled{};  // unwinds the job, which removes what it staged
@@ -202,10 +203,11 @@ RuntimeMaps convolve_runtime(const std::string& input, double tsv, const std::st
     return load_runtime_maps(work_dir, stems);
 }
 
-EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress, bool with_runtime) {
-    fogmap::ConvolveOptions o = viewer_run(input, tsv, work_dir);
+EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress, bool with_runtime, double hg_g) {
+    fogmap::ConvolveOptions o = viewer_run(input, tsv, hg_g, work_dir);
     using fogmap::OutputKind;
-    o.outputs = {OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Basis, OutputKind::Report};
+    o.outputs = {OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Report};
+    if (hg_g == 0.0) o.outputs.insert(OutputKind::Basis);  // the paper's factorisation is isotropic
     if (with_runtime) o.outputs.insert(OutputKind::Runtime);
     if (progress)
         o.progress = [](const std::string& stage, double f) {

@@ -47,7 +47,9 @@ EnvironmentMaps load_output_folder(const std::string& dir);
 // Runs fogmap's convolve pipeline on an input map into `work_dir` (outputs
 // fogged, irradiance, Phong 16/64/256/1024, basis, runtime unless
 // `with_runtime` is false, and the report), then loads it.
-EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress, bool with_runtime = true);
+// hg_g: the medium's Henyey-Greenstein asymmetry (0: isotropic; else no basis/, the paper's isotropic rank 1).
+EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress, bool with_runtime = true,
+                                  double hg_g = 0.0);
 
 // The run-time basis alone: its maps for `stems` (the filters of maps made
 // by convolve_and_load from the same input) and runtime.json's table.
@@ -60,7 +62,7 @@ RuntimeMaps load_runtime_maps(const std::string& dir, const std::vector<std::str
 // Makes them for `input` into `work_dir` (the slow part of convolve_and_load,
 // for a viewer that shows its first frame first). Polls `cancelled` as it
 // goes; returns empty maps when it was set.
-RuntimeMaps convolve_runtime(const std::string& input, double tsv, const std::string& work_dir, const std::vector<std::string>& stems,
+RuntimeMaps convolve_runtime(const std::string& input, double tsv, double hg_g, const std::string& work_dir, const std::vector<std::string>& stems,
                              const std::atomic<bool>& cancelled);
 // The filters' stems in the order EnvironmentMaps keeps them: background, irradiance, the lobes.
 std::vector<std::string> filter_stems(const EnvironmentMaps& maps);

@@ -406,6 +406,7 @@ int run(const std::vector<std::string>& argv) {
     if (!o.source.empty() && !engine_mode) {
         const std::string& source = o.source;
         if (fs::is_directory(source)) {
+            if (o.hg_g != 0.0) fogmap::throw_invalid("--phase: an output folder's maps hold their medium already (fogmap convolve --phase); --phase is for an input map");
             maps = std::make_unique<EnvironmentMaps>(load_output_folder(source));
         } else {
             fogmap::remove_stale_partials(fs::temp_directory_path(), "fogview-");  // left by fogviews that were killed
@@ -415,7 +416,7 @@ int run(const std::vector<std::string>& argv) {
             make_runtime_later = o.screenshot.empty() && !(o.basis && *o.basis == ViewState::Basis::Runtime) && s.split != ViewState::Split::Depth &&
                                  s.mode != ViewState::Mode::Scene;
             maps = std::make_unique<EnvironmentMaps>(
-                convolve_and_load(source, o.tsv.value_or(0.5), work->path.string(), isatty(STDERR_FILENO), !make_runtime_later));
+                convolve_and_load(source, o.tsv.value_or(0.5), work->path.string(), isatty(STDERR_FILENO), !make_runtime_later, o.hg_g));
         }
         s.tsv = static_cast<float>(maps->exact_tsv);
         // The best basis the folder has, unless --basis asks for another.
@@ -475,7 +476,8 @@ int run(const std::vector<std::string>& argv) {
             const double tsv = o.tsv.value_or(0.5);
             const std::vector<std::string> stems = filter_stems(*maps);
             std::atomic<bool>& cancelled = pending->cancelled;
-            pending->maps = std::async(std::launch::async, [input, folder, tsv, stems, &cancelled] { return convolve_runtime(input, tsv, folder, stems, cancelled); });
+            const double hg_g = o.hg_g;
+            pending->maps = std::async(std::launch::async, [input, folder, tsv, hg_g, stems, &cancelled] { return convolve_runtime(input, tsv, hg_g, folder, stems, cancelled); });
         }
         if (!o.screenshot.empty()) take_screenshot(renderer, o, s);
         else interact(window.get(), renderer, maps.get(), engine.get(), scene != nullptr, display, s, pending ? &*pending : nullptr, o.time_frames);

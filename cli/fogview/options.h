@@ -48,6 +48,7 @@ struct ViewerOptions {
     std::string brdf;                 // points mode: a fogmap brdf folder for the spheres, "" for eq. 17-18
     std::string mesh;                 // scene mode: a fogmap transfer file (the mesh and its PRT transfer)
     std::optional<double> tsv;        // --tsv, checked against the maps once loaded
+    double hg_g = 0.0;                // --phase hg:g=G: the medium of a viewer's own run on an input map
     std::optional<ViewState::Basis> basis;  // --basis, checked against the maps once loaded
     bool camera_given = false;        // --camera or --target: else scene mode frames the mesh
     bool env_distance_given = false;  // else scene mode puts the environment 10 mesh extents away

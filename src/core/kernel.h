@@ -90,7 +90,8 @@ ZonalKernel psf_kernel(double tsv);
 // single-scattering albedo (scattering over extinction): psf_kernel(tsv)
 // itself at g = 0, albedo = 1 (docs/design.md section 19).
 ZonalKernel psf_hg_kernel(double tsv, double g, double albedo = 1.0);
-ZonalKernel depth_kernel(double tsv, double tvp);  // airlight in front of a surface at optical depth tvp
+// The airlight in front of a surface at optical depth tvp (with the HG phase of asymmetry hg_g).
+ZonalKernel depth_kernel(double tsv, double tvp, double hg_g = 0.0);
 ZonalKernel psf_factored_kernel(double tsv);
 ZonalKernel npsf_kernel();
 ZonalKernel cosine_kernel();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
 
 #include "core/airlight.h"
@@ -65,8 +66,9 @@ namespace {
 // viewer). Bounded and smooth: its poles lie at r = +-iB and +-iB/c, at
 // least hypot(A, B) from u >= 0, so 15-point Gauss on panels that double
 // from 0.05 hypot(A, B) converges to rounding (rho >= 5.8); past u = 44 the
-// rest is below e^-44.
-double hg_path_integral(double gamma, double tsv, double c) {
+// rest is below e^-44. A ray that ends at optical depth Tvp ends the
+// integral at u_max = Tvp + d(Tvp) - T (u grows along the ray).
+double hg_path_integral(double gamma, double tsv, double c, double tvp = INFINITY) {
     const double x = std::max(gamma, kMinGamma);
     const double sin_half = std::sin(0.5 * x), cos_half = std::sin(0.5 * supplement(x));  // cos(x/2) to full digits near pi
     const double a = 2.0 * tsv * sin_half * sin_half, b = 2.0 * tsv * c * sin_half * cos_half;
@@ -74,10 +76,18 @@ double hg_path_integral(double gamma, double tsv, double c) {
         const double r = u + a, q = r * r + b * b;
         return std::sqrt(b * b + c * c * r * r) / (q * std::sqrt(q)) * std::exp(-u);
     };
+    double end = 44.0;
+    if (std::isfinite(tvp)) {
+        // u_max = Tvp [(d - e) + 2 T sin^2(gamma/2)] / (d + T), e = T cos gamma - Tvp,
+        // d - e without cancellation: no digit lost as Tvp -> 0 or gamma -> 0.
+        const double e = tsv * (1.0 - 2.0 * sin_half * sin_half) - tvp, h = 2.0 * tsv * sin_half * cos_half;
+        const double d = std::hypot(e, h), d_minus_e = e > 0.0 ? h * h / (d + e) : d - e;
+        end = std::min(end, tvp * (d_minus_e + a) / (d + tsv));
+    }
     const GaussRule& rule = gauss_legendre_15();
     double sum = 0.0, lo = 0.0;
-    for (double hi = std::min(0.05 * std::hypot(a, b), 4.0); lo < 44.0; hi = hi < 4.0 ? std::min(2.0 * hi, 4.0) : hi + 4.0) {
-        sum += integrate_fixed(integrand, lo, hi, rule);
+    for (double hi = std::min(0.05 * std::hypot(a, b), 4.0); lo < end; hi = hi < 4.0 ? std::min(2.0 * hi, 4.0) : hi + 4.0) {
+        sum += integrate_fixed(integrand, lo, std::min(hi, end), rule);
         lo = hi;
     }
     return tsv * c * sum;
@@ -97,6 +107,42 @@ double psf_hg_times_sin(double gamma, double tsv, double g) {
     return psf_hg(gamma, tsv, g) * stable_sin(std::max(gamma, kMinGamma));
 }
 
+double psf_hg_depth(double gamma, double tsv, double tvp, double g) {
+    check(gamma, tsv);
+    check_g(g);
+    if (!(tvp >= 0.0)) throw_invalid("PSF: Tvp must be >= 0 (or inf)");
+    if (tsv == 0.0 || tvp == 0.0) return 0.0;
+    return tsv * std::exp(-tsv) * hg_path_integral(gamma, tsv, hg_scale(g), tvp) / (2.0 * std::numbers::pi * (1.0 - g));
+}
+
+double psf_hg_depth_unattenuated(double gamma, double tsv, double tvp, double g) {
+    check(gamma, tsv);
+    check_g(g);
+    if (!(tvp >= 0.0)) throw_invalid("PSF: Tvp must be >= 0 (or inf)");
+    if (tsv == 0.0 || tvp == 0.0) return 0.0;
+    return tsv * hg_path_integral(gamma, tsv, hg_scale(g), tvp) / (2.0 * std::numbers::pi * (1.0 - g));
+}
+
+double psf_hg_depth_times_sin(double gamma, double tsv, double tvp, double g) {
+    return psf_hg_depth(gamma, tsv, tvp, g) * stable_sin(std::max(gamma, kMinGamma));
+}
+
+double psf_hg_core_at_depth(double tsv, double tvp, double g) {
+    if (tvp > tsv) return psf_hg_core(tsv, g);
+    if (tvp < tsv) return 0.0;
+    // A ray that ends at the source sees the scattering angles 0..pi/2 only:
+    // T e^-T integral_0^(pi/2) p dtheta, by Gauss in theta on panels graded
+    // towards the forward peak.
+    const GaussRule& rule = gauss_legendre_20();
+    const double c = hg_scale(g), scale = std::min(1.0, 2.0 * c);
+    double sum = 0.0, lo = 0.0;
+    for (double hi = 0.01 * scale; lo < std::numbers::pi / 2; hi = std::min(2.0 * hi, std::numbers::pi / 2)) {
+        sum += integrate_fixed([g](double th) { return (1.0 - g * g) / (4.0 * std::numbers::pi * std::pow(1.0 + g * g - 2.0 * g * std::cos(th), 1.5)); }, lo, hi, rule);
+        lo = hi;
+    }
+    return tsv * std::exp(-tsv) * sum;
+}
+
 double psf_hg_core(double tsv, double g) {
     check_g(g);
     if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid("PSF: Tsv must be finite and >= 0");
@@ -110,6 +156,19 @@ double psf_hg_core(double tsv, double g) {
 double psf_hg_width(double g) {
     check_g(g);
     return g > 0.0 ? 2.0 * hg_scale(g) : 0.0;
+}
+
+double parse_phase(const std::string& text) {
+    if (text == "isotropic") return 0.0;
+    const std::string prefix = "hg:g=";
+    if (text.rfind(prefix, 0) == 0) {
+        const std::string number = text.substr(prefix.size());
+        char* end = nullptr;
+        const double g = std::strtod(number.c_str(), &end);
+        if (!number.empty() && *end == '\0' && g > -1.0 && g < 1.0) return g;
+        throw_invalid("phase: g must be a number in (-1, 1), got '" + number + "'");
+    }
+    throw_invalid("phase: expected isotropic or hg:g=G, got '" + text + "'");
 }
 
 PsfModel parse_psf_model(const std::string& name) {

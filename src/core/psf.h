@@ -39,8 +39,21 @@ double psf_hg_times_sin(double gamma, double tsv, double g);
 // lim gamma PSF_hg: Tsv e^-Tsv E(g) / (2 pi (1 - g)), E the complete
 // elliptic integral of the second kind of the phase's scale c = (1-g)/(1+g).
 double psf_hg_core(double tsv, double g);
+// The HG airlight in front of a surface at optical depth Tvp (eq. 5 at
+// finite Dvp with the phase; Tvp = inf is psf_hg), and its 1/gamma core:
+// psf_hg_core past the source (Tvp > Tsv), the scattering angles 0..pi/2
+// of it for a ray ending at the source, none short of it.
+double psf_hg_depth(double gamma, double tsv, double tvp, double g);
+double psf_hg_depth_times_sin(double gamma, double tsv, double tvp, double g);
+double psf_hg_core_at_depth(double tsv, double tvp, double g);
+// psf_hg_depth times e^Tsv (no underflow at large Tsv: what the run-time basis fits).
+double psf_hg_depth_unattenuated(double gamma, double tsv, double tvp, double g);
 // The forward lobe's angular scale in gamma, 2 (1 - g) / (1 + g) (0 for g <= 0).
 double psf_hg_width(double g);
+
+// A phase function by name: "isotropic" (g = 0) or "hg:g=G", -1 < G < 1.
+// Returns g; throws InvalidArgument ("phase: ...") for anything else.
+double parse_phase(const std::string& text);
 
 // The airlight PSF a run uses: the exact one for its Tsv (eq. 20), or the
 // paper's factorisation Tsv e^-Tsv NPSF (eq. 22), named "factored" or, as

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/progress.h"
+#include "core/psf.h"
 #include "core/zonal.h"
 
 namespace fogmap {
@@ -19,19 +20,38 @@ constexpr double kFloor = 1e-3;  // the bound's floor, a fraction of the kernel'
 
 }  // namespace
 
+// The Henyey-Greenstein phase at the angle gamma (a short segment at the
+// viewer scatters the source's light by gamma into the view).
+double hg_phase(double g, double gamma) { return (1.0 - g * g) / (4.0 * kPi * std::pow(1.0 + g * g - 2.0 * g * std::cos(gamma), 1.5)); }
+
 // M = K / (min(Tvp, Tsv) e^-Tsv) = J / (2 pi sin gamma min(d, 1)) (psf.h): no
-// underflow at large Tsv, and at d -> 0 the limit 1 / (4 pi).
-double runtime_kernel_value(double gamma, double tsv, double tvp) {
+// underflow at large Tsv, and at d -> 0 the limit 1 / (4 pi) (the phase
+// p(gamma) for HG).
+double runtime_kernel_value(double gamma, double tsv, double tvp, double hg_g) {
     const double d = tvp / tsv;
+    if (hg_g != 0.0) return d == 0.0 ? hg_phase(hg_g, gamma) : psf_hg_depth_unattenuated(gamma, tsv, tvp, hg_g) / std::min(tvp, tsv);
     if (d == 0.0) return 1.0 / (4.0 * kPi);
     const double g = std::max(gamma, kMinGamma);
     const double j = std::isinf(tvp) ? airlight_integral_infinite(tsv, g) : airlight_integral(tsv, g, airlight_half_angle(tsv, tvp, g));
     return j / (2.0 * kPi * stable_sin(g) * std::min(d, 1.0));
 }
 
-ZonalKernel runtime_basis_kernel(double tsv, double tvp) {
+ZonalKernel runtime_basis_kernel(double tsv, double tvp, double hg_g) {
     if (!(tsv > 0.0) || !std::isfinite(tsv) || !(tvp >= 0.0)) throw_invalid("runtime basis kernel: needs tsv > 0 and tvp >= 0");
     std::vector<std::pair<std::string, double>> params{{"tsv", tsv}, {"tvp", tvp}};
+    if (hg_g != 0.0) params.emplace_back("g", hg_g);
+    if (tvp == 0.0 && hg_g != 0.0) {  // the limit: the phase itself, Lambda_l = g^l
+        KernelFeatures f;
+        f.support = kPi;
+        if (hg_g > 0.0) f.width = psf_hg_width(hg_g);
+        return ZonalKernel("runtime", std::move(params), [hg_g](double gamma) { return hg_phase(hg_g, gamma); },
+                           [hg_g](int lmax) {
+                               std::vector<double> lambda(lmax + 1, 1.0);
+                               for (int l = 1; l <= lmax; ++l) lambda[l] = lambda[l - 1] * hg_g;
+                               return lambda;
+                           },
+                           f);
+    }
     if (tvp == 0.0) {  // the limit: a uniform kernel of integral 1
         KernelFeatures f;
         f.support = kPi;
@@ -44,7 +64,7 @@ ZonalKernel runtime_basis_kernel(double tsv, double tvp) {
                            f);
     }
     // The depth kernel over the factor the table takes out of it.
-    return scaled_kernel(depth_kernel(tsv, tvp), 1.0 / (std::min(tvp, tsv) * std::exp(-tsv)), "runtime", std::move(params));
+    return scaled_kernel(depth_kernel(tsv, tvp, hg_g), 1.0 / (std::min(tvp, tsv) * std::exp(-tsv)), "runtime", std::move(params));
 }
 
 namespace {
@@ -294,13 +314,14 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
     parallel_for(static_cast<int>(samples.size()), [&](int i) {
         Sample& s = samples[i];
         s.n.resize(angles.size());
-        for (size_t a = 0; a < angles.size(); ++a) s.n[a] = runtime_kernel_value(angles[a], s.tsv, s.tvp);
+        for (size_t a = 0; a < angles.size(); ++a) s.n[a] = runtime_kernel_value(angles[a], s.tsv, s.tvp, o.hg_g);
         s.floor = kFloor * kernel_mean(angles, s.n);
     });
 
-    // The paper's rank 1: NPSF (N at Tsv = 1, d = inf) with c = 1.
+    // The paper's rank 1: NPSF (N at Tsv = 1, d = inf) with c = 1 (for HG,
+    // the same kernel with the phase).
     std::vector<double> npsf(angles.size());
-    for (size_t a = 0; a < angles.size(); ++a) npsf[a] = runtime_kernel_value(angles[a], 1.0, INFINITY);
+    for (size_t a = 0; a < angles.size(); ++a) npsf[a] = runtime_kernel_value(angles[a], 1.0, INFINITY, o.hg_g);
     for (const Sample& s : samples)
         if (std::isinf(s.tvp)) b.rank1_npsf_error = std::max(b.rank1_npsf_error, relative_error(s, npsf));
 
@@ -361,11 +382,11 @@ double runtime_basis_error(const RuntimeBasis& basis, double tsv, double tvp, in
     g.erase(std::unique(g.begin(), g.end()), g.end());
     Sample s;
     s.n.resize(g.size());
-    for (size_t a = 0; a < g.size(); ++a) s.n[a] = runtime_kernel_value(g[a], tsv, tvp);
+    for (size_t a = 0; a < g.size(); ++a) s.n[a] = runtime_kernel_value(g[a], tsv, tvp, basis.options.hg_g);
     s.floor = kFloor * kernel_mean(g, s.n);
     std::vector<std::vector<double>> basis_n(basis.rank, std::vector<double>(g.size()));
     for (int k = 0; k < basis.rank; ++k)
-        for (size_t a = 0; a < g.size(); ++a) basis_n[k][a] = runtime_kernel_value(g[a], basis.tsv_k[k], basis.tvp_k[k]);
+        for (size_t a = 0; a < g.size(); ++a) basis_n[k][a] = runtime_kernel_value(g[a], basis.tsv_k[k], basis.tvp_k[k], basis.options.hg_g);
     return relative_error(s, combine(basis_n, basis.coefficients(tsv, tvp)));
 }
 

@@ -33,6 +33,9 @@ struct RuntimeBasisOptions {
     double tolerance = 1e-3;       // X of the bound above
     double min_angle = 3e-3;       // smallest gamma the bound is checked at (half a pixel)
     int max_rank = 48;
+    // The medium's Henyey-Greenstein asymmetry (0: isotropic, the paper's);
+    // every kernel of the basis and of the fit has this phase.
+    double hg_g = 0.0;
 };
 
 struct RuntimeBasis {
@@ -72,8 +75,8 @@ struct RuntimeBasis {
 // M(gamma; Tsv, Tvp) = K_depth / (min(Tvp, Tsv) e^-Tsv), the form the basis
 // and its table use (1 / (4 pi) at Tvp = 0, the limit), as a kernel: basis
 // map k is L conv runtime_basis_kernel(tsv_k[k], tvp_k[k]).
-double runtime_kernel_value(double gamma, double tsv, double tvp);
-ZonalKernel runtime_basis_kernel(double tsv, double tvp);
+double runtime_kernel_value(double gamma, double tsv, double tvp, double hg_g = 0.0);
+ZonalKernel runtime_basis_kernel(double tsv, double tvp, double hg_g = 0.0);
 
 // Builds the basis. Progress goes to the work-progress reporter (core/progress.h).
 RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& options);

@@ -143,12 +143,15 @@ void check_options(const ConvolveOptions& o) {
     if (!(o.hg_g > -1.0 && o.hg_g < 1.0)) throw_invalid("phase: g must lie in (-1, 1), got " + shortest(o.hg_g));
     if (!(o.albedo >= 0.0 && o.albedo <= 1.0)) throw_invalid("albedo must lie in [0, 1], got " + shortest(o.albedo));
     if (o.hg_g != 0.0 || o.albedo != 1.0) {
-        // The factorisation (eq. 22) and the run-time bases are the paper's isotropic medium.
+        // The factorisation (eq. 22) and its basis are the paper's isotropic medium.
         if (o.psf != PsfModel::Exact) throw_invalid("psf: the factorisation npsf is the paper's isotropic medium; phase hg and albedo take the exact PSF");
-        for (OutputKind k : {OutputKind::Basis, OutputKind::Runtime, OutputKind::IblRuntime})
-            if (o.outputs.count(k))
-                throw_invalid(std::string("outputs: ") + to_string(k) + " is built for the isotropic medium of albedo 1; phase hg and albedo are not available for it yet");
+        if (o.outputs.count(OutputKind::Basis))
+            throw_invalid("outputs: basis is the paper's factorisation (eq. 22), isotropic; for phase hg take runtime, whose basis has the phase");
     }
+    // The run-time bases' tables hold Tsv e^-Tsv c_k with scattering = extinction.
+    if (o.albedo != 1.0)
+        for (OutputKind k : {OutputKind::Runtime, OutputKind::IblRuntime})
+            if (o.outputs.count(k)) throw_invalid(std::string("outputs: ") + to_string(k) + " is built for albedo 1; scale its airlight terms by the albedo instead");
     const bool engine = o.outputs.count(OutputKind::Ibl) || o.outputs.count(OutputKind::IblKtx1) || o.outputs.count(OutputKind::IblIrradiance) ||
                         o.outputs.count(OutputKind::IblExr) || o.outputs.count(OutputKind::IblRuntime);
     if (engine && o.method != Method::Split) throw_invalid("outputs: the ibl cubes are made by the split method only (method sh cannot hold the bound at a cube's texels)");
@@ -248,6 +251,7 @@ private:
     void produce_lobe(const Producer& p, int index, int count);
     void produce_basis(const Producer& p);
     void produce_runtime(const Producer& p);
+    double runtime_min_angle() const;
     void produce_ibl_runtime(const Producer& p);
     IblChainOptions chain_options() const;
     void produce_sh(const Producer& p);
@@ -503,6 +507,16 @@ void ConvolveJob::produce_basis(const Producer& p) {
     }
 }
 
+// The smallest angle the run-time basis's fit holds at: half a pixel of
+// the background, where the isotropic kernels are flat below it. The HG
+// phase's forward lobe makes the kernel of a ray that stops short of the
+// source peak inside that pixel (at g = 0.85, Tsv 0.5, Tvp 0.3: 2.8 % off
+// at gamma = 0.01 when fitted from 0.025), so it is fitted 8 times closer.
+double ConvolveJob::runtime_min_angle() const {
+    const double half_pixel = 0.5 * std::numbers::pi / input_height_;
+    return o_.hg_g == 0.0 ? half_pixel : half_pixel / 8.0;
+}
+
 // The run-time basis (docs/design.md section 11): R kernels and their
 // coefficient table, then each filter of L and of each basis map
 // B_k = L conv M_k, every map made and written one at a time.
@@ -514,7 +528,8 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     ro.tsv_max = o_.tsv_range_max;
     ro.tvp_max = o_.tvp_range_max;
     ro.tolerance = o_.tolerance;
-    ro.min_angle = 0.5 * std::numbers::pi / input_height_;  // half a pixel of the background
+    ro.min_angle = runtime_min_angle();
+    ro.hg_g = o_.hg_g;
     const RuntimeBasis basis = build_runtime_basis(ro);
     if (!basis.met)
         result_.warnings.push_back("runtime: rank " + std::to_string(basis.rank) + " reaches " + Json(basis.max_error).dump() + " of the bound, not tolerance " +
@@ -559,7 +574,7 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     files.push_back({"background", {"runtime/background_L.exr", {}}});
     for (int k = 0; k < basis.rank; ++k) {
         progress("runtime", (k + 0.5) / basis.rank);
-        const ZonalKernel kernel = runtime_basis_kernel(basis.tsv_k[k], basis.tvp_k[k]);
+        const ZonalKernel kernel = runtime_basis_kernel(basis.tsv_k[k], basis.tvp_k[k], basis.options.hg_g);
         AirlightResult air = airlight_split(input_, kernel, full_lmax_, {}, o_.tolerance);
         worst_map_error = std::max(worst_map_error, air.far_error);
         maps_met &= air.far_error <= o_.tolerance;
@@ -612,7 +627,8 @@ void ConvolveJob::produce_ibl_runtime(const Producer& p) {
     ro.tsv_max = o_.tsv_range_max;
     ro.tvp_max = 1e-6;  // the background column; objects at the viewer
     ro.tolerance = o_.tolerance;
-    ro.min_angle = 0.5 * std::numbers::pi / input_height_;
+    ro.min_angle = runtime_min_angle();
+    ro.hg_g = o_.hg_g;
     const RuntimeBasis basis = build_runtime_basis(ro);
     if (!basis.met)
         result_.warnings.push_back("ibl-runtime: rank " + std::to_string(basis.rank) + " reaches " + Json(basis.max_error).dump() + " of the bound, not tolerance " +
@@ -666,7 +682,7 @@ void ConvolveJob::produce_ibl_runtime(const Producer& p) {
     chain_of(input_, "L");
     for (int k = 0; k < basis.rank; ++k) {
         progress("ibl-runtime", (k + 1.0) / (basis.rank + 1.0));
-        const AirlightResult air = airlight_split(input_, runtime_basis_kernel(basis.tsv_k[k], basis.tvp_k[k]), full_lmax_, {}, o_.tolerance);
+        const AirlightResult air = airlight_split(input_, runtime_basis_kernel(basis.tsv_k[k], basis.tvp_k[k], basis.options.hg_g), full_lmax_, {}, o_.tolerance);
         worst = std::max(worst, air.far_error), met &= air.far_error <= o_.tolerance;
         char name[16];
         std::snprintf(name, sizeof name, "b%02d", k);
@@ -688,6 +704,7 @@ void ConvolveJob::produce_ibl_runtime(const Producer& p) {
     j["rows_formula"] = "row = (r(Tsv) - r(tsv_min)) / (r(tsv_max) - r(tsv_min)) (rows - 1), r(T) = ln T + T, Tsv clamped to the range; "
                         "Catmull-Rom across rows (a row past either end is extrapolated linearly: 2 c_0 - c_1)";
     j["tsv_range"] = {basis.options.tsv_min, basis.options.tsv_max};
+    j["hg_g"] = basis.options.hg_g;
     j["tolerance"] = o_.tolerance;
     j["rank"] = basis.rank;
     j["basis_kernels"] = Json::array();

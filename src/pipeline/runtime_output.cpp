@@ -35,6 +35,7 @@ std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool 
         {"rows", "row = (r(Tsv) - r(tsv_min)) / (r(tsv_max) - r(tsv_min)) (rows - 1), r(T) = ln T + T, Tsv clamped to the range; Catmull-Rom across rows (a row past either end is extrapolated linearly: 2 c_0 - c_1)"},
         {"columns", "d = min(Tvp / Tsv, 1 - eps); column = (depth_scale d - ln(1 - d)) / depth_max (depth_columns - 1), linear across columns; Tvp = inf is column depth_columns"}};
     j["tsv_range"] = {basis.options.tsv_min, basis.options.tsv_max};
+    j["hg_g"] = basis.options.hg_g;  // the medium's phase (0: isotropic)
     j["tvp_max"] = number_or_inf(basis.options.tvp_max);
     j["tolerance"] = basis.options.tolerance;
     j["min_angle"] = basis.options.min_angle;
@@ -81,6 +82,7 @@ RuntimeOutput read_runtime_output(const std::string& dir) {
         b.options.tsv_min = number(j.at("tsv_range").at(0), "tsv_range");
         b.options.tsv_max = number(j.at("tsv_range").at(1), "tsv_range");
         b.options.tvp_max = number(j.at("tvp_max"), "tvp_max");
+        if (j.contains("hg_g")) b.options.hg_g = number(j.at("hg_g"), "hg_g");  // files before the phase: isotropic
         b.options.tolerance = number(j.at("tolerance"), "tolerance");
         b.options.min_angle = number(j.at("min_angle"), "min_angle");
         b.rank = j.at("rank").get<int>();

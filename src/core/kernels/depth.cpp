@@ -14,17 +14,36 @@
 
 namespace fogmap {
 
-ZonalKernel depth_kernel(double tsv, double tvp) {
+ZonalKernel depth_kernel(double tsv, double tvp, double hg_g) {
     if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid("depth: tsv must be finite and >= 0");
     if (!(tvp >= 0.0)) throw_invalid("depth: tvp must be >= 0 (inf: the PSF)");
+    if (!(hg_g > -1.0 && hg_g < 1.0)) throw_invalid("depth: g must lie in (-1, 1)");
+    std::vector<std::pair<std::string, double>> params{{"tsv", tsv}, {"tvp", tvp}};
+    if (hg_g != 0.0) params.emplace_back("g", hg_g);
     if (std::isinf(tvp)) {  // the whole ray: the PSF itself, under this kernel's name
-        const ZonalKernel psf = psf_kernel(tsv);
-        return ZonalKernel("depth", {{"tsv", tsv}, {"tvp", tvp}}, [psf](double g) { return psf.value(g); },
+        const ZonalKernel psf = psf_hg_kernel(tsv, hg_g);
+        return ZonalKernel("depth", std::move(params), [psf](double g) { return psf.value(g); },
                            [psf](int lmax) { return psf.multipliers(lmax); }, psf.features());
     }
     if (tsv == 0.0 || tvp == 0.0)  // no medium, or no path through it
-        return ZonalKernel("depth", {{"tsv", tsv}, {"tvp", tvp}}, [](double) { return 0.0; },
+        return ZonalKernel("depth", std::move(params), [](double) { return 0.0; },
                            [](int lmax) { return std::vector<double>(lmax + 1, 0.0); }, {});
+    if (hg_g != 0.0) {
+        // The Henyey-Greenstein phase (docs/design.md section 19): the same
+        // integral over the optical path lost, ended at the surface.
+        KernelFeatures f;
+        f.support = std::numbers::pi;
+        f.core = psf_hg_core_at_depth(tsv, tvp, hg_g);
+        f.width = std::min(std::min(1.0, std::abs(tsv - tvp) / tsv), hg_g > 0.0 ? psf_hg_width(hg_g) : 1.0);
+        auto table = std::make_shared<LogGammaTable>([tsv, tvp, hg_g](double g) { return psf_hg_depth(g, tsv, tvp, hg_g); }, 2);
+        const bool bounded = tvp < tsv;
+        const double max_panel = hg_g > 0.0 ? std::min(std::numbers::pi / 16, 0.5 * psf_hg_width(hg_g)) : std::numbers::pi / 16;
+        return ZonalKernel("depth", std::move(params), [table, bounded](double g) { return (*table)(bounded ? std::max(g, 1e-9) : g); },
+                           [tsv, tvp, hg_g, max_panel](int lmax) {
+                               return zonal_multipliers([&](double g) { return psf_hg_depth_times_sin(g, tsv, tvp, hg_g); }, lmax, std::numbers::pi, max_panel);
+                           },
+                           f);
+    }
     KernelFeatures f;
     f.support = std::numbers::pi;
     // Past the source (Tvp > Tsv) the ray has the PSF's 1/gamma core; a ray
@@ -35,7 +54,7 @@ ZonalKernel depth_kernel(double tsv, double tvp) {
     f.width = std::min(1.0, std::abs(tsv - tvp) / tsv);
     auto table = std::make_shared<LogGammaTable>([tsv, tvp](double g) { return psf_depth(g, tsv, tvp); });
     const bool bounded = tvp < tsv;
-    return ZonalKernel("depth", {{"tsv", tsv}, {"tvp", tvp}},
+    return ZonalKernel("depth", std::move(params),
                        // The table holds gamma K; below its first node a bounded K is flat.
                        [table, bounded](double g) { return (*table)(bounded ? std::max(g, 1e-9) : g); },
                        [tsv, tvp](int lmax) { return zonal_multipliers([tsv, tvp](double g) { return psf_depth_times_sin(g, tsv, tvp); }, lmax); }, f);
@@ -43,9 +62,11 @@ ZonalKernel depth_kernel(double tsv, double tvp) {
 
 KernelInfo kernel_info_depth() {
     return {"depth",
-            {{"tsv", "optical thickness viewer-environment, >= 0"}, {"tvp", "optical depth viewer-surface, >= 0 (inf: the psf)"}},
-            "airlight in front of a surface at optical depth tvp (eq. 5 at finite Dvp); tends to tvp e^-tsv/(4 pi) as tvp -> 0",
-            [](const std::vector<double>& v) { return depth_kernel(v[0], v[1]); }};
+            {{"tsv", "optical thickness viewer-environment, >= 0"},
+             {"tvp", "optical depth viewer-surface, >= 0 (inf: the psf)"},
+             {"g", "Henyey-Greenstein asymmetry in (-1, 1); 0: isotropic", 0.0}},
+            "airlight in front of a surface at optical depth tvp (eq. 5 at finite Dvp); tends to tvp e^-tsv p(gamma) as tvp -> 0",
+            [](const std::vector<double>& v) { return depth_kernel(v[0], v[1], v[2]); }};
 }
 
 }  // namespace fogmap
