@@ -3,8 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
-#include <random>
 
 #include "core/error.h"
 #include "core/kernel.h"
@@ -184,30 +182,4 @@ TEST(HgPhase, DepthCoreAndShortSegmentLimit) {
         const std::vector<double> lambda = runtime_basis_kernel(2.0, 0.0, g).multipliers(5);  // HG's Legendre moments are g^l
         for (int l = 0; l <= 5; ++l) EXPECT_NEAR(lambda[l], std::pow(g, l), 1e-15);
     }
-}
-
-// The run-time basis of a forward-scattering medium: fog of any Tsv and
-// objects at any depth from R maps, within the bound off the table's nodes.
-TEST(HgPhase, RuntimeBasisMeetsTheToleranceOffTheNodes) {
-    RuntimeBasisOptions o;
-    o.tsv_min = 0.2;
-    o.tsv_max = 2.0;
-    o.min_angle = 6e-3;
-    o.hg_g = 0.85;
-    const RuntimeBasis b = build_runtime_basis(o);
-    ASSERT_TRUE(b.met) << b.max_error;
-    std::printf("  g 0.85: rank %d, max error %.2e of the bound\n", b.rank, b.max_error);
-    std::mt19937 rng(11);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
-    for (int i = 0; i < 24; ++i) {
-        const double tsv = o.tsv_min * std::pow(o.tsv_max / o.tsv_min, u(rng));
-        const double tvp = i % 6 == 0 ? INFINITY : tsv * (i % 3 == 0 ? 1.0 - std::pow(10.0, -5.0 * u(rng)) : u(rng));
-        EXPECT_LE(runtime_basis_error(b, tsv, tvp), 1.5 * o.tolerance) << tsv << " " << tvp;
-    }
-    // Its kernels are the HG kernels: the background column at Tsv_k is psf:tsv=Tsv_k,g=0.85 over Tsv_k e^-Tsv_k.
-    for (int k = 0; k < b.rank; ++k)
-        if (std::isinf(b.tvp_k[k])) {
-            const double t = b.tsv_k[k];
-            EXPECT_NEAR(runtime_basis_kernel(t, INFINITY, 0.85).value(0.2) * t * std::exp(-t) / psf_hg(0.2, t, 0.85), 1.0, 1e-8);
-        }
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
 
@@ -74,6 +75,21 @@ TEST(DepthKernel, IsNonNegativeAndItsMultipliersMatchBruteForce) {
         }
 }
 
+// Random (Tsv, Tvp), on a denser angle grid than the fit's (2000 angles):
+// the fit's nodes and midpoints stand for the whole range, within 1.5 X.
+// Every `background_every`-th sample is the background (Tvp = inf), every
+// third a depth within 1e-5 of the source's.
+void expect_within_off_the_nodes(const RuntimeBasis& b, int samples, unsigned seed, int background_every) {
+    const RuntimeBasisOptions& o = b.options;
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int i = 0; i < samples; ++i) {
+        const double tsv = o.tsv_min * std::pow(o.tsv_max / o.tsv_min, u(rng));
+        const double tvp = i % background_every == 0 ? INFINITY : tsv * (i % 3 == 0 ? 1.0 - std::pow(10.0, -5.0 * u(rng)) : u(rng));
+        EXPECT_LE(runtime_basis_error(b, tsv, tvp), 1.5 * o.tolerance) << tsv << " " << tvp;
+    }
+}
+
 TEST(RuntimeBasis, MeetsTheToleranceOffTheTableNodes) {
     RuntimeBasisOptions o;
     o.tsv_min = 0.2;
@@ -87,15 +103,7 @@ TEST(RuntimeBasis, MeetsTheToleranceOffTheTableNodes) {
     EXPECT_LE(b.error_by_rank.back(), o.tolerance);
     // The paper's rank 1 (NPSF, c = 1) is far from it.
     EXPECT_GT(b.rank1_npsf_error, 0.5);
-    // Random (Tsv, Tvp), on a denser angle grid than the fit's (2000 angles):
-    // the fit's nodes and midpoints stand for the whole range, within 1.5 X.
-    std::mt19937 rng(7);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
-    for (int i = 0; i < 40; ++i) {
-        const double tsv = o.tsv_min * std::pow(o.tsv_max / o.tsv_min, u(rng));
-        const double tvp = i % 8 == 0 ? INFINITY : tsv * (i % 3 == 0 ? 1.0 - std::pow(10.0, -5.0 * u(rng)) : u(rng));
-        EXPECT_LE(runtime_basis_error(b, tsv, tvp), 1.5 * o.tolerance) << tsv << " " << tvp;
-    }
+    expect_within_off_the_nodes(b, 40, 7, 8);
     // On the multipliers: |sum c_k Lambda_l(M_k) - Lambda_l(M)| <= integral |error|
     // <= X (1 + 1e-3) Lambda_0 at every l (the bound integrated over the sphere),
     // here for the 64 lowest bands at a few off-node points.
@@ -110,6 +118,27 @@ TEST(RuntimeBasis, MeetsTheToleranceOffTheTableNodes) {
             EXPECT_NEAR(fit, exact[l], 1.5 * o.tolerance * exact[0]) << tsv << " " << tvp << " l " << l;
         }
     }
+}
+
+// The run-time basis of a forward-scattering medium: fog of any Tsv and
+// objects at any depth from R maps, within the bound off the table's nodes.
+// (docs/design.md section 19)
+TEST(RuntimeBasis, ForwardScatteringMediumMeetsTheToleranceOffTheNodes) {
+    RuntimeBasisOptions o;
+    o.tsv_min = 0.2;
+    o.tsv_max = 2.0;
+    o.min_angle = 6e-3;
+    o.hg_g = 0.85;
+    const RuntimeBasis b = build_runtime_basis(o);
+    ASSERT_TRUE(b.met) << b.max_error;
+    std::printf("  g 0.85: rank %d, max error %.2e of the bound\n", b.rank, b.max_error);
+    expect_within_off_the_nodes(b, 24, 11, 6);
+    // Its kernels are the HG kernels: the background column at Tsv_k is psf:tsv=Tsv_k,g=0.85 over Tsv_k e^-Tsv_k.
+    for (int k = 0; k < b.rank; ++k)
+        if (std::isinf(b.tvp_k[k])) {
+            const double t = b.tsv_k[k];
+            EXPECT_NEAR(runtime_basis_kernel(t, INFINITY, 0.85).value(0.2) * t * std::exp(-t) / psf_hg(0.2, t, 0.85), 1.0, 1e-8);
+        }
 }
 
 TEST(RuntimeBasis, RefusesBadRanges) {

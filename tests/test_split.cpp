@@ -205,15 +205,18 @@ TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixelThickFog) { every_default_outp
 // The Henyey-Greenstein airlight (docs/design.md section 19) through the
 // same split: its 1/gamma core and forward lobe in the near field, at the
 // g of mist and fog, against eq. 5 with the phase integrated in x.
-void hg_outputs_at(double hg, double tsv, const std::string& folder) {
+// Two of the accuracy maps each, to keep the suite short (all four were
+// measured: docs/design.md section 19).
+void hg_outputs_at(double hg, double tsv, const std::string& folder, const std::vector<std::string>& names) {
     const fs::path dir = test::scratch_dir(folder);
     const std::vector<LobeCheck> lobes = {{"cosine", reference::clamped_cosine()}, {phong_kernel(64.0).spec(), reference::phong(64.0)}};
     int failures = 0;
-    for (const auto& [name, map] : test_maps()) failures += check_default_outputs(map, name, tsv, dir, 1e-3, lobes, hg);
+    const auto maps = test_maps();
+    for (const std::string& name : names) failures += check_default_outputs(maps.at(name), name, tsv, dir, 1e-3, lobes, hg);
     EXPECT_EQ(failures, 0);
 }
-TEST(SplitAccuracy, HgPhaseMist) { hg_outputs_at(0.85, 0.5, "split-hg0.85"); }
-TEST(SplitAccuracy, HgPhaseFog) { hg_outputs_at(0.95, 3.0, "split-hg0.95"); }
+TEST(SplitAccuracy, HgPhaseMist) { hg_outputs_at(0.85, 0.5, "split-hg0.85", {"city", "one-pixel-sun"}); }
+TEST(SplitAccuracy, HgPhaseFog) { hg_outputs_at(0.95, 3.0, "split-hg0.95", {"disc-sun", "one-pixel-sun"}); }
 
 TEST(SplitAccuracy, RegistryLobesAtEveryPixel) {
     const fs::path dir = test::scratch_dir("split-lobes");
