@@ -7,6 +7,7 @@
 #include "args.h"
 #include "commands.h"
 #include "core/error.h"
+#include "core/psf.h"
 #include "exit_codes.h"
 #include "io/image_io.h"
 #include "io/output_safety.h"
@@ -22,6 +23,7 @@ const std::vector<OptionSpec>& bench_options() {
         {"repeats", "N", "timing runs per measurement, median reported (default 5, 3 with --quick)"},
         {"no-bundled", "", "leave out the bundled sample map"},
         {"tolerance", "X", "the per-pixel bound of the convolve and runtime sections' runs (default 1e-3, convolve's)"},
+        {"phase", "NAME", "convolve: the medium's phase, isotropic (default) or hg:g=G, in the runs and their direct quadrature"},
         {"sections", "LIST", "comma list of sh,io,point,psf,runtime,convolve,scale,engine (default all; scale and engine are left out of --quick)"},
         {"cmgen", "PATH", "engine: Filament's cmgen to run side by side (default: cmgen in PATH, if any)"},
         {"engine-samples", "N", "engine: texels per level held to the direct quadrature (default 64)"},
@@ -66,6 +68,11 @@ int run_bench_command(const std::vector<std::string>& args) {
     if (o.repeats < 1 || o.repeats > 1000) throw_invalid("--repeats must lie in [1, 1000]");
     o.verbose = !a.has("quiet");
     o.tolerance = a.number("tolerance").value_or(1e-3);
+    try {
+        if (auto v = a.value("phase")) o.hg_g = parse_phase(*v);
+    } catch (...) {
+        rethrow_naming_flags(bench_options());
+    }
     if (!(o.tolerance > 0 && o.tolerance < 1)) throw_invalid("--tolerance must lie in (0, 1)");
     for (const std::string& s : a.string_list("sections")) {
         if (!bench_sections().count(s)) throw_invalid("--sections: unknown section '" + s + "' (expected sh, io, point, psf, runtime, convolve, scale, engine)");

@@ -472,7 +472,7 @@ BenchResult run_bench(const BenchOptions& o) {
             if (name != "furnace" && name != "tiny" && name != "large" && (!o.quick || name == "city")) job_maps.emplace_back(name, img);
         const std::string scratch = (fs::path(o.output_dir) / "convolve-runs").string();
         for (double t : o.quick ? std::vector<double>{0.5} : std::vector<double>{0.0, 0.5})
-            bench_convolve_accuracy(job_maps, scratch, t, o.tolerance, rows, result.failed_checks, say);
+            bench_convolve_accuracy(job_maps, scratch, t, o.tolerance, o.hg_g, rows, result.failed_checks, say);
         std::error_code ec;
         fs::remove_all(scratch, ec);
     }

@@ -23,6 +23,7 @@ struct BenchOptions {
     std::vector<int> scale_widths = {2048, 8192};
     std::string executable;           // the fogmap binary, for the scale section's child runs
     double tolerance = 1e-3;          // the per-pixel bound of the convolve and runtime sections' runs
+    double hg_g = 0.0;                // convolve: the medium's Henyey-Greenstein asymmetry (0: isotropic)
     // engine: cmgen's path ("" = PATH) and the texels per level held to the truth.
     std::string cmgen;
     int engine_samples = 64;

@@ -40,11 +40,12 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-reference::RefKernel psf_reference(double tsv) {
-    auto table = std::make_shared<reference::PsfTable>(tsv);
+reference::RefKernel psf_reference(double tsv, double hg_g) {
+    auto table = std::make_shared<reference::PsfTable>(tsv, hg_g);
     reference::RefKernel k;
     k.k = [table](double g) { return table->psf(g); };
-    k.core = tsv * std::exp(-tsv) / 4;  // PSF ~ Tsv e^-Tsv / (4 gamma) at 0
+    k.core = hg_g == 0.0 ? tsv * std::exp(-tsv) / 4 : psf_hg_core(tsv, hg_g);  // PSF ~ core / gamma at 0
+    if (hg_g > 0.0) k.width = psf_hg_width(hg_g);                              // the forward lobe
     return k;
 }
 
@@ -159,9 +160,10 @@ std::string fmt(double v) {
 
 }  // namespace
 
-void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& maps, const std::string& scratch, double tsv, double tolerance,
+void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& maps, const std::string& scratch, double tsv, double tolerance, double hg_g,
                              std::vector<BenchRow>& rows, std::vector<std::string>& failed, const std::function<void(const std::string&)>& say) {
-    const reference::RefKernel psf = psf_reference(tsv);
+    const reference::RefKernel psf = psf_reference(tsv, hg_g);
+    const std::string medium = "Tsv " + fmt(tsv) + (hg_g != 0.0 ? ", g " + fmt(hg_g) : "");
     for (const auto& [name, map] : maps) {
         say("convolve split and sh on " + name + " (" + std::to_string(map.width) + "x" + std::to_string(map.height) + "), per pixel");
         const fs::path dir = fs::path(scratch) / name;
@@ -176,6 +178,7 @@ void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& m
             o.input = input;
             o.output_dir = (dir / to_string(method)).string();
             o.tsv = tsv;
+            o.hg_g = hg_g;
             o.tolerance = tolerance;
             o.energy_tolerance = tolerance;  // what the SH method's bands are chosen for
             o.method = method;
@@ -184,7 +187,7 @@ void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& m
             const auto report = nlohmann::json::parse(r.report_json);
             const auto& s = report.at("seconds");
             const double io = s.at("read").get<double>() + s.at("write").get<double>();
-            rows.push_back({name, std::string("convolve ") + to_string(method) + " (whole run)", "Tsv " + fmt(tsv), r.seconds_total, 0, 0, 0, 0.0,
+            rows.push_back({name, std::string("convolve ") + to_string(method) + " (whole run)", medium, r.seconds_total, 0, 0, 0, 0.0,
                             "compute " + fmt(r.seconds_total - io) + " s, read + write " + fmt(io) + " s"});
             // Truth: the airlight and fogged from the input; each lobe from the
             // split method's fogged.exr (itself measured here), so that both

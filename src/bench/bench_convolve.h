@@ -15,7 +15,8 @@ namespace fogmap {
 // output (max_rel: largest error over the bound |truth| + 1e-3 mean(truth),
 // rel_l2: the median, p99); a split output outside 2x / 0.1x the tolerance
 // without a warning in its report is a failed check.
-void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& maps, const std::string& scratch, double tsv, double tolerance,
+// hg_g: the medium's Henyey-Greenstein asymmetry (0: isotropic).
+void bench_convolve_accuracy(const std::vector<std::pair<std::string, Image>>& maps, const std::string& scratch, double tsv, double tolerance, double hg_g,
                              std::vector<BenchRow>& rows, std::vector<std::string>& failed, const std::function<void(const std::string&)>& say);
 
 // The run-time basis on real maps (docs/design.md section 11): one

@@ -56,9 +56,7 @@ void check_g(double g) {
     if (!(g > -1.0 && g < 1.0)) throw_invalid("HG phase: g must lie in (-1, 1)");
 }
 double hg_scale(double g) { return (1.0 - g) / (1.0 + g); }
-}  // namespace
 
-namespace {
 // T c J' of docs/design.md section 19, so that PSF_hg = T e^-T T c J' / (2 pi (1 - g)):
 //   J' = integral_0^inf sqrt(B^2 + c^2 r^2) / (r^2 + B^2)^1.5 e^-u du,
 //   r = u + A, A = T (1 - cos gamma), B = T c sin gamma,
@@ -68,7 +66,7 @@ namespace {
 // from 0.05 hypot(A, B) converges to rounding (rho >= 5.8); past u = 44 the
 // rest is below e^-44. A ray that ends at optical depth Tvp ends the
 // integral at u_max = Tvp + d(Tvp) - T (u grows along the ray).
-double hg_path_integral(double gamma, double tsv, double c, double tvp = INFINITY) {
+double hg_path_integral(double gamma, double tsv, double c, double tvp) {
     const double x = std::max(gamma, kMinGamma);
     const double sin_half = std::sin(0.5 * x), cos_half = std::sin(0.5 * supplement(x));  // cos(x/2) to full digits near pi
     const double a = 2.0 * tsv * sin_half * sin_half, b = 2.0 * tsv * c * sin_half * cos_half;
@@ -94,38 +92,29 @@ double hg_path_integral(double gamma, double tsv, double c, double tvp = INFINIT
 }
 }  // namespace
 
-double psf_hg(double gamma, double tsv, double g) {
-    check(gamma, tsv);
-    check_g(g);
-    if (tsv == 0.0) return 0.0;
-    // docs/design.md section 19: eq. 5 with the HG phase, in the scattering
-    // angle along the ray and then in the optical path lost, u.
-    return tsv * std::exp(-tsv) * hg_path_integral(gamma, tsv, hg_scale(g)) / (2.0 * std::numbers::pi * (1.0 - g));
-}
-
-double psf_hg_times_sin(double gamma, double tsv, double g) {
-    return psf_hg(gamma, tsv, g) * stable_sin(std::max(gamma, kMinGamma));
-}
-
-double psf_hg_depth(double gamma, double tsv, double tvp, double g) {
-    check(gamma, tsv);
-    check_g(g);
-    if (!(tvp >= 0.0)) throw_invalid("PSF: Tvp must be >= 0 (or inf)");
-    if (tsv == 0.0 || tvp == 0.0) return 0.0;
-    return tsv * std::exp(-tsv) * hg_path_integral(gamma, tsv, hg_scale(g), tvp) / (2.0 * std::numbers::pi * (1.0 - g));
+double hg_phase(double g, double cos_theta) {
+    return (1.0 - g * g) / (4.0 * std::numbers::pi * std::pow(1.0 + g * g - 2.0 * g * cos_theta, 1.5));
 }
 
 double psf_hg_depth_unattenuated(double gamma, double tsv, double tvp, double g) {
     check(gamma, tsv);
     check_g(g);
     if (!(tvp >= 0.0)) throw_invalid("PSF: Tvp must be >= 0 (or inf)");
-    if (tsv == 0.0 || tvp == 0.0) return 0.0;
+    if (tsv == 0.0 || tvp == 0.0) return 0.0;  // no medium, or no path through it
+    // docs/design.md section 19: eq. 5 with the HG phase, in the scattering
+    // angle along the ray and then in the optical path lost, u.
     return tsv * hg_path_integral(gamma, tsv, hg_scale(g), tvp) / (2.0 * std::numbers::pi * (1.0 - g));
 }
+
+double psf_hg_depth(double gamma, double tsv, double tvp, double g) { return std::exp(-tsv) * psf_hg_depth_unattenuated(gamma, tsv, tvp, g); }
 
 double psf_hg_depth_times_sin(double gamma, double tsv, double tvp, double g) {
     return psf_hg_depth(gamma, tsv, tvp, g) * stable_sin(std::max(gamma, kMinGamma));
 }
+
+double psf_hg(double gamma, double tsv, double g) { return psf_hg_depth(gamma, tsv, INFINITY, g); }
+
+double psf_hg_times_sin(double gamma, double tsv, double g) { return psf_hg_depth_times_sin(gamma, tsv, INFINITY, g); }
 
 double psf_hg_core_at_depth(double tsv, double tvp, double g) {
     if (tvp > tsv) return psf_hg_core(tsv, g);
@@ -134,10 +123,10 @@ double psf_hg_core_at_depth(double tsv, double tvp, double g) {
     // T e^-T integral_0^(pi/2) p dtheta, by Gauss in theta on panels graded
     // towards the forward peak.
     const GaussRule& rule = gauss_legendre_20();
-    const double c = hg_scale(g), scale = std::min(1.0, 2.0 * c);
+    const double scale = std::min(1.0, 2.0 * hg_scale(g));
     double sum = 0.0, lo = 0.0;
     for (double hi = 0.01 * scale; lo < std::numbers::pi / 2; hi = std::min(2.0 * hi, std::numbers::pi / 2)) {
-        sum += integrate_fixed([g](double th) { return (1.0 - g * g) / (4.0 * std::numbers::pi * std::pow(1.0 + g * g - 2.0 * g * std::cos(th), 1.5)); }, lo, hi, rule);
+        sum += integrate_fixed([g](double th) { return hg_phase(g, std::cos(th)); }, lo, hi, rule);
         lo = hi;
     }
     return tsv * std::exp(-tsv) * sum;

@@ -28,6 +28,9 @@ double psf_depth_times_sin(double gamma, double tsv, double tvp);
 double psf_exact_times_sin(double gamma, double tsv);
 double npsf_times_sin(double gamma);
 
+// The Henyey-Greenstein phase function, normalised over the sphere.
+double hg_phase(double g, double cos_theta);
+
 // Single scattering with the Henyey-Greenstein phase function
 //     p(theta) = (1 - g^2) / (4 pi (1 + g^2 - 2 g cos theta)^1.5)
 // in place of the isotropic 1 / (4 pi): eq. 5 with the phase inside the

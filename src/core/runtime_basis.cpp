@@ -20,16 +20,13 @@ constexpr double kFloor = 1e-3;  // the bound's floor, a fraction of the kernel'
 
 }  // namespace
 
-// The Henyey-Greenstein phase at the angle gamma (a short segment at the
-// viewer scatters the source's light by gamma into the view).
-double hg_phase(double g, double gamma) { return (1.0 - g * g) / (4.0 * kPi * std::pow(1.0 + g * g - 2.0 * g * std::cos(gamma), 1.5)); }
-
 // M = K / (min(Tvp, Tsv) e^-Tsv) = J / (2 pi sin gamma min(d, 1)) (psf.h): no
 // underflow at large Tsv, and at d -> 0 the limit 1 / (4 pi) (the phase
 // p(gamma) for HG).
 double runtime_kernel_value(double gamma, double tsv, double tvp, double hg_g) {
     const double d = tvp / tsv;
-    if (hg_g != 0.0) return d == 0.0 ? hg_phase(hg_g, gamma) : psf_hg_depth_unattenuated(gamma, tsv, tvp, hg_g) / std::min(tvp, tsv);
+    // A short segment at the viewer scatters the source's light by gamma into the view.
+    if (hg_g != 0.0) return d == 0.0 ? hg_phase(hg_g, std::cos(gamma)) : psf_hg_depth_unattenuated(gamma, tsv, tvp, hg_g) / std::min(tvp, tsv);
     if (d == 0.0) return 1.0 / (4.0 * kPi);
     const double g = std::max(gamma, kMinGamma);
     const double j = std::isinf(tvp) ? airlight_integral_infinite(tsv, g) : airlight_integral(tsv, g, airlight_half_angle(tsv, tvp, g));
@@ -44,7 +41,7 @@ ZonalKernel runtime_basis_kernel(double tsv, double tvp, double hg_g) {
         KernelFeatures f;
         f.support = kPi;
         if (hg_g > 0.0) f.width = psf_hg_width(hg_g);
-        return ZonalKernel("runtime", std::move(params), [hg_g](double gamma) { return hg_phase(hg_g, gamma); },
+        return ZonalKernel("runtime", std::move(params), [hg_g](double gamma) { return hg_phase(hg_g, std::cos(gamma)); },
                            [hg_g](int lmax) {
                                std::vector<double> lambda(lmax + 1, 1.0);
                                for (int l = 1; l <= lmax; ++l) lambda[l] = lambda[l - 1] * hg_g;
