@@ -74,6 +74,7 @@ add_library(fogmap_core SHARED
   src/core/quadrature.cpp
   src/core/special_f.cpp
   src/core/airlight.cpp
+  src/core/hg_glow.cpp
   src/core/psf.cpp
   src/core/zonal.cpp
   src/core/surface.cpp

@@ -386,6 +386,32 @@ TEST(Fogview, PointLightPixelMatchesCoreLibrary) {
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c] / expected, 1.0, 0.02) << c;
 }
 
+// Points mode in a forward-scattering medium (--phase hg:g=G): a sky pixel
+// shows the light's glow alone, eq. 5 with the HG phase at Dvp = inf,
+// which is the isotropic glow times psf_hg / psf_exact (both checked
+// against brute-force eq. 5 in tests/test_hg.cpp); within 2 % (the two
+// tables' bilinear reads), isotropic and at g 0.85 and -0.5.
+TEST(Fogview, HgGlowPixelIsTheHgAirlight) {
+    const double beta = 0.3, intensity = 40.0, light[3] = {0.5, 3.5, -3.0}, target[3] = {0.0, 3.0, 0.0};
+    double d[3];
+    forward(0, -10, d);
+    ASSERT_GT(d[1], 0.0);  // upwards from above the spheres: nothing is hit
+    const double eye[3] = {target[0] - 5 * d[0], target[1] - 5 * d[1], target[2] - 5 * d[2]};
+    const double to[3] = {light[0] - eye[0], light[1] - eye[1], light[2] - eye[2]};
+    const double dsv = std::sqrt(to[0] * to[0] + to[1] * to[1] + to[2] * to[2]);
+    const double gamma = std::acos((d[0] * to[0] + d[1] * to[1] + d[2] * to[2]) / dsv), tsv = beta * dsv;
+    const double iso = airlight_reference({gamma, dsv, INFINITY, beta, intensity});
+    for (double g : {0.0, 0.85, -0.5}) {
+        const double expected = iso * psf_hg(gamma, tsv, g) / psf_exact(gamma, tsv);
+        char phase[32];
+        std::snprintf(phase, sizeof phase, g == 0.0 ? "isotropic" : "hg:g=%g", g);
+        const auto got = centre_pixel(std::string(" --mode points --camera 0,-10,5 --target 0,3,0 --lights 0.5,3.5,-3,40 --beta 0.3 --phase ") + phase);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c] / expected, 1.0, 0.02) << "g " << g << " channel " << c;
+    }
+    // Forward scattering brightens the glow towards the light (gamma ~ 0.2 here).
+    EXPECT_GT(psf_hg(gamma, tsv, 0.85), 1.5 * psf_exact(gamma, tsv));
+}
+
 namespace {
 
 // The point-light scene's camera ray hitting the middle sphere (0, 1, 0)

@@ -232,6 +232,10 @@ void panel(ViewState& s, const EnvironmentMaps* maps, const EngineMaps* engine, 
         ImGui::SliderFloat("kd", &s.kd, 0.0f, 1.0f);
         ImGui::SliderFloat("ks", &s.ks, 0.0f, 1.0f);
         ImGui::SliderFloat("Phong n (rebuilds Gn)", &s.phong_n, 1.0f, 200.0f, "%.0f", ImGuiSliderFlags_Logarithmic);
+        // The glows' Henyey-Greenstein g; its ratio table (0.1 s) is rebuilt on release.
+        float g = static_cast<float>(s.hg_g);
+        ImGui::SliderFloat("phase g (glows)", &g, -0.9f, 0.95f, "%.2f");
+        if (ImGui::IsItemDeactivatedAfterEdit()) s.hg_g = std::abs(g) < 1e-3f ? 0.0 : static_cast<double>(g);
         for (size_t i = 0; i < s.lights.size(); ++i) {
             ImGui::PushID(static_cast<int>(i));
             ImGui::DragFloat3("position", glm::value_ptr(s.lights[i].position), 0.05f);
@@ -406,7 +410,7 @@ int run(const std::vector<std::string>& argv) {
     if (!o.source.empty() && !engine_mode) {
         const std::string& source = o.source;
         if (fs::is_directory(source)) {
-            if (o.hg_g != 0.0) fogmap::throw_invalid("--phase: an output folder's maps hold their medium already (fogmap convolve --phase); --phase is for an input map");
+            if (s.hg_g != 0.0 && s.mode != ViewState::Mode::Points) fogmap::throw_invalid("--phase: an output folder's maps hold their medium already (fogmap convolve --phase); --phase is for an input map");
             maps = std::make_unique<EnvironmentMaps>(load_output_folder(source));
         } else {
             fogmap::remove_stale_partials(fs::temp_directory_path(), "fogview-");  // left by fogviews that were killed
@@ -416,7 +420,7 @@ int run(const std::vector<std::string>& argv) {
             make_runtime_later = o.screenshot.empty() && !(o.basis && *o.basis == ViewState::Basis::Runtime) && s.split != ViewState::Split::Depth &&
                                  s.mode != ViewState::Mode::Scene;
             maps = std::make_unique<EnvironmentMaps>(
-                convolve_and_load(source, o.tsv.value_or(0.5), work->path.string(), isatty(STDERR_FILENO), !make_runtime_later, o.hg_g));
+                convolve_and_load(source, o.tsv.value_or(0.5), work->path.string(), isatty(STDERR_FILENO), !make_runtime_later, s.hg_g));
         }
         s.tsv = static_cast<float>(maps->exact_tsv);
         // The best basis the folder has, unless --basis asks for another.
@@ -476,7 +480,7 @@ int run(const std::vector<std::string>& argv) {
             const double tsv = o.tsv.value_or(0.5);
             const std::vector<std::string> stems = filter_stems(*maps);
             std::atomic<bool>& cancelled = pending->cancelled;
-            const double hg_g = o.hg_g;
+            const double hg_g = s.hg_g;
             pending->maps = std::async(std::launch::async, [input, folder, tsv, hg_g, stems, &cancelled] { return convolve_runtime(input, tsv, hg_g, folder, stems, cancelled); });
         }
         if (!o.screenshot.empty()) take_screenshot(renderer, o, s);

@@ -38,6 +38,9 @@ struct ViewState {
     float roughness = 0.5f;
     // Point-light scene.
     float beta = 0.15f, kd = 0.5f, ks = 0.5f, phong_n = 20.0f;
+    // The medium's Henyey-Greenstein asymmetry (--phase): points mode's
+    // glows; environment mode's convolution of an input map.
+    double hg_g = 0.0;
     std::vector<Light> lights;
 };
 
@@ -48,7 +51,6 @@ struct ViewerOptions {
     std::string brdf;                 // points mode: a fogmap brdf folder for the spheres, "" for eq. 17-18
     std::string mesh;                 // scene mode: a fogmap transfer file (the mesh and its PRT transfer)
     std::optional<double> tsv;        // --tsv, checked against the maps once loaded
-    double hg_g = 0.0;                // --phase hg:g=G: the medium of a viewer's own run on an input map
     std::optional<ViewState::Basis> basis;  // --basis, checked against the maps once loaded
     bool camera_given = false;        // --camera or --target: else scene mode frames the mesh
     bool env_distance_given = false;  // else scene mode puts the environment 10 mesh extents away

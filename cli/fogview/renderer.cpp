@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "core/airlight.h"
+#include "core/hg_glow.h"
 #include "core/error.h"
 #include "core/surface.h"
 #include "io/image_io.h"
@@ -111,10 +112,16 @@ struct EnvironmentGpu {
 struct PointGpu {
     std::unique_ptr<fogmap::AirlightTable> airlight;
     std::unique_ptr<fogmap::SurfaceTables> surface;
-    GLuint air = 0, g0 = 0, gn = 0;
+    std::unique_ptr<fogmap::HgGlowTable> hg;
+    GLuint air = 0, g0 = 0, gn = 0, hg_tex = 0;
     GLuint brdf = 0;  // the tabulated material's layers, if any
     float tables_n = -1;
-    void ensure(float n) {
+    void ensure(float n, double hg_g) {
+        if (hg_g != 0.0 && (!hg || hg->g() != hg_g)) {
+            hg = std::make_unique<fogmap::HgGlowTable>(hg_g);
+            if (hg_tex) glDeleteTextures(1, &hg_tex);
+            hg_tex = upload_table(hg->samples(), hg->ny(), hg->nx());
+        }
         if (!airlight) {
             airlight = std::make_unique<fogmap::AirlightTable>();
             air = upload_table(airlight->samples(), airlight->ny(), airlight->nx());
@@ -252,13 +259,18 @@ void draw_environment(GLuint program, const DisplayTransform& display, const Env
 
 void draw_points(GLuint program, const DisplayTransform& display, PointGpu& gpu, const BrdfMaterial* brdf, const ViewState& s, float beta, int x0, int w,
                  int h, bool linear) {
-    gpu.ensure(s.phong_n);
+    gpu.ensure(s.phong_n, s.hg_g);
     glViewport(x0, 0, w, h);
     glUseProgram(program);
     set_camera(program, s, static_cast<float>(w) / h, linear);
     bind(program, "air_table", 0, gpu.air);
     bind(program, "g0_table", 1, gpu.g0);
     bind(program, "gn_table", 2, gpu.gn);
+    glUniform1f(glGetUniformLocation(program, "hg_g"), static_cast<float>(s.hg_g));
+    // Its own unit, bound even when unused (g = 0 reads nothing).
+    bind(program, "hg_table", 4, s.hg_g != 0.0 ? gpu.hg_tex : gpu.air);
+    if (gpu.hg) glUniform2f(glGetUniformLocation(program, "hg_size"), gpu.hg->ny(), gpu.hg->nx());
+    glUniform2f(glGetUniformLocation(program, "hg_tsv"), fogmap::HgGlowTable::kTsvScale, fogmap::HgGlowTable::kMaxTsv);
     glUniform2f(glGetUniformLocation(program, "air_size"), gpu.airlight->ny(), gpu.airlight->nx());
     glUniform2f(glGetUniformLocation(program, "g_size"), gpu.surface->ntheta(), gpu.surface->nt());
     glUniform1f(glGetUniformLocation(program, "g_tmax"), gpu.surface->tmax());

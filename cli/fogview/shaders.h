@@ -277,6 +277,12 @@ uniform vec3 light_pos[8];
 uniform vec3 light_rgb[8];
 uniform float beta, kd, ks, phong_n;
 uniform vec4 spheres[3];
+// The Henyey-Greenstein glows (src/core/hg_glow.h): the HG airlight over the
+// isotropic one at (Tsv, gamma), for phase g = hg_g (0: isotropic, no lookup).
+uniform float hg_g;
+uniform sampler2D hg_table;
+uniform vec2 hg_size;                // (ny, nx): texture width, height
+uniform vec2 hg_tsv;                 // (kTsvScale, kMaxTsv)
 // The tabulated material of the spheres (fogmap brdf, paper section 6.3):
 // layer i * N + j is slice j (theta_o = (j + .5) / N * 90 deg) of the
 // original S (i = 0) or of S_eff / (Tsp e^-Tsp) at brdf_tsp[i - 1].
@@ -301,8 +307,13 @@ float airlight_inf(vec3 from, vec3 d, vec3 light) {
     float cot_delta = half_delta < 1e-4 ? 2.0 : 2.0 * half_delta * cos(half_delta) / sin(half_delta);
     float rho = T * cot_delta;
     float r = texture(air_table, node_uv(vec2(g / PI, sqrt(rho / (1.0 + rho))), air_size)).r;
-    return beta * exp(-T) * r * delta / (4.0 * PI * dist * max(s, 1e-6) * (1.0 + rho));
+    float hg = 1.0;
+    if (hg_g != 0.0) hg = texture(hg_table, node_uv(vec2(sqrt(g / PI), log(1.0 + T / hg_tsv.x) / log(1.0 + hg_tsv.y / hg_tsv.x)), hg_size)).r;
+    return beta * exp(-T) * r * hg * delta / (4.0 * PI * dist * max(s, 1e-6) * (1.0 + rho));
 }
+
+// The phase over its isotropic value 1 / (4 pi), at cos theta.
+float phase_ratio(float c) { return hg_g == 0.0 ? 1.0 : (1.0 - hg_g * hg_g) / pow(1.0 + hg_g * hg_g - 2.0 * hg_g * c, 1.5); }
 
 // Eq. 5 along a segment short against its distance to the light (the
 // difference form would cancel there): 8-point Gauss-Legendre per panel,
@@ -323,8 +334,9 @@ float airlight_segment(vec3 from, vec3 d, float len, vec3 light, int panels) {
             float x = h * (float(p) + 0.5 * (1.0 + GL_X[i]));
             vec3 to = light - (from + x * d);
             float d2 = dot(to, to);
-            // exp(-beta (x + d - D)) relative to exp(-beta D), for float range
-            sum += GL_W[i] * exp(-beta * (x + sqrt(d2) - dist0)) / d2;
+            // exp(-beta (x + d - D)) relative to exp(-beta D), for float range;
+            // the light turns from its way towards the eye by theta, cos theta = d . to / |to|.
+            sum += GL_W[i] * exp(-beta * (x + sqrt(d2) - dist0)) / d2 * phase_ratio(dot(d, to) / sqrt(d2));
         }
     return beta * exp(-beta * dist0) * 0.5 * h * sum / (4.0 * PI);
 }
