@@ -2,9 +2,11 @@
 // section 19) against eq. 5 integrated in x with the phase inside.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
+#include "core/hg_glow.h"
 #include "core/kernel.h"
 #include "core/psf.h"
 #include "core/runtime_basis.h"
@@ -182,4 +184,22 @@ TEST(HgPhase, DepthCoreAndShortSegmentLimit) {
         const std::vector<double> lambda = runtime_basis_kernel(2.0, 0.0, g).multipliers(5);  // HG's Legendre moments are g^l
         for (int l = 0; l <= 5; ++l) EXPECT_NEAR(lambda[l], std::pow(g, l), 1e-15);
     }
+}
+
+// The point-light glow table (core/hg_glow.h) against the ratio of the two
+// kernels themselves, off its nodes: measured worst 1.7e-3 (g = -0.5, Tsv 60).
+TEST(HgPhase, GlowTableIsTheKernelsRatio) {
+    for (double g : {-0.5, 0.85, 0.95}) {
+        const HgGlowTable table(g);
+        double worst = 0.0;
+        for (double tsv = 0.003; tsv < 60.0; tsv *= 1.37)
+            for (double gamma = 1e-4; gamma < kPi; gamma *= 1.29) {
+                const double exact = psf_hg(gamma, tsv, g) / psf_exact(gamma, tsv);
+                worst = std::max(worst, std::abs(table.ratio(tsv, gamma) / exact - 1.0));
+            }
+        EXPECT_LT(worst, 3e-3) << g;
+        // At gamma = 0 the cores' ratio, 2 E(c) / (pi (1 - g)).
+        EXPECT_NEAR(table.ratio(1.0, 0.0), psf_hg_core(1.0, g) / (std::exp(-1.0) / 4.0), 1e-6);
+    }
+    EXPECT_THROW(HgGlowTable(1.0), Error);
 }
