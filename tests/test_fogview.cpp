@@ -390,7 +390,8 @@ TEST(Fogview, PointLightPixelMatchesCoreLibrary) {
 // shows the light's glow alone, eq. 5 with the HG phase at Dvp = inf,
 // which is the isotropic glow times psf_hg / psf_exact (both checked
 // against brute-force eq. 5 in tests/test_hg.cpp); within 2 % (the two
-// tables' bilinear reads), isotropic and at g 0.85 and -0.5.
+// tables' bilinear reads), at g 0.85 and -0.5 (the isotropic glow is
+// PointLightPixelMatchesCoreLibrary's).
 TEST(Fogview, HgGlowPixelIsTheHgAirlight) {
     const double beta = 0.3, intensity = 40.0, light[3] = {0.5, 3.5, -3.0}, target[3] = {0.0, 3.0, 0.0};
     double d[3];
@@ -401,10 +402,10 @@ TEST(Fogview, HgGlowPixelIsTheHgAirlight) {
     const double dsv = std::sqrt(to[0] * to[0] + to[1] * to[1] + to[2] * to[2]);
     const double gamma = std::acos((d[0] * to[0] + d[1] * to[1] + d[2] * to[2]) / dsv), tsv = beta * dsv;
     const double iso = airlight_reference({gamma, dsv, INFINITY, beta, intensity});
-    for (double g : {0.0, 0.85, -0.5}) {
+    for (double g : {0.85, -0.5}) {
         const double expected = iso * psf_hg(gamma, tsv, g) / psf_exact(gamma, tsv);
         char phase[32];
-        std::snprintf(phase, sizeof phase, g == 0.0 ? "isotropic" : "hg:g=%g", g);
+        std::snprintf(phase, sizeof phase, "hg:g=%g", g);
         const auto got = centre_pixel(std::string(" --mode points --camera 0,-10,5 --target 0,3,0 --lights 0.5,3.5,-3,40 --beta 0.3 --phase ") + phase);
         for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c] / expected, 1.0, 0.02) << "g " << g << " channel " << c;
     }
