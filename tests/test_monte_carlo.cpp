@@ -10,6 +10,7 @@
 #include <cstdio>
 
 #include "core/kernel.h"
+#include "core/quadrature.h"
 #include "reference/photon_tracer.h"
 
 using namespace fogmap;
@@ -35,4 +36,44 @@ TEST(MonteCarlo, DirectAndSingleScatteringAreTheKernels) {
                 EXPECT_NEAR(mc.mean[1][l], psf[l], 4.0 * sigma + 1e-4 * psf[0]) << "g " << g << " Tsv " << tsv << " l " << l;
             }
         }
+}
+
+// The ball of fog out to the environment (Geometry::Ball), the other model
+// an all-orders kernel may take: its direct order is e^-Tsv; its isotropic
+// single scattering Lambda_0 is the mean over directions of the light that
+// reaches each point of the view ray unscattered from the sphere,
+//     integral_0^T e^-t (1/2) integral_-1^1 e^-s(t, mu) dmu dt,
+//     s = -t mu + sqrt(T^2 - t^2 (1 - mu^2)),
+// by 2-D Gauss here; and at albedo 1 every walk's light adds up to the
+// map's: e^-T + sum of the orders' Lambda_0 = 1 (the white furnace).
+TEST(MonteCarlo, BallOfFogIsAWhiteFurnace) {
+    for (double tsv : {0.5, 2.0}) {
+        reference::PhotonTracerOptions o;
+        o.geometry = reference::Geometry::Ball;
+        o.tsv = tsv;
+        o.lmax = 2;
+        o.max_order = 60;
+        o.walks = 20000;
+        const reference::OrderMultipliers mc = reference::trace_orders(o);
+        EXPECT_NEAR(mc.mean[0][0], std::exp(-tsv), 1e-12);
+        double total = 0.0;
+        for (const auto& order : mc.mean) total += order[0];
+        // What 60 orders leave in flight: 1.9e-9 at Tsv 2.
+        EXPECT_NEAR(total, 1.0, 1e-7) << tsv;
+        const GaussRule& rule = gauss_legendre_20();
+        double single = 0.0;
+        for (int panel = 0; panel < 8; ++panel)
+            single += integrate_fixed(
+                [&](double t) {
+                    double mean = 0.0;
+                    for (int q = 0; q < 8; ++q)
+                        mean += 0.5 * integrate_fixed([&](double mu) { return std::exp(t * mu - std::sqrt(tsv * tsv - t * t * (1.0 - mu * mu))); }, -1.0 + 0.25 * q,
+                                                      -0.75 + 0.25 * q, rule);
+                    return std::exp(-t) * mean;
+                },
+                tsv * panel / 8.0, tsv * (panel + 1) / 8.0, rule);
+        std::printf("  ball Tsv %g: single %.5f +- %.5f, quadrature %.5f (the paper's PSF: %.5f)\n", tsv, mc.mean[1][0], mc.sigma[1][0], single,
+                    psf_kernel(tsv).multipliers(0)[0]);
+        EXPECT_NEAR(mc.mean[1][0], single, 4.0 * mc.sigma[1][0]) << tsv;
+    }
 }

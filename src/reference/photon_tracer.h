@@ -3,7 +3,9 @@
 // infinite homogeneous medium (beta = 1), each environment pixel an
 // isotropic point source at optical distance Tsv (docs/design.md section 19).
 // It shares no code with the kernels (no F, no path integral): a photon
-// walk, a phase sampler and a ray-sphere intersection.
+// walk, a phase sampler and a ray-sphere intersection. It also traces the
+// other geometry an all-orders model may take, a ball of fog out to the
+// environment (Geometry::Ball).
 //
 // By reciprocity the radiance the viewer sees along w from a source of
 // intensity I at S is I psi_w(S), psi_w the track-length density of a
@@ -31,7 +33,18 @@ struct OrderMultipliers {
     std::vector<std::vector<double>> mean, sigma;
 };
 
+// Where the environment's light comes from:
+//   PointSources  the paper's: isotropic point sources at optical distance
+//                 Tsv in a medium that goes on past them (Dvp = inf);
+//   Ball          fog out to the environment only: a sphere of radius Tsv
+//                 whose inside face emits the map's radiance, no medium past
+//                 it. A uniform map of radiance 1 in a medium of albedo 1
+//                 gives radiance 1 (the white furnace: e^-Tsv + sum of the
+//                 orders' Lambda_0 = 1).
+enum class Geometry { PointSources, Ball };
+
 struct PhotonTracerOptions {
+    Geometry geometry = Geometry::PointSources;
     double tsv = 1.0;
     double g = 0.0;          // Henyey-Greenstein asymmetry
     double albedo = 1.0;
@@ -119,6 +132,14 @@ inline void shell_tally(V3 p, V3 u, double r0, double r1, int lmax, std::vector<
 }
 }  // namespace detail
 
+namespace detail {
+// Distance along u from p (inside) to the sphere of radius r.
+inline double exit_distance(V3 p, V3 u, double r) {
+    const double b = dot(p, u), c = dot(p, p) - r * r;
+    return -b + std::sqrt(std::max(0.0, b * b - c));
+}
+}  // namespace detail
+
 // Lambda_l of each order 0..max_order, from o.walks pencils along +z
 // (deterministic for a seed).
 inline OrderMultipliers trace_orders(const PhotonTracerOptions& o) {
@@ -129,11 +150,40 @@ inline OrderMultipliers trace_orders(const PhotonTracerOptions& o) {
     std::exponential_distribution<double> flight(1.0);
     const double r0 = std::max(0.0, o.tsv - o.delta), r1 = o.tsv + o.delta;
     std::vector<double> acc(o.lmax + 1);
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
     for (long long n = 0; n < o.walks; ++n) {
         V3 p{0, 0, 0}, u{0, 0, 1};
         double w = 1.0;
         for (int k = 0; k < orders; ++k) {
             std::fill(acc.begin(), acc.end(), 0.0);
+            if (o.geometry == Geometry::Ball) {
+                // The flight leaves the ball uncollided with probability e^-s and then
+                // sees the map where it meets the sphere; else it collides inside
+                // (drawn from the exponential truncated to [0, s], the weight
+                // carrying 1 - e^-s): every flight ends inside, none is lost.
+                const double s = exit_distance(p, u, o.tsv), leave = std::exp(-s);
+                const V3 x = p + s * u;
+                const double z = x.z / std::sqrt(dot(x, x));
+                double p0 = 1.0, p1 = z;
+                acc[0] = leave;
+                if (o.lmax >= 1) acc[1] = leave * z;
+                for (int l = 2; l <= o.lmax; ++l) {
+                    const double p2 = ((2.0 * l - 1.0) * z * p1 - (l - 1.0) * p0) / l;
+                    acc[l] = leave * p2;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                for (int l = 0; l <= o.lmax; ++l) {
+                    sum[k][l] += w * acc[l];
+                    sum2[k][l] += w * acc[l] * w * acc[l];
+                }
+                if (k + 1 == orders) break;
+                const double t = -std::log1p(-uniform(rng) * (1.0 - leave));  // inverse of the truncated exponential
+                p = p + std::min(t, s) * u;
+                u = scatter(u, o.g, rng);
+                w *= o.albedo * (1.0 - leave);
+                continue;
+            }
             shell_tally(p, u, r0, r1, o.lmax, acc);
             for (int l = 0; l <= o.lmax; ++l) {
                 const double v = w * acc[l] / (2.0 * o.delta);
