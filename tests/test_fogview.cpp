@@ -384,6 +384,15 @@ TEST(Fogview, PointLightPixelMatchesCoreLibrary) {
     const double expected = la + std::exp(-beta * dvp) * surface_radiance(p, tables).total();
     const auto got = centre_pixel(" --mode points --camera 0,45,5 --target 0,0,4 --lights 1,2,3,40 --beta 0.2 --kd 0.5 --ks 0.5 --phong 20");
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c] / expected, 1.0, 0.02) << c;
+    // In a forward-scattering medium (docs/design.md section 19): the glow
+    // along the segment is psf_hg_depth over psf_depth times the isotropic
+    // one, the surface's airlight term from the HG G0/Gn tables.
+    const double g = 0.85, tvp = beta * dvp, tsv = beta * dsv;
+    const double la_hg = la * psf_hg_depth(angle(d, to_light), tsv, tvp, g) / psf_depth(angle(d, to_light), tsv, tvp);
+    const SurfaceTables hg_tables(n, 64, 128, 20.0, g);
+    const double expected_hg = la_hg + std::exp(-beta * dvp) * surface_radiance(p, hg_tables).total();
+    const auto got_hg = centre_pixel(" --mode points --camera 0,45,5 --target 0,0,4 --lights 1,2,3,40 --beta 0.2 --kd 0.5 --ks 0.5 --phong 20 --phase hg:g=0.85");
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(got_hg[c] / expected_hg, 1.0, 0.02) << "g 0.85 channel " << c;
 }
 
 // Points mode in a forward-scattering medium (--phase hg:g=G): a sky pixel

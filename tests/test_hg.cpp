@@ -6,10 +6,12 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/airlight.h"
 #include "core/hg_glow.h"
 #include "core/kernel.h"
 #include "core/psf.h"
 #include "core/runtime_basis.h"
+#include "core/surface.h"
 #include "reference.h"
 
 using namespace fogmap;
@@ -202,4 +204,47 @@ TEST(HgPhase, GlowTableIsTheKernelsRatio) {
         EXPECT_NEAR(table.ratio(1.0, 0.0), psf_hg_core(1.0, g) / (std::exp(-1.0) / 4.0), 1e-6);
     }
     EXPECT_THROW(HgGlowTable(1.0), Error);
+}
+
+// The surfaces' airlight (eq. 15-18) in a forward-scattering medium: the G0
+// and Gn tables of the HG PSF (Funk-Hecke with its multipliers) against the
+// lobe integrated over the sphere by brute force, as tests/test_surface.cpp
+// does for the isotropic tables, with La the isotropic reference glow times
+// psf_hg / psf_exact (both checked against eq. 5); within 1 %. And at
+// g -> 0 the HG path gives the isotropic tables (through F): measured 1.2e-7.
+TEST(HgPhase, SurfaceTablesAreTheHgLobeIntegral) {
+    const double g = 0.85, dsp = 5.0;
+    auto brute = [&](double beta, double theta, double n) {
+        const double tsp = beta * dsp;
+        const auto& rule = gauss_legendre_20();
+        double sum = 0.0;
+        for (int p = 0; p < 96; ++p) {
+            const double a = kPi * p / 96, b = kPi * (p + 1) / 96;
+            for (size_t i = 0; i < rule.nodes.size(); ++i) {
+                const double x = 0.5 * (a + b) + 0.5 * (b - a) * rule.nodes[i];
+                const double la = airlight_reference({x, dsp, INFINITY, beta}) * psf_hg(x, tsp, g) / psf_exact(x, tsp);
+                double lobe = 0.0;
+                const int m = 720;
+                for (int k = 0; k < m; ++k) {
+                    const double c = std::cos(x) * std::cos(theta) + std::sin(x) * std::sin(theta) * std::cos(2 * kPi * (k + 0.5) / m);
+                    if (c > 0) lobe += std::pow(c, n);
+                }
+                sum += 0.5 * (b - a) * rule.weights[i] * la * std::sin(x) * lobe * 2 * kPi / m;
+            }
+        }
+        return sum;
+    };
+    const SurfaceTables tables(20.0, 64, 128, 20.0, g);
+    for (double tsp : {0.7, 3.0})
+        for (double theta : {0.0, 1.1}) {
+            const double beta = tsp / dsp;
+            const SurfacePoint diffuse{dsp, beta, 1.0, theta, 0.0, 1.0, 0.0}, specular{dsp, beta, 1.0, kPi / 2, theta, 0.0, 1.0};
+            EXPECT_NEAR(surface_radiance(diffuse, tables).diffuse_airlight / brute(beta, theta, 1.0), 1.0, 0.01) << tsp << " " << theta;
+            EXPECT_NEAR(surface_radiance(specular, tables).specular_airlight / brute(beta, theta, 20.0), 1.0, 0.01) << tsp << " " << theta;
+        }
+    const SurfaceTables iso(20.0, 16, 32), near_zero(20.0, 16, 32, 20.0, 1e-12);
+    for (size_t k = 0; k < iso.g0_samples().size(); ++k) {
+        EXPECT_NEAR(near_zero.g0_samples()[k], iso.g0_samples()[k], 1e-6 * iso.g0_samples()[k] + 1e-12) << k;
+        EXPECT_NEAR(near_zero.gn_samples()[k], iso.gn_samples()[k], 1e-6 * iso.gn_samples()[k] + 1e-12) << k;
+    }
 }

@@ -232,9 +232,10 @@ void panel(ViewState& s, const EnvironmentMaps* maps, const EngineMaps* engine, 
         ImGui::SliderFloat("kd", &s.kd, 0.0f, 1.0f);
         ImGui::SliderFloat("ks", &s.ks, 0.0f, 1.0f);
         ImGui::SliderFloat("Phong n (rebuilds Gn)", &s.phong_n, 1.0f, 200.0f, "%.0f", ImGuiSliderFlags_Logarithmic);
-        // The glows' Henyey-Greenstein g; its ratio table (0.1 s) is rebuilt on release.
+        // The medium's Henyey-Greenstein g: the glows' ratio table and the G0/Gn
+        // tables (0.4 s together) are rebuilt on release.
         float g = static_cast<float>(s.hg_g);
-        ImGui::SliderFloat("phase g (glows)", &g, -0.9f, 0.95f, "%.2f");
+        ImGui::SliderFloat("phase g", &g, -0.9f, 0.95f, "%.2f");
         if (ImGui::IsItemDeactivatedAfterEdit()) s.hg_g = std::abs(g) < 1e-3f ? 0.0 : static_cast<double>(g);
         for (size_t i = 0; i < s.lights.size(); ++i) {
             ImGui::PushID(static_cast<int>(i));

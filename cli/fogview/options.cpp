@@ -22,7 +22,7 @@ const std::vector<OptionSpec>& options() {
         {"roughness", "R", "engine mode: perceptual roughness of the specular spheres, 0..1 (default 0.5)"},
         {"mesh", "FILE", "scene mode: a fogmap transfer file (fogmap transfer MESH --ground -o FILE), or a mesh (its transfer made first)"},
         {"tsv", "T", "environment and engine modes: optical thickness (default: fogged.exr's or ibl.ktx2's; 0.5 for an input map); any Tsv needs runtime/ or ibl_runtime/"},
- {"phase", "NAME", "the medium's phase, isotropic (default, the paper's) or hg:g=G (Henyey-Greenstein, -1 < G < 1): points mode's glows, environment mode's convolution of an input map"},
+ {"phase", "NAME", "the medium's phase, isotropic (default, the paper's) or hg:g=G (Henyey-Greenstein, -1 < G < 1): points mode's glows and surfaces, environment mode's convolution of an input map"},
         {"model", "NAME", "environment mode: clear, glfog, lighting (fog lighting only) or paper (default: fog lighting and airlight in front)"},
         {"basis", "NAME", "environment mode: the lighting at Tsv from runtime (default), rank1 (the paper's NPSF) or exact (fogged.exr's Tsv only)"},
         {"env-distance", "D", "environment and scene modes: the environment's distance in scene units, so Tvp = Tsv * distance / D (default 25, scene mode 10 mesh extents; inf: none)"},

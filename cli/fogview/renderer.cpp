@@ -126,8 +126,8 @@ struct PointGpu {
             airlight = std::make_unique<fogmap::AirlightTable>();
             air = upload_table(airlight->samples(), airlight->ny(), airlight->nx());
         }
-        if (n != tables_n) {
-            surface = std::make_unique<fogmap::SurfaceTables>(n);
+        if (n != tables_n || !surface || surface->hg_g() != hg_g) {
+            surface = std::make_unique<fogmap::SurfaceTables>(n, 64, 128, 20.0, hg_g);
             if (g0) glDeleteTextures(1, &g0), glDeleteTextures(1, &gn);
             g0 = upload_table(surface->g0_samples(), surface->ntheta(), surface->nt());
             gn = upload_table(surface->gn_samples(), surface->ntheta(), surface->nt());

@@ -5,8 +5,10 @@
 #include <numbers>
 
 #include "core/airlight.h"
+#include "core/angles.h"
 #include "core/error.h"
 #include "core/parallel.h"
+#include "core/psf.h"
 #include "core/table2d.h"
 #include "core/zonal.h"
 
@@ -18,6 +20,16 @@ constexpr double kPi = std::numbers::pi;
 // the airlight kernel J / sin g (sin g of the measure cancels 1/sin g).
 std::vector<double> airlight_kernel_spectrum(double tsp, int lmax) {
     return zonal_multipliers([tsp](double g) { return airlight_integral_infinite(tsp, std::max(g, kMinGamma)); }, lmax);
+}
+
+// The same spectrum for the Henyey-Greenstein airlight (docs/design.md
+// section 19): J = 2 pi sin(gamma) e^T PSF_hg / T, which is the isotropic J
+// at g = 0; at T -> 0 its limit, taken at T = 1e-9.
+std::vector<double> hg_airlight_kernel_spectrum(double tsp, double hg_g, int lmax) {
+    const double t = std::max(tsp, 1e-9);
+    const double max_panel = hg_g > 0.0 ? std::min(kPi / 16, 0.5 * psf_hg_width(hg_g)) : kPi / 16;
+    return zonal_multipliers([t, hg_g](double g) { return 2.0 * kPi * stable_sin(std::max(g, kMinGamma)) * psf_hg_depth_unattenuated(g, t, INFINITY, hg_g) / t; },
+                             lmax, kPi, max_panel);
 }
 
 // e^T G(T, theta) is the kernel's series with the lobe's multipliers as
@@ -36,8 +48,9 @@ double g_series(double tsp, double theta, double n, int lmax) {
     return std::exp(-tsp) * std::max(0.0, zonal_reconstruct(kernel, lobe, std::clamp(theta, 0.0, kPi)));
 }
 
-SurfaceTables::SurfaceTables(double phong_exponent, int nt, int ntheta, double tmax)
-    : n_(phong_exponent), nt_(nt), ntheta_(ntheta), tmax_(tmax) {
+SurfaceTables::SurfaceTables(double phong_exponent, int nt, int ntheta, double tmax, double hg_g)
+    : n_(phong_exponent), hg_g_(hg_g), nt_(nt), ntheta_(ntheta), tmax_(tmax) {
+    if (!(hg_g > -1.0 && hg_g < 1.0)) throw_invalid("G tables: g must lie in (-1, 1)");
     check_exponent(phong_exponent);
     if (nt < 2 || ntheta < 2 || nt > 1024 || ntheta > 1024) throw_invalid("G table size must be between 2 and 1024 per axis");
     if (!(tmax > 0.0) || !std::isfinite(tmax)) throw_invalid("G table tmax must be finite and > 0");
@@ -51,7 +64,7 @@ SurfaceTables::SurfaceTables(double phong_exponent, int nt, int ntheta, double t
     gn_.resize(g0_.size());
     parallel_for(nt, [&](int i) {
         const double t = tmax * std::pow(static_cast<double>(i) / (nt - 1), 2);
-        const auto kernel = airlight_kernel_spectrum(t, lmax);
+        const auto kernel = hg_g == 0.0 ? airlight_kernel_spectrum(t, lmax) : hg_airlight_kernel_spectrum(t, hg_g, lmax);
         for (int j = 0; j < ntheta; ++j) {
             const double theta = kPi * j / (ntheta - 1);
             const size_t k = static_cast<size_t>(i) * ntheta + j;

@@ -20,10 +20,13 @@ double g_series(double tsp, double theta, double n, int lmax = 512);
 // beyond tmax, e^T G is held at its edge value (the e^-T factor stays exact).
 class SurfaceTables {
 public:
-    explicit SurfaceTables(double phong_exponent, int nt = 64, int ntheta = 128, double tmax = 20.0);
+    // hg_g: the medium's Henyey-Greenstein asymmetry (0: isotropic, the paper's):
+    // the airlight reaching the surface is then the HG PSF around the source.
+    explicit SurfaceTables(double phong_exponent, int nt = 64, int ntheta = 128, double tmax = 20.0, double hg_g = 0.0);
     double g0(double tsp, double theta_s) const { return lookup(g0_, tsp, theta_s); }
     double gn(double tsp, double theta_s_prime) const { return lookup(gn_, tsp, theta_s_prime); }
     double phong_exponent() const { return n_; }
+    double hg_g() const { return hg_g_; }
     int nt() const { return nt_; }
     int ntheta() const { return ntheta_; }
     double tmax() const { return tmax_; }
@@ -33,7 +36,7 @@ public:
 
 private:
     double lookup(const std::vector<float>& table, double tsp, double theta) const;
-    double n_;
+    double n_, hg_g_;
     int nt_, ntheta_;
     double tmax_;
     std::vector<float> g0_, gn_;
