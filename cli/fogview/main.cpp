@@ -135,6 +135,9 @@ void environment_panel(ViewState& s, const EnvironmentMaps& maps, bool runtime_p
         ImGui::RadioButton("run-time basis (B)", &basis, 0);
         ImGui::SameLine();
         ImGui::TextDisabled("rank %d, max error %.1e of the bound", rb.rank, rb.max_error);
+        // The medium its maps hold (runtime.json's hg_g; fogview --phase for an input map).
+        if (rb.options.hg_g == 0.0) ImGui::TextDisabled("phase: isotropic (the paper's)");
+        else ImGui::TextDisabled("phase: Henyey-Greenstein, g = %.3g", rb.options.hg_g);
     }
     if (maps.has_rank1()) {
         ImGui::RadioButton("rank-1 NPSF basis", &basis, 1);
