@@ -13,6 +13,7 @@
 #include "core/runtime_basis.h"
 #include "core/surface.h"
 #include "reference.h"
+#include "reference/photon_tracer.h"
 
 using namespace fogmap;
 using fogmap::test::kPi;
@@ -32,16 +33,7 @@ std::vector<double> zonal_brute_all(const std::function<double(double)>& kernel,
         const double a = static_cast<double>(p) / panels, half = 0.5 / panels;
         for (size_t i = 0; i < rule.nodes.size(); ++i) {
             const double t = a + half * (1.0 + rule.nodes[i]), gamma = kPi * t * t, x = std::cos(gamma);
-            const double w = rule.weights[i] * half * kernel(gamma) * std::sin(gamma) * 2.0 * kPi * t * 2.0 * kPi;
-            double p0 = 1.0, p1 = x;
-            sum[0] += w;
-            if (lmax >= 1) sum[1] += w * x;
-            for (int l = 2; l <= lmax; ++l) {
-                const double p2 = ((2.0 * l - 1.0) * x * p1 - (l - 1.0) * p0) / l;
-                sum[l] += w * p2;
-                p0 = p1;
-                p1 = p2;
-            }
+            reference::detail::add_legendre(x, rule.weights[i] * half * kernel(gamma) * std::sin(gamma) * 2.0 * kPi * t * 2.0 * kPi, lmax, sum);
         }
     }
     return sum;

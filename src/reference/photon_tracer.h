@@ -84,6 +84,20 @@ inline V3 scatter(V3 u, double g, std::mt19937_64& rng) {
     return (sn * std::cos(phi)) * e1 + (sn * std::sin(phi)) * e2 + c * u;
 }
 
+// acc[l] += w P_l(z), l = 0..lmax, by the Legendre recurrence (the
+// reference's own, not the library's).
+inline void add_legendre(double z, double w, int lmax, std::vector<double>& acc) {
+    double p0 = 1.0, p1 = z;
+    acc[0] += w;
+    if (lmax >= 1) acc[1] += w * z;
+    for (int l = 2; l <= lmax; ++l) {
+        const double p2 = ((2.0 * l - 1.0) * z * p1 - (l - 1.0) * p0) / l;
+        acc[l] += w * p2;
+        p0 = p1;
+        p1 = p2;
+    }
+}
+
 // Adds to acc[l] integral over t of the ray p + t u (t >= 0) inside the shell
 // r0 <= |x| <= r1 of e^-t P_l(z . x/|x|) dt: the shell's one or two chords,
 // each by 8-point Gauss.
@@ -117,16 +131,7 @@ inline void shell_tally(V3 p, V3 u, double r0, double r1, int lmax, std::vector<
         for (int i = 0; i < 8; ++i) {
             const double t = mid + half * x8[i];
             const V3 x = p + t * u;
-            const double z = x.z / std::sqrt(dot(x, x)), w = w8[i] * half * std::exp(-t);
-            double p0 = 1.0, p1 = z;
-            acc[0] += w;
-            if (lmax >= 1) acc[1] += w * z;
-            for (int l = 2; l <= lmax; ++l) {
-                const double p2 = ((2.0 * l - 1.0) * z * p1 - (l - 1.0) * p0) / l;
-                acc[l] += w * p2;
-                p0 = p1;
-                p1 = p2;
-            }
+            add_legendre(x.z / std::sqrt(dot(x, x)), w8[i] * half * std::exp(-t), lmax, acc);
         }
     }
 }
@@ -163,16 +168,7 @@ inline OrderMultipliers trace_orders(const PhotonTracerOptions& o) {
                 // carrying 1 - e^-s): every flight ends inside, none is lost.
                 const double s = exit_distance(p, u, o.tsv), leave = std::exp(-s);
                 const V3 x = p + s * u;
-                const double z = x.z / std::sqrt(dot(x, x));
-                double p0 = 1.0, p1 = z;
-                acc[0] = leave;
-                if (o.lmax >= 1) acc[1] = leave * z;
-                for (int l = 2; l <= o.lmax; ++l) {
-                    const double p2 = ((2.0 * l - 1.0) * z * p1 - (l - 1.0) * p0) / l;
-                    acc[l] = leave * p2;
-                    p0 = p1;
-                    p1 = p2;
-                }
+                add_legendre(x.z / std::sqrt(dot(x, x)), leave, o.lmax, acc);
                 for (int l = 0; l <= o.lmax; ++l) {
                     sum[k][l] += w * acc[l];
                     sum2[k][l] += w * acc[l] * w * acc[l];
