@@ -70,6 +70,29 @@ inline double henyey_greenstein(double g, double cos_theta) {
     return (1.0 - g * g) / (4.0 * kPi * std::pow(1.0 + g * g - 2.0 * g * cos_theta, 1.5));
 }
 
+// Eq. 15 by brute force: the integral over the sphere of La(gamma') times
+// the lobe max(cos a, 0)^n around an axis at theta from the source, in polar
+// coordinates (gamma', psi) about the source (the 1/gamma' core cancels
+// against sin gamma'): `panels` Gauss panels in gamma', an m-point midpoint
+// rule in psi.
+inline double lobe_airlight_brute(const std::function<double(double)>& la, double theta, double n, int panels = 48, int m = 1440) {
+    const auto& rule = gauss_legendre_20();
+    double sum = 0.0;
+    for (int p = 0; p < panels; ++p) {
+        const double a = kPi * p / panels, b = kPi * (p + 1) / panels;
+        for (size_t i = 0; i < rule.nodes.size(); ++i) {
+            const double g = 0.5 * (a + b) + 0.5 * (b - a) * rule.nodes[i];
+            double lobe = 0.0;
+            for (int k = 0; k < m; ++k) {
+                const double c = std::cos(g) * std::cos(theta) + std::sin(g) * std::sin(theta) * std::cos(2 * kPi * (k + 0.5) / m);
+                if (c > 0) lobe += std::pow(c, n);
+            }
+            sum += 0.5 * (b - a) * rule.weights[i] * la(g) * std::sin(g) * lobe * 2 * kPi / m;
+        }
+    }
+    return sum;
+}
+
 // Lambda_l of a zonal kernel by brute force in t = sqrt(gamma / pi): the
 // substitution gamma = pi t^2 clusters nodes at gamma = 0 (the 1/gamma core
 // and its gamma log gamma term), with many uniform panels in t.

@@ -208,23 +208,8 @@ TEST(HgPhase, SurfaceTablesAreTheHgLobeIntegral) {
     const double g = 0.85, dsp = 5.0;
     auto brute = [&](double beta, double theta, double n) {
         const double tsp = beta * dsp;
-        const auto& rule = gauss_legendre_20();
-        double sum = 0.0;
-        for (int p = 0; p < 96; ++p) {
-            const double a = kPi * p / 96, b = kPi * (p + 1) / 96;
-            for (size_t i = 0; i < rule.nodes.size(); ++i) {
-                const double x = 0.5 * (a + b) + 0.5 * (b - a) * rule.nodes[i];
-                const double la = airlight_reference({x, dsp, INFINITY, beta}) * psf_hg(x, tsp, g) / psf_exact(x, tsp);
-                double lobe = 0.0;
-                const int m = 720;
-                for (int k = 0; k < m; ++k) {
-                    const double c = std::cos(x) * std::cos(theta) + std::sin(x) * std::sin(theta) * std::cos(2 * kPi * (k + 0.5) / m);
-                    if (c > 0) lobe += std::pow(c, n);
-                }
-                sum += 0.5 * (b - a) * rule.weights[i] * la * std::sin(x) * lobe * 2 * kPi / m;
-            }
-        }
-        return sum;
+        return test::lobe_airlight_brute([&](double x) { return airlight_reference({x, dsp, INFINITY, beta}) * psf_hg(x, tsp, g) / psf_exact(x, tsp); }, theta, n,
+                                         96, 720);
     };
     const SurfaceTables tables(20.0, 64, 128, 20.0, g);
     for (double tsp : {0.7, 3.0})

@@ -10,30 +10,11 @@
 using namespace fogmap;
 using fogmap::test::kPi;
 
-// Eq. 15 by brute force: Lp,a = int La(gamma', Tsp, inf) max(cos a, 0)^n dw
-// (n = 1 around the normal: Lambertian with kd = 1; n > 1 around the
-// reflected direction: Phong with ks = 1), with La from the reference. In
-// polar coordinates (gamma', psi) about the source the 1/gamma' core
-// cancels against sin gamma'; 48 Gauss panels in gamma' and a 1440-point
-// midpoint rule in psi.
+// Eq. 15 by brute force (tests/reference.h), La from the reference: n = 1
+// around the normal is Lambertian with kd = 1, n > 1 around the reflected
+// direction Phong with ks = 1.
 static double lpa_brute(double dsp, double beta, double theta, double n) {
-    const auto& rule = gauss_legendre_20();
-    double sum = 0.0;
-    for (int p = 0; p < 48; ++p) {
-        const double a = kPi * p / 48, b = kPi * (p + 1) / 48;
-        for (size_t i = 0; i < rule.nodes.size(); ++i) {
-            const double g = 0.5 * (a + b) + 0.5 * (b - a) * rule.nodes[i];
-            const double la = airlight_reference({g, dsp, std::numeric_limits<double>::infinity(), beta});
-            double lobe = 0.0;
-            const int m = 1440;
-            for (int k = 0; k < m; ++k) {
-                const double c = std::cos(g) * std::cos(theta) + std::sin(g) * std::sin(theta) * std::cos(2 * kPi * (k + 0.5) / m);
-                if (c > 0) lobe += std::pow(c, n);
-            }
-            sum += 0.5 * (b - a) * rule.weights[i] * la * std::sin(g) * lobe * 2 * kPi / m;
-        }
-    }
-    return sum;
+    return test::lobe_airlight_brute([&](double g) { return airlight_reference({g, dsp, std::numeric_limits<double>::infinity(), beta}); }, theta, n);
 }
 
 // Table-based Lp,a within 1% of brute force for Tsp in [0.05, 10],
