@@ -183,12 +183,10 @@ ViewerOptions parse_viewer_options(const std::vector<std::string>& argv) {
         if (!(*v >= 0) || !std::isfinite(*v)) fogmap::throw_invalid("--tsv must be finite and >= 0");
         o.tsv = *v;
     }
-    if (auto v = a.value("phase")) {
-        try {
-            s.hg_g = fogmap::parse_phase(*v);
-        } catch (const fogmap::Error& e) {
-            fogmap::throw_invalid(std::string("--") + e.what());
-        }
+    try {
+        if (auto v = a.value("phase")) s.hg_g = fogmap::parse_phase(*v);
+    } catch (...) {
+        fogmap::cli::rethrow_naming_flags(options());
     }
     if (auto frames = a.integer("time-frames")) {
         if (*frames < 1 || *frames > 100000) fogmap::throw_invalid("--time-frames must lie in [1, 100000]");

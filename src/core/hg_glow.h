@@ -3,9 +3,10 @@
 // Tvp = inf over the isotropic one, both at the same (Tsv, gamma),
 //     R_g(Tsv, gamma) = psf_hg(gamma, Tsv, g) / psf_exact(gamma, Tsv),
 // tabulated for one g on x = ln(1 + Tsv / s) / ln(1 + kMaxTsv / s), s =
-// kTsvScale (nodes from thin to thick fog; Tsv beyond kMaxTsv read there), y = sqrt(gamma / pi) (the forward lobe, 2 (1-g)/(1+g) wide,
-// spans many nodes of y) and read bilinearly. Both have the 1/gamma core, so R is bounded: at gamma = 0 it
-// is the cores' ratio 2 E(c) / (pi (1 - g)). The HG airlight of a segment
+// kTsvScale (nodes from thin to thick fog; Tsv beyond kMaxTsv read there),
+// and y = sqrt(gamma / pi) (the forward lobe, 2 (1-g)/(1+g) wide, spans many
+// nodes of y), read bilinearly. Both have the 1/gamma core, so R is
+// bounded: at gamma = 0 it is the cores' ratio 2 E(c) / (pi (1 - g)). The HG airlight of a segment
 // follows from the same identity as the isotropic one (docs/design.md
 // section 9): La(Tvp) = La_inf(V) - e^-Tvp La_inf(P).
 #pragma once

@@ -147,6 +147,10 @@ double psf_hg_width(double g) {
     return g > 0.0 ? 2.0 * hg_scale(g) : 0.0;
 }
 
+double psf_hg_panel(double g) {
+    return g > 0.0 ? std::min(std::numbers::pi / 16, 0.5 * psf_hg_width(g)) : std::numbers::pi / 16;
+}
+
 double parse_phase(const std::string& text) {
     if (text == "isotropic") return 0.0;
     const std::string prefix = "hg:g=";

@@ -53,6 +53,10 @@ double psf_hg_core_at_depth(double tsv, double tvp, double g);
 double psf_hg_depth_unattenuated(double gamma, double tsv, double tvp, double g);
 // The forward lobe's angular scale in gamma, 2 (1 - g) / (1 + g) (0 for g <= 0).
 double psf_hg_width(double g);
+// The widest panel zonal_multipliers may take over an HG kernel: half the
+// forward lobe's width (its 20-point rule then resolves the lobe, Lambda_l
+// to ~1e-12 of Lambda_0), at most the default pi / 16.
+double psf_hg_panel(double g);
 
 // A phase function by name: "isotropic" (g = 0) or "hg:g=G", -1 < G < 1.
 // Returns g; throws InvalidArgument ("phase: ...") for anything else.

@@ -27,7 +27,7 @@ std::vector<double> airlight_kernel_spectrum(double tsp, int lmax) {
 // at g = 0; at T -> 0 its limit, taken at T = 1e-9.
 std::vector<double> hg_airlight_kernel_spectrum(double tsp, double hg_g, int lmax) {
     const double t = std::max(tsp, 1e-9);
-    const double max_panel = hg_g > 0.0 ? std::min(kPi / 16, 0.5 * psf_hg_width(hg_g)) : kPi / 16;
+    const double max_panel = psf_hg_panel(hg_g);
     return zonal_multipliers([t, hg_g](double g) { return 2.0 * kPi * stable_sin(std::max(g, kMinGamma)) * psf_hg_depth_unattenuated(g, t, INFINITY, hg_g) / t; },
                              lmax, kPi, max_panel);
 }

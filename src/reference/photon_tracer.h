@@ -161,35 +161,34 @@ inline OrderMultipliers trace_orders(const PhotonTracerOptions& o) {
         double w = 1.0;
         for (int k = 0; k < orders; ++k) {
             std::fill(acc.begin(), acc.end(), 0.0);
-            if (o.geometry == Geometry::Ball) {
-                // The flight leaves the ball uncollided with probability e^-s and then
-                // sees the map where it meets the sphere; else it collides inside
-                // (drawn from the exponential truncated to [0, s], the weight
-                // carrying 1 - e^-s): every flight ends inside, none is lost.
-                const double s = exit_distance(p, u, o.tsv), leave = std::exp(-s);
+            // Ball: the flight leaves the ball uncollided with probability e^-s
+            // and then sees the map where it meets the sphere; else it collides
+            // inside (drawn from the exponential truncated to [0, s], the weight
+            // carrying 1 - e^-s): every flight ends inside, none is lost.
+            // Point sources: the flight's track length in the shell, over its thickness.
+            const bool ball = o.geometry == Geometry::Ball;
+            const double s = ball ? exit_distance(p, u, o.tsv) : 0.0, leave = ball ? std::exp(-s) : 0.0;
+            if (ball) {
                 const V3 x = p + s * u;
                 add_legendre(x.z / std::sqrt(dot(x, x)), leave, o.lmax, acc);
-                for (int l = 0; l <= o.lmax; ++l) {
-                    sum[k][l] += w * acc[l];
-                    sum2[k][l] += w * acc[l] * w * acc[l];
-                }
-                if (k + 1 == orders) break;
-                const double t = -std::log1p(-uniform(rng) * (1.0 - leave));  // inverse of the truncated exponential
-                p = p + std::min(t, s) * u;
-                u = scatter(u, o.g, rng);
-                w *= o.albedo * (1.0 - leave);
-                continue;
+            } else {
+                shell_tally(p, u, r0, r1, o.lmax, acc);
             }
-            shell_tally(p, u, r0, r1, o.lmax, acc);
+            const double per = ball ? 1.0 : 2.0 * o.delta;
             for (int l = 0; l <= o.lmax; ++l) {
-                const double v = w * acc[l] / (2.0 * o.delta);
+                const double v = w * acc[l] / per;
                 sum[k][l] += v;
                 sum2[k][l] += v * v;
             }
             if (k + 1 == orders) break;
-            p = p + flight(rng) * u;  // the next collision
+            if (ball) {
+                const double t = -std::log1p(-uniform(rng) * (1.0 - leave));  // inverse of the truncated exponential
+                p = p + std::min(t, s) * u;
+            } else {
+                p = p + flight(rng) * u;  // the next collision
+            }
             u = scatter(u, o.g, rng);
-            w *= o.albedo;
+            w *= ball ? o.albedo * (1.0 - leave) : o.albedo;
         }
     }
     OrderMultipliers r;

@@ -50,9 +50,7 @@ ZonalKernel psf_hg_kernel(double tsv, double g, double albedo) {
     if (tsv == 0.0 || albedo == 0.0)
         return ZonalKernel("psf", std::move(params), [](double) { return 0.0; }, [](int lmax) { return std::vector<double>(lmax + 1, 0.0); }, {});
     auto table = std::make_shared<LogGammaTable>([tsv, g](double x) { return psf_hg(x, tsv, g); }, 2);
-    // Panels no wider than the forward lobe's half-width, c = (1-g)/(1+g),
-    // so the 20-point rule resolves it (Lambda_l to ~1e-12 of Lambda_0).
-    const double max_panel = g > 0.0 ? std::min(kPi / 16, 0.5 * psf_hg_width(g)) : kPi / 16;
+    const double max_panel = psf_hg_panel(g);
     return ZonalKernel("psf", std::move(params), [table, albedo](double x) { return albedo * (*table)(x); },
                        [tsv, g, albedo, max_panel](int lmax) {
                            std::vector<double> lambda = zonal_multipliers([&](double x) { return psf_hg_times_sin(x, tsv, g); }, lmax, kPi, max_panel);

@@ -37,7 +37,7 @@ ZonalKernel depth_kernel(double tsv, double tvp, double hg_g) {
         f.width = std::min(std::min(1.0, std::abs(tsv - tvp) / tsv), hg_g > 0.0 ? psf_hg_width(hg_g) : 1.0);
         auto table = std::make_shared<LogGammaTable>([tsv, tvp, hg_g](double g) { return psf_hg_depth(g, tsv, tvp, hg_g); }, 2);
         const bool bounded = tvp < tsv;
-        const double max_panel = hg_g > 0.0 ? std::min(std::numbers::pi / 16, 0.5 * psf_hg_width(hg_g)) : std::numbers::pi / 16;
+        const double max_panel = psf_hg_panel(hg_g);
         return ZonalKernel("depth", std::move(params), [table, bounded](double g) { return (*table)(bounded ? std::max(g, 1e-9) : g); },
                            [tsv, tvp, hg_g, max_panel](int lmax) {
                                return zonal_multipliers([&](double g) { return psf_hg_depth_times_sin(g, tsv, tvp, hg_g); }, lmax, std::numbers::pi, max_panel);
