@@ -76,6 +76,7 @@ add_library(fogmap_core SHARED
   src/core/airlight.cpp
   src/core/hg_glow.cpp
   src/core/psf.cpp
+  src/core/multiple_scattering.cpp
   src/core/zonal.cpp
   src/core/surface.cpp
   src/core/kernel.cpp

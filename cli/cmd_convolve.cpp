@@ -29,6 +29,7 @@ const std::vector<OptionSpec>& convolve_options() {
         {"psf", "MODEL", "exact (default: the exact PSF for this Tsv) or npsf (the paper's factorisation, eq. 22)"},
         {"phase", "NAME", "phase function of the medium: isotropic (default, the paper's) or hg:g=G (Henyey-Greenstein, -1 < G < 1; haze 0.7-0.8, fog 0.85-0.9)"},
         {"albedo", "A", "single-scattering albedo, scattering over extinction, in [0, 1] (default 1)"},
+        {"scattering", "MODEL", "single (default, the paper's), all (single + the higher orders of fog out to the environment) or auto (all where they change some pixel by more than the tolerance)"},
         {"outputs", "LIST", "comma list of attenuated,airlight,fogged,irradiance,specular,basis,runtime,sh,ibl,ibl-ktx1,ibl-irradiance,ibl-exr,ibl-runtime,dfg,report (default airlight,fogged,irradiance,specular,sh,report)"},
         {"engine", "", "the engine set: ibl (ibl.ktx2), ibl-irradiance (ibl_irradiance.ktx2), dfg (dfg.exr, dfg_multiscatter.exr, dfg.ktx2, dfg_multiscatter.ktx2), sh, report (added to --outputs if given)"},
         {"cube-size", "N", "ibl: base size of the GGX chain's cube, a power of two (default: nearest a quarter of the input's width, 16..2048)"},
@@ -126,6 +127,10 @@ int run_convolve_command(const std::vector<std::string>& args) {
     if (a.has("albedo")) {
         o.albedo = *a.number("albedo");
         if (!(o.albedo >= 0.0 && o.albedo <= 1.0)) throw_invalid("--albedo must lie in [0, 1]");
+    }
+    if (auto v = a.value("scattering")) {
+        if (*v == "single" || *v == "all" || *v == "auto") o.scattering = parse_scattering(*v);
+        else throw_invalid("--scattering: expected single, all or auto, got '" + *v + "'");
     }
     if (a.has("outputs")) o.outputs = parse_outputs(a.string_list("outputs"));
     if (a.has("engine")) {

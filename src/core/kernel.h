@@ -14,6 +14,8 @@
 
 namespace fogmap {
 
+struct HigherOrderMultipliers;  // core/multiple_scattering.h
+
 // What the pixel-space integrator must know about a kernel's shape so that
 // it resolves it (src/core/latlong.h, cell_integral).
 struct KernelFeatures {
@@ -90,6 +92,10 @@ ZonalKernel psf_kernel(double tsv);
 // single-scattering albedo (scattering over extinction): psf_kernel(tsv)
 // itself at g = 0, albedo = 1 (docs/design.md section 19).
 ZonalKernel psf_hg_kernel(double tsv, double g, double albedo = 1.0);
+// The light scattered twice or more in a ball of fog out to the environment
+// (core/multiple_scattering.h): from a walk run here, or from one already run.
+ZonalKernel higher_orders_kernel(double tsv, double g = 0.0, double albedo = 1.0);
+ZonalKernel higher_orders_kernel(const HigherOrderMultipliers& orders, double tsv, double g, double albedo);
 // The airlight in front of a surface at optical depth tvp (with the HG phase of asymmetry hg_g).
 ZonalKernel depth_kernel(double tsv, double tvp, double hg_g = 0.0);
 ZonalKernel psf_factored_kernel(double tsv);

@@ -16,6 +16,7 @@
 #include <sys/resource.h>
 
 #include "core/error.h"
+#include "core/multiple_scattering.h"
 #include "core/runtime_basis.h"
 #include "engine/cube_exr.h"
 #include "engine/dfg.h"
@@ -147,6 +148,12 @@ void check_options(const ConvolveOptions& o) {
         if (o.psf != PsfModel::Exact) throw_invalid("psf: the factorisation npsf is the paper's isotropic medium; phase hg and albedo take the exact PSF");
         if (o.outputs.count(OutputKind::Basis))
             throw_invalid("outputs: basis is the paper's factorisation (eq. 22), isotropic; for phase hg take runtime, whose basis has the phase");
+    }
+    if (o.scattering != Scattering::Single) {
+        if (o.psf != PsfModel::Exact) throw_invalid("scattering: all orders add to the exact PSF; the factorisation npsf is single scattering");
+        for (OutputKind k : {OutputKind::Basis, OutputKind::Runtime, OutputKind::IblRuntime})
+            if (o.outputs.count(k))
+                throw_invalid(std::string("outputs: ") + to_string(k) + " holds single scattering only (its kernels follow Tsv and depth); use scattering single");
     }
     // The run-time bases' tables hold Tsv e^-Tsv c_k with scattering = extinction.
     if (o.albedo != 1.0)
@@ -282,6 +289,14 @@ private:
     double attenuation_ = 1.0;
     std::optional<ZonalKernel> psf_;
     std::vector<double> npsf_lambda_, psf_lambda_, fogged_lambda_, irradiance_lambda_;
+    // The higher scattering orders (asked for: scattering all or auto), and
+    // whether the run's airlight holds them.
+    std::optional<HigherOrderMultipliers> higher_;
+    bool all_orders_ = false;
+    double all_to_single_ = 1.0;   // largest ratio of the all-orders airlight to the single one
+    double orders_change_ = 0.0;   // largest change the orders make to fogged.exr, relative to the bound's scale
+    int orders_lmax_ = 0;
+    void add_higher_orders(Image& airlight);
 
     // What the lobes of the split method filter: the fogged map on the working grid.
     Image fogged_map_;
@@ -328,6 +343,21 @@ void ConvolveJob::make_kernels(const ReadInfo& info) {
     psf_ = o_.psf == PsfModel::Exact ? psf_hg_kernel(o_.tsv, o_.hg_g, o_.albedo) : psf_factored_kernel(o_.tsv);
     npsf_lambda_ = zonal_npsf(analysis_lmax_);  // the multipliers alone: no table of the kernel
     psf_lambda_ = psf_->multipliers(analysis_lmax_);
+    if (o_.scattering != Scattering::Single) {
+        HigherOrderOptions ho;
+        ho.tsv = o_.tsv, ho.g = o_.hg_g, ho.albedo = o_.albedo;
+        ho.sigma_target = std::max(o_.tolerance, 1e-4);  // the walk's noise, per band, relative to all orders' Lambda_0
+        higher_ = higher_order_multipliers(ho, psf_->multipliers(0)[0]);
+        seconds_["higher_orders"] = higher_->seconds;
+        if (!split_) {
+            // The SH method: all orders where they change Lambda_0 by more than the tolerance.
+            all_orders_ = o_.scattering == Scattering::All || higher_->lambda[0] > o_.tolerance * higher_->scale;
+            if (all_orders_) {
+                const std::vector<double> h = higher_->multipliers(analysis_lmax_);
+                for (int l = 0; l <= analysis_lmax_; ++l) psf_lambda_[l] += h[l];
+            }
+        }
+    }
     fogged_lambda_ = psf_lambda_;  // attenuated + airlight in SH (eq. 26)
     for (double& v : fogged_lambda_) v += attenuation_;
     irradiance_lambda_ = product(fogged_lambda_, zonal_clamped_cosine(analysis_lmax_));
@@ -402,8 +432,9 @@ void ConvolveJob::produce_airlight(const Producer& p) {
     }
     const auto t_air = Clock::now();
     AirlightResult air = airlight_split(input_, *psf_, full_lmax_, o_.progress, o_.tolerance);
-    const double air_seconds = seconds_since(t_air);
     Image fogged = std::move(air.image);
+    if (higher_) add_higher_orders(fogged);
+    const double air_seconds = seconds_since(t_air);
     auto emit_air = [&](const PlannedOutput& out, const Image& image) {
         OutputRecord& rec = emit(out, image, air.lmax, air.far_error);
         rec.method = "split";
@@ -422,6 +453,44 @@ void ConvolveJob::produce_airlight(const Producer& p) {
     if (fogged_out) emit_air(*fogged_out, at_input_size(fogged));
     if (has(ProducerKind::Lobe) || has(ProducerKind::Ibl)) fogged_map_ = replicate_ > 1 ? working_grid(at_input_size(fogged)) : std::move(fogged);
     if (!has(ProducerKind::Basis) && !has(ProducerKind::Runtime) && !has(ProducerKind::IblRuntime)) input_ = Image{};  // no later producer reads the input itself
+}
+
+// The higher orders' airlight, smooth: through SH alone, at the band where
+// the fitted kernel's multipliers fall below 1e-7 of all orders' Lambda_0
+// (the input's bands at most), added to the single-scattering airlight when
+// the run asks for all orders, or when auto finds that they change some
+// pixel of fogged.exr by more than the tolerance.
+void ConvolveJob::add_higher_orders(Image& airlight) {
+    const HigherOrderMultipliers& h = *higher_;
+    orders_lmax_ = std::min(h.band_for(1e-7), max_exact_band(input_.height));
+    ShCoefficients sh[3];
+    for (int c = 0; c < 3; ++c) sh[c] = analyse_channel(input_, c, orders_lmax_);
+    const Image orders = filter_image(sh, h.multipliers(orders_lmax_), Window::None, orders_lmax_, input_.width, input_.height);
+    // The change against the bound's scale |fogged| + 1e-3 mean(fogged), per channel.
+    double change = 0.0, ratio = 1.0;
+    for (int c = 0; c < 3; ++c) {
+        double mean_fogged = 0.0, mean_air = 0.0;
+        for (size_t i = c; i < airlight.rgb.size(); i += 3) {
+            mean_fogged += airlight.rgb[i] + attenuation_ * input_.rgb[i];
+            mean_air += airlight.rgb[i];
+        }
+        mean_fogged /= airlight.rgb.size() / 3.0, mean_air /= airlight.rgb.size() / 3.0;
+        for (size_t i = c; i < airlight.rgb.size(); i += 3) {
+            const double single = airlight.rgb[i], add = std::max(0.0, static_cast<double>(orders.rgb[i]));
+            change = std::max(change, add / (std::abs(single + attenuation_ * input_.rgb[i]) + 1e-3 * mean_fogged));
+            if (single >= 1e-3 * mean_air && single > 0.0) ratio = std::max(ratio, (single + add) / single);
+        }
+    }
+    orders_change_ = change;
+    all_orders_ = o_.scattering == Scattering::All || change > o_.tolerance;
+    if (!all_orders_) return;
+    all_to_single_ = ratio;
+    // Negative values are the fitted kernel's positive lobes on a map's negative SH ringing: clamped like any output.
+    for (size_t i = 0; i < airlight.rgb.size(); ++i) airlight.rgb[i] += std::max(0.0f, orders.rgb[i]);
+    const std::vector<double> lambda = h.multipliers(analysis_lmax_);
+    for (int l = 0; l <= analysis_lmax_; ++l) psf_lambda_[l] += lambda[l], fogged_lambda_[l] += lambda[l];
+    irradiance_lambda_ = product(fogged_lambda_, zonal_clamped_cosine(analysis_lmax_));
+    meta_.strings.push_back({"fogmap:scattering", "all"});
 }
 
 void ConvolveJob::produce_lobe(const Producer& p, int index, int count) {
@@ -971,7 +1040,29 @@ void ConvolveJob::produce_report(const Producer& p, const ReadInfo& info) {
     report["phase"] = o_.hg_g == 0.0 ? "isotropic" : "hg";
     report["g"] = o_.hg_g;
     report["albedo"] = o_.albedo;
-    report["scattering"] = "single";
+    report["scattering"] = all_orders_ ? "all" : "single";
+    report["scattering_requested"] = to_string(o_.scattering);
+    if (higher_) {
+        // The higher orders' kernel and what it did (docs/design.md section 20).
+        const HigherOrderMultipliers& h = *higher_;
+        Json lobes = Json::array();
+        for (size_t k = 0; k < h.lobe_weight.size(); ++k) lobes.push_back({{"weight", h.lobe_weight[k]}, {"rho", h.lobe_rho[k]}});
+        report["higher_orders"] = {{"geometry", "ball of fog out to the environment"},
+                                   {"lambda0", h.lambda[0]},
+                                   {"lambda0_all_orders", h.scale},
+                                   {"walks", h.walks},
+                                   {"walked_lmax", h.lmax},
+                                   {"sigma", h.sigma_max},
+                                   {"fit_chi2", h.fit_chi2},
+                                   {"fit_error", h.fit_worst},
+                                   {"kernel_error", std::max(h.sigma_max, h.fit_worst)},
+                                   {"converged", h.converged},
+                                   {"lobes", lobes},
+                                   {"lmax", split_ ? orders_lmax_ : analysis_lmax_},
+                                   {"change", split_ ? Json(orders_change_) : Json(nullptr)},
+                                   {"all_to_single_max", all_orders_ && split_ ? Json(all_to_single_) : Json(nullptr)},
+                                   {"seconds", h.seconds}};
+    }
     report["method"] = to_string(o_.method);
     report["window"] = to_string(o_.window);
     report["tolerance"] = o_.tolerance;
@@ -1144,6 +1235,22 @@ void check_plan_against_input(const ConvolveOptions& o, const std::vector<Planne
 }
 
 }  // namespace
+
+Scattering parse_scattering(const std::string& name) {
+    if (name == "single") return Scattering::Single;
+    if (name == "all") return Scattering::All;
+    if (name == "auto") return Scattering::Auto;
+    throw_invalid("scattering: unknown model '" + name + "' (single, all or auto)");
+}
+
+const char* to_string(Scattering scattering) {
+    switch (scattering) {
+        case Scattering::Single: return "single";
+        case Scattering::All: return "all";
+        case Scattering::Auto: return "auto";
+    }
+    return "single";
+}
 
 Method parse_method(const std::string& name) {
     if (name == "split") return Method::Split;

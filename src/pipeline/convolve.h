@@ -35,6 +35,14 @@ namespace fogmap {
 
 enum class NonFinitePolicy { Error, Black, Neighbors };
 
+// Which scattering orders the airlight holds (docs/design.md section 20):
+// single (the paper's), all (single + the higher orders of a ball of fog out
+// to the environment), or auto: all where the higher orders change some
+// pixel of fogged.exr by more than the tolerance, single otherwise.
+enum class Scattering { Single, All, Auto };
+Scattering parse_scattering(const std::string& name);  // "single" | "all" | "auto"; throws InvalidArgument
+const char* to_string(Scattering scattering);
+
 // split: exact pixel-space treatment of the near field and of bright sources,
 // SH for the rest (docs/design.md section 8), right at every pixel.
 // sh: every output through SH alone at a band from the energy tolerance
@@ -83,6 +91,7 @@ struct ConvolveOptions {
     // (docs/design.md section 19). Exact PSF, single scattering.
     double hg_g = 0.0;
     double albedo = 1.0;
+    Scattering scattering = Scattering::Single;
     OutputSet outputs = {OutputKind::Airlight, OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Sh, OutputKind::Report};
     // Registry kernel specs (core/kernel.h) of the prefiltered maps, in the
     // order they are made; the basis and the run-time basis filter with all of them.

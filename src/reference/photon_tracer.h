@@ -31,6 +31,8 @@ namespace fogmap::reference {
 struct OrderMultipliers {
     // [order][l]: Lambda_l of the order-k light and its standard error.
     std::vector<std::vector<double>> mean, sigma;
+    // [l]: the orders 2..max_order together (each walk's sum over them), and its standard error.
+    std::vector<double> higher_mean, higher_sigma;
 };
 
 // Where the environment's light comes from:
@@ -154,11 +156,12 @@ inline OrderMultipliers trace_orders(const PhotonTracerOptions& o) {
     std::mt19937_64 rng(o.seed);
     std::exponential_distribution<double> flight(1.0);
     const double r0 = std::max(0.0, o.tsv - o.delta), r1 = o.tsv + o.delta;
-    std::vector<double> acc(o.lmax + 1);
+    std::vector<double> acc(o.lmax + 1), higher(o.lmax + 1), hsum(o.lmax + 1, 0.0), hsum2(o.lmax + 1, 0.0);
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     for (long long n = 0; n < o.walks; ++n) {
         V3 p{0, 0, 0}, u{0, 0, 1};
         double w = 1.0;
+        std::fill(higher.begin(), higher.end(), 0.0);
         for (int k = 0; k < orders; ++k) {
             std::fill(acc.begin(), acc.end(), 0.0);
             // Ball: the flight leaves the ball uncollided with probability e^-s
@@ -179,6 +182,7 @@ inline OrderMultipliers trace_orders(const PhotonTracerOptions& o) {
                 const double v = w * acc[l] / per;
                 sum[k][l] += v;
                 sum2[k][l] += v * v;
+                if (k >= 2) higher[l] += v;
             }
             if (k + 1 == orders) break;
             if (ball) {
@@ -190,6 +194,7 @@ inline OrderMultipliers trace_orders(const PhotonTracerOptions& o) {
             u = scatter(u, o.g, rng);
             w *= ball ? o.albedo * (1.0 - leave) : o.albedo;
         }
+        for (int l = 0; l <= o.lmax; ++l) hsum[l] += higher[l], hsum2[l] += higher[l] * higher[l];
     }
     OrderMultipliers r;
     r.mean = sum;
@@ -200,6 +205,13 @@ inline OrderMultipliers trace_orders(const PhotonTracerOptions& o) {
             r.mean[k][l] = m;
             r.sigma[k][l] = std::sqrt(std::max(0.0, m2 - m * m) / o.walks);
         }
+    r.higher_mean.resize(o.lmax + 1);
+    r.higher_sigma.resize(o.lmax + 1);
+    for (int l = 0; l <= o.lmax; ++l) {
+        const double m = hsum[l] / o.walks, m2 = hsum2[l] / o.walks;
+        r.higher_mean[l] = m;
+        r.higher_sigma[l] = std::sqrt(std::max(0.0, m2 - m * m) / o.walks);
+    }
     return r;
 }
 

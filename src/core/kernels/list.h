@@ -3,6 +3,7 @@
 // KernelInfo kernel_info_<id>(); adding a kernel is that file, this line
 // and its test. (Included with FOGMAP_KERNEL defined; no include guard.)
 FOGMAP_KERNEL(psf)
+FOGMAP_KERNEL(higher_orders)
 FOGMAP_KERNEL(depth)
 FOGMAP_KERNEL(psf_factored)
 FOGMAP_KERNEL(npsf)
