@@ -14,6 +14,7 @@ add_executable(fogmap_tests
   test_psf_zonal.cpp
   test_hg.cpp
   test_monte_carlo.cpp
+  test_multiple_scattering.cpp
   test_surface.cpp
   test_latlong.cpp
   test_kernels.cpp

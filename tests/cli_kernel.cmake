@@ -15,7 +15,7 @@ run_expect(2 "--gamma: 4 is outside \\[0, pi\\]" ${FOGMAP} kernel --tsv 1 --gamm
 run_expect(2 "--lmax must lie in \\[0, 65535\\]" ${FOGMAP} kernel --tsv 1 --lmax 70000)
 run_expect(2 "--lmax must lie in \\[0, 65535\\]" ${FOGMAP} kernel --tsv 1 --lmax -1)
 run_expect(2 "--psf: unknown PSF model 'foo'" ${FOGMAP} kernel --tsv 1 --psf foo)
-run_expect(2 "--kernel: unknown kernel 'box' \\(known: psf, depth, psf-factored, npsf, cosine, phong, vmf, ggx\\)" ${FOGMAP} kernel --kernel box)
+run_expect(2 "--kernel: unknown kernel 'box' \\(known: psf, higher-orders, depth, psf-factored, npsf, cosine, phong, vmf, ggx\\)" ${FOGMAP} kernel --kernel box)
 run_expect(2 "--kernel: kernel 'phong' has no parameter 'q'" ${FOGMAP} kernel --kernel phong:q=1)
 run_expect(2 "--kernel: kernel 'vmf' needs kappa=VALUE" ${FOGMAP} kernel --kernel vmf)
 run_expect(2 "--kernel: depth: tvp must be >= 0" ${FOGMAP} kernel --kernel depth:tsv=1,tvp=-1)

@@ -19,6 +19,7 @@
 
 #include "reference/direct_quadrature.h"
 #include "core/latlong.h"
+#include "core/multiple_scattering.h"
 #include "accuracy_maps.h"
 #include "image_files.h"
 #include "pipeline/convolve.h"
@@ -101,7 +102,8 @@ reference::RefKernel reference_vmf(double kappa) {
 // (airlight, fogged and a prefiltered map per lobe) against the
 // brute-force truth at every pixel; returns the failures.
 int check_default_outputs(const Image& map, const std::string& name, double tsv, const fs::path& dir, double X,
-                          const std::vector<LobeCheck>& lobe_checks = default_lobe_checks(), double hg = 0.0) {
+                          const std::vector<LobeCheck>& lobe_checks = default_lobe_checks(), double hg = 0.0,
+                          Scattering scattering = Scattering::Single) {
     std::vector<std::pair<std::string, reference::RefKernel>> lobes;
     std::vector<std::string> specs;
     for (const LobeCheck& l : lobe_checks) lobes.emplace_back(lobe_stem(make_kernel(l.spec)), l.truth), specs.push_back(l.spec);
@@ -115,6 +117,7 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
     o.tolerance = X;
     o.lobes = specs;
     o.hg_g = hg;
+    o.scattering = scattering;
     const ConvolveResult result = run_convolve(o);
     auto warned = [&](const std::string& file) {
         for (const auto& w : result.warnings)
@@ -127,6 +130,20 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
     // serve every map (they do not depend on the map).
     static reference::WeightCache weights;
     Image air = tsv > 0 ? reference::brute_force_convolution(map, psf, w, h, &weights, "psf:tsv=" + std::to_string(tsv) + ",g=" + std::to_string(hg)) : Image{w, h, PixelBuffer(map.rgb.size(), 0.0f)};
+    if (scattering == Scattering::All) {
+        // All orders: the truth adds the higher orders' kernel, the one the
+        // run's walk makes (the same seeds and noise target: deterministic),
+        // integrated over each input pixel like the PSF.
+        HigherOrderOptions ho;
+        ho.tsv = tsv, ho.g = hg, ho.sigma_target = std::max(X, 1e-4);
+        const HigherOrderMultipliers orders = higher_order_multipliers(ho, psf_hg_kernel(tsv, hg).multipliers(0)[0]);
+        const ZonalKernel kernel = higher_orders_kernel(orders, tsv, hg, 1.0);
+        reference::RefKernel higher;
+        higher.k = [kernel](double g) { return kernel.value(g); };
+        higher.width = kernel.features().width > 0 ? kernel.features().width : 1.0;
+        const Image add = reference::brute_force_convolution(map, higher, w, h);
+        for (size_t i = 0; i < air.rgb.size(); ++i) air.rgb[i] += add.rgb[i];
+    }
     Image fogged = air;
     for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(std::exp(-tsv)) * map.rgb[i];
     int failures = 0;
@@ -207,14 +224,22 @@ TEST(SplitAccuracy, EveryDefaultOutputAtEveryPixelThickFog) { every_default_outp
 // g of mist and fog, against eq. 5 with the phase integrated in x.
 // Two of the accuracy maps each, to keep the suite short (all four were
 // measured: docs/design.md section 19).
-void hg_outputs_at(double hg, double tsv, const std::string& folder, const std::vector<std::string>& names) {
+void hg_outputs_at(double hg, double tsv, const std::string& folder, const std::vector<std::string>& names, Scattering scattering = Scattering::Single) {
     const fs::path dir = test::scratch_dir(folder);
     const std::vector<LobeCheck> lobes = {{"cosine", reference::clamped_cosine()}, {phong_kernel(64.0).spec(), reference::phong(64.0)}};
     int failures = 0;
     const auto maps = test_maps();
-    for (const std::string& name : names) failures += check_default_outputs(maps.at(name), name, tsv, dir, 1e-3, lobes, hg);
+    for (const std::string& name : names) failures += check_default_outputs(maps.at(name), name, tsv, dir, 1e-3, lobes, hg, scattering);
     EXPECT_EQ(failures, 0);
 }
+
+// All orders (docs/design.md section 20): single scattering through the
+// split, the higher orders' smooth kernel through SH, against the same two
+// kernels integrated over every input pixel; isotropic in thick fog, where
+// the higher orders are most of the airlight, and at the g of mist and fog.
+TEST(SplitAccuracy, AllOrdersThickFog) { hg_outputs_at(0.0, 2.0, "split-all-iso", {"city", "one-pixel-sun"}, Scattering::All); }
+TEST(SplitAccuracy, AllOrdersMist) { hg_outputs_at(0.85, 0.5, "split-all-hg0.85", {"city", "one-pixel-sun"}, Scattering::All); }
+TEST(SplitAccuracy, AllOrdersFog) { hg_outputs_at(0.95, 3.0, "split-all-hg0.95", {"disc-sun", "one-pixel-sun"}, Scattering::All); }
 TEST(SplitAccuracy, HgPhaseMist) { hg_outputs_at(0.85, 0.5, "split-hg0.85", {"city", "one-pixel-sun"}); }
 TEST(SplitAccuracy, HgPhaseFog) { hg_outputs_at(0.95, 3.0, "split-hg0.95", {"disc-sun", "one-pixel-sun"}); }
 

@@ -161,12 +161,17 @@ std::vector<double> least_squares(const std::vector<double>& M, int m, const std
 // Lawson and Hanson's active set (Solving Least Squares Problems, 1974,
 // ch. 23). The lobes' rho: 0 (the uniform kernel), 1 - 2^(-k/6) for
 // k = 1..78 (dense where narrow lobes need it) as far as the walked bands
-// resolve them, and -0.2 .. -0.9 for backward scattering.
-void fit_lobes(HigherOrderMultipliers& r) {
+// resolve them, and -0.2 .. -0.9 for backward scattering (below).
+void fit_lobes(HigherOrderMultipliers& r, double g) {
     // A lobe must have fallen to 1 % by the last walked band: one narrower
     // would be fitted to the bands' noise and extrapolated unchecked.
     const double rho_max = std::pow(0.01, 1.0 / std::max(1, r.lmax));
-    std::vector<double> rho{0.0, -0.2, -0.4, -0.6, -0.8, -0.9};
+    // Backward lobes only as narrow as thrice-scattered light of a backward
+    // phase (multipliers g^3l; twice is forward): a backward peak the walk's
+    // noise could buy would be a feature at gamma = pi the medium lacks.
+    std::vector<double> rho{0.0};
+    for (double back : {-0.2, -0.4, -0.6, -0.8, -0.9})
+        if (g < 0.0 && back >= g * g * g) rho.push_back(back);
     for (int k = 1; k <= 78; ++k)
         if (1.0 - std::exp2(-k / 6.0) <= rho_max) rho.push_back(1.0 - std::exp2(-k / 6.0));
     const int n = static_cast<int>(rho.size()), m = r.lmax + 1;
@@ -322,7 +327,7 @@ HigherOrderMultipliers higher_order_multipliers(const HigherOrderOptions& o, dou
         round_batches = static_cast<int>(std::min<long long>(round_batches, std::max<long long>(1, (o.max_walks - r.walks + kBatchWalks - 1) / kBatchWalks)));
     }
     r.lmax = lmax;
-    fit_lobes(r);
+    fit_lobes(r, o.g);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
 }

@@ -296,7 +296,9 @@ private:
     double all_to_single_ = 1.0;   // largest ratio of the all-orders airlight to the single one
     double orders_change_ = 0.0;   // largest change the orders make to fogged.exr, relative to the bound's scale
     int orders_lmax_ = 0;
-    void add_higher_orders(Image& airlight);
+    std::pair<Image, Image> scattering_estimates();
+    ZonalKernel all_orders_kernel() const;
+    std::pair<double, double> orders_change(const Image& single, const Image& orders) const;
 
     // What the lobes of the split method filter: the fogged map on the working grid.
     Image fogged_map_;
@@ -431,9 +433,24 @@ void ConvolveJob::produce_airlight(const Producer& p) {
         return;
     }
     const auto t_air = Clock::now();
-    AirlightResult air = airlight_split(input_, *psf_, full_lmax_, o_.progress, o_.tolerance);
+    AirlightResult air;
+    if (!higher_) {
+        air = airlight_split(input_, *psf_, full_lmax_, o_.progress, o_.tolerance);
+    } else {
+        // All orders, or auto: all orders where the higher orders' estimate
+        // changes some pixel of fogged.exr by more than the tolerance.
+        const auto [single, orders] = scattering_estimates();
+        std::tie(orders_change_, all_to_single_) = orders_change(single, orders);
+        all_orders_ = o_.scattering == Scattering::All || orders_change_ > o_.tolerance;
+        air = airlight_split(input_, all_orders_ ? all_orders_kernel() : *psf_, full_lmax_, o_.progress, o_.tolerance);
+        if (all_orders_) {
+            const std::vector<double> lambda = higher_->multipliers(analysis_lmax_);
+            for (int l = 0; l <= analysis_lmax_; ++l) psf_lambda_[l] += lambda[l], fogged_lambda_[l] += lambda[l];
+            irradiance_lambda_ = product(fogged_lambda_, zonal_clamped_cosine(analysis_lmax_));
+            meta_.strings.push_back({"fogmap:scattering", "all"});
+        }
+    }
     Image fogged = std::move(air.image);
-    if (higher_) add_higher_orders(fogged);
     const double air_seconds = seconds_since(t_air);
     auto emit_air = [&](const PlannedOutput& out, const Image& image) {
         OutputRecord& rec = emit(out, image, air.lmax, air.far_error);
@@ -446,8 +463,9 @@ void ConvolveJob::produce_airlight(const Producer& p) {
         result_.warnings.push_back("airlight.exr: tolerance " + Json(o_.tolerance).dump() + " is below what the airlight's pixel integrals reach (" +
                                    Json(kAirlightStencilFloor).dump() + " of the bound's scale); it and fogged.exr are within that, not within the tolerance");
     else if (air.far_error > o_.tolerance)
-        result_.warnings.push_back("airlight.exr: the far field reaches " + Json(air.far_error).dump() + " of the kernel, not tolerance " +
-                                   Json(o_.tolerance).dump() + ", with the widest near field (fogged.exr too)");
+        for (const char* file : {"airlight.exr", "fogged.exr"})  // fogged.exr holds the same airlight
+            result_.warnings.push_back(std::string(file) + ": the far field reaches " + Json(air.far_error).dump() + " of the kernel, not tolerance " +
+                                       Json(o_.tolerance).dump() + ", with the widest near field");
     if (airlight) emit_air(*airlight, at_input_size(fogged));
     for (size_t i = 0; i < fogged.rgb.size(); ++i) fogged.rgb[i] += static_cast<float>(attenuation_) * input_.rgb[i];
     if (fogged_out) emit_air(*fogged_out, at_input_size(fogged));
@@ -455,42 +473,56 @@ void ConvolveJob::produce_airlight(const Producer& p) {
     if (!has(ProducerKind::Basis) && !has(ProducerKind::Runtime) && !has(ProducerKind::IblRuntime)) input_ = Image{};  // no later producer reads the input itself
 }
 
-// The higher orders' airlight, smooth: through SH alone, at the band where
-// the fitted kernel's multipliers fall below 1e-7 of all orders' Lambda_0
-// (the input's bands at most), added to the single-scattering airlight when
-// the run asks for all orders, or when auto finds that they change some
-// pixel of fogged.exr by more than the tolerance.
-void ConvolveJob::add_higher_orders(Image& airlight) {
-    const HigherOrderMultipliers& h = *higher_;
-    orders_lmax_ = std::min(h.band_for(1e-7), max_exact_band(input_.height));
+// The single-scattering and higher-order airlights through SH at the band
+// the input carries (64 at most, Hann window): the estimates auto decides
+// by and report.json's change and ratio read. The outputs themselves take
+// the kernel of all orders through the split (all_orders_kernel), right at every pixel.
+std::pair<Image, Image> ConvolveJob::scattering_estimates() {
+    orders_lmax_ = std::min(max_exact_band(input_.height), 64);
     ShCoefficients sh[3];
     for (int c = 0; c < 3; ++c) sh[c] = analyse_channel(input_, c, orders_lmax_);
-    const Image orders = filter_image(sh, h.multipliers(orders_lmax_), Window::None, orders_lmax_, input_.width, input_.height);
-    // The change against the bound's scale |fogged| + 1e-3 mean(fogged), per channel.
+    auto filtered = [&](const std::vector<double>& lambda) {
+        Image out = filter_image(sh, lambda, Window::Hann, orders_lmax_, input_.width, input_.height);
+        for (float& v : out.rgb) v = std::max(v, 0.0f);
+        return out;
+    };
+    return {filtered(psf_->multipliers(orders_lmax_)), filtered(higher_->multipliers(orders_lmax_))};
+}
+
+// Single scattering plus the higher orders, one kernel: the PSF's core and
+// forward lobe, the orders' smooth lobes (core/kernels/higher_orders.cpp).
+ZonalKernel ConvolveJob::all_orders_kernel() const {
+    const ZonalKernel higher = higher_orders_kernel(*higher_, o_.tsv, o_.hg_g, o_.albedo);
+    KernelFeatures f = psf_->features();
+    if (higher.features().width > 0.0) f.width = f.width > 0.0 ? std::min(f.width, higher.features().width) : higher.features().width;
+    const ZonalKernel single = *psf_;
+    return ZonalKernel(
+        "psf+higher-orders", single.params(), [single, higher](double g) { return single.value(g) + higher.value(g); },
+        [single, higher](int lmax) {
+            std::vector<double> a = single.multipliers(lmax);
+            const std::vector<double> b = higher.multipliers(lmax);
+            for (int l = 0; l <= lmax; ++l) a[l] += b[l];
+            return a;
+        },
+        f);
+}
+
+// The largest change the orders make to fogged.exr against the bound's scale
+// |fogged| + 1e-3 mean(fogged), and the largest ratio all / single of the
+// airlight where single is at least 1e-3 of its mean, per channel.
+std::pair<double, double> ConvolveJob::orders_change(const Image& single, const Image& orders) const {
     double change = 0.0, ratio = 1.0;
     for (int c = 0; c < 3; ++c) {
         double mean_fogged = 0.0, mean_air = 0.0;
-        for (size_t i = c; i < airlight.rgb.size(); i += 3) {
-            mean_fogged += airlight.rgb[i] + attenuation_ * input_.rgb[i];
-            mean_air += airlight.rgb[i];
-        }
-        mean_fogged /= airlight.rgb.size() / 3.0, mean_air /= airlight.rgb.size() / 3.0;
-        for (size_t i = c; i < airlight.rgb.size(); i += 3) {
-            const double single = airlight.rgb[i], add = std::max(0.0, static_cast<double>(orders.rgb[i]));
-            change = std::max(change, add / (std::abs(single + attenuation_ * input_.rgb[i]) + 1e-3 * mean_fogged));
-            if (single >= 1e-3 * mean_air && single > 0.0) ratio = std::max(ratio, (single + add) / single);
+        for (size_t i = c; i < single.rgb.size(); i += 3) mean_fogged += single.rgb[i] + attenuation_ * input_.rgb[i], mean_air += single.rgb[i];
+        mean_fogged /= single.rgb.size() / 3.0, mean_air /= single.rgb.size() / 3.0;
+        for (size_t i = c; i < single.rgb.size(); i += 3) {
+            const double air = single.rgb[i], add = orders.rgb[i];
+            change = std::max(change, add / (std::abs(air + attenuation_ * input_.rgb[i]) + 1e-3 * mean_fogged));
+            if (air >= 1e-3 * mean_air && air > 0.0) ratio = std::max(ratio, (air + add) / air);
         }
     }
-    orders_change_ = change;
-    all_orders_ = o_.scattering == Scattering::All || change > o_.tolerance;
-    if (!all_orders_) return;
-    all_to_single_ = ratio;
-    // Negative values are the fitted kernel's positive lobes on a map's negative SH ringing: clamped like any output.
-    for (size_t i = 0; i < airlight.rgb.size(); ++i) airlight.rgb[i] += std::max(0.0f, orders.rgb[i]);
-    const std::vector<double> lambda = h.multipliers(analysis_lmax_);
-    for (int l = 0; l <= analysis_lmax_; ++l) psf_lambda_[l] += lambda[l], fogged_lambda_[l] += lambda[l];
-    irradiance_lambda_ = product(fogged_lambda_, zonal_clamped_cosine(analysis_lmax_));
-    meta_.strings.push_back({"fogmap:scattering", "all"});
+    return {change, ratio};
 }
 
 void ConvolveJob::produce_lobe(const Producer& p, int index, int count) {
@@ -1060,7 +1092,7 @@ void ConvolveJob::produce_report(const Producer& p, const ReadInfo& info) {
                                    {"lobes", lobes},
                                    {"lmax", split_ ? orders_lmax_ : analysis_lmax_},
                                    {"change", split_ ? Json(orders_change_) : Json(nullptr)},
-                                   {"all_to_single_max", all_orders_ && split_ ? Json(all_to_single_) : Json(nullptr)},
+                                   {"all_to_single_max", split_ ? Json(all_to_single_) : Json(nullptr)},
                                    {"seconds", h.seconds}};
     }
     report["method"] = to_string(o_.method);
