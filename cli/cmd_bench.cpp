@@ -24,7 +24,7 @@ const std::vector<OptionSpec>& bench_options() {
         {"no-bundled", "", "leave out the bundled sample map"},
         {"tolerance", "X", "the per-pixel bound of the convolve and runtime sections' runs (default 1e-3, convolve's)"},
         {"phase", "NAME", "convolve: the medium's phase, isotropic (default) or hg:g=G, in the runs and their direct quadrature"},
-        {"sections", "LIST", "comma list of sh,io,point,psf,runtime,convolve,scale,engine (default all; scale and engine are left out of --quick)"},
+        {"sections", "LIST", "comma list of sh,io,point,psf,runtime,convolve,scale,engine,orders (default all; scale, engine and orders are left out of --quick)"},
         {"cmgen", "PATH", "engine: Filament's cmgen to run side by side (default: cmgen in PATH, if any)"},
         {"engine-samples", "N", "engine: texels per level held to the direct quadrature (default 64)"},
         {"scale-widths", "LIST", "widths of the scale section's whole runs, of the first map resampled (default 2048,8192)"},
@@ -75,7 +75,7 @@ int run_bench_command(const std::vector<std::string>& args) {
     }
     if (!(o.tolerance > 0 && o.tolerance < 1)) throw_invalid("--tolerance must lie in (0, 1)");
     for (const std::string& s : a.string_list("sections")) {
-        if (!bench_sections().count(s)) throw_invalid("--sections: unknown section '" + s + "' (expected sh, io, point, psf, runtime, convolve, scale, engine)");
+        if (!bench_sections().count(s)) throw_invalid("--sections: unknown section '" + s + "' (expected sh, io, point, psf, runtime, convolve, scale, engine, orders)");
         o.sections.insert(s);
     }
     if (a.has("scale-widths")) {

@@ -203,12 +203,14 @@ RuntimeMaps convolve_runtime(const std::string& input, double tsv, double hg_g, 
     return load_runtime_maps(work_dir, stems);
 }
 
-EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress, bool with_runtime, double hg_g) {
+EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress, bool with_runtime, double hg_g,
+                                  bool all_orders) {
     fogmap::ConvolveOptions o = viewer_run(input, tsv, hg_g, work_dir);
     using fogmap::OutputKind;
     o.outputs = {OutputKind::Fogged, OutputKind::Irradiance, OutputKind::Specular, OutputKind::Report};
-    if (hg_g == 0.0) o.outputs.insert(OutputKind::Basis);  // the paper's factorisation is isotropic
-    if (with_runtime) o.outputs.insert(OutputKind::Runtime);
+    if (all_orders) o.scattering = fogmap::Scattering::All;
+    if (hg_g == 0.0 && !all_orders) o.outputs.insert(OutputKind::Basis);  // the paper's factorisation: isotropic single scattering
+    if (with_runtime && !all_orders) o.outputs.insert(OutputKind::Runtime);
     if (progress)
         o.progress = [](const std::string& stage, double f) {
             std::fprintf(stderr, "\rfogview: convolving: %-10s %3d%%", stage.c_str(), static_cast<int>(std::lround(100 * f)));

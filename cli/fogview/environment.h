@@ -47,9 +47,10 @@ EnvironmentMaps load_output_folder(const std::string& dir);
 // Runs fogmap's convolve pipeline on an input map into `work_dir` (outputs
 // fogged, irradiance, Phong 16/64/256/1024, basis, runtime unless
 // `with_runtime` is false, and the report), then loads it.
-// hg_g: the medium's Henyey-Greenstein asymmetry (0: isotropic; else no basis/, the paper's isotropic rank 1).
+// hg_g: the medium's Henyey-Greenstein asymmetry (0: isotropic; else no basis/, the paper's isotropic rank 1);
+// all_orders: single + the higher scattering orders (no basis/ nor runtime/: they hold single scattering).
 EnvironmentMaps convolve_and_load(const std::string& input, double tsv, const std::string& work_dir, bool progress, bool with_runtime = true,
-                                  double hg_g = 0.0);
+                                  double hg_g = 0.0, bool all_orders = false);
 
 // The run-time basis alone: its maps for `stems` (the filters of maps made
 // by convolve_and_load from the same input) and runtime.json's table.

@@ -123,9 +123,26 @@ public:
     ImGuiSession& operator=(const ImGuiSession&) = delete;
 };
 
+// An input map's medium as shown (fogview convolves it again when the
+// environment panel's g or all-orders control changes).
+struct MediumControl {
+    double g = 0.0;
+    bool all = false;
+    bool busy = false;
+};
+
 // Environment mode's controls: the basis, Tsv, the environment's distance
 // (the objects' depth in fog), the model or split view.
-void environment_panel(ViewState& s, const EnvironmentMaps& maps, bool runtime_pending) {
+void environment_panel(ViewState& s, const EnvironmentMaps& maps, bool runtime_pending, const MediumControl* medium) {
+    if (medium) {
+        // An input map: the medium it is convolved with, convolved again on release.
+        float g = static_cast<float>(s.hg_g);
+        ImGui::SliderFloat("phase g (HG)", &g, -0.9f, 0.95f, "%.2f");
+        if (ImGui::IsItemDeactivatedAfterEdit()) s.hg_g = std::abs(g) < 1e-3f ? 0.0 : static_cast<double>(g);
+        ImGui::Checkbox("all scattering orders", &s.all_orders);
+        if (medium->busy) ImGui::TextColored(ImVec4(0.6f, 0.8f, 1, 1), "convolving with g %.2f, %s ...", s.hg_g, s.all_orders ? "all orders" : "single scattering");
+        else ImGui::TextDisabled("shown: g %.2f, %s", medium->g, medium->all ? "all orders (single + higher, fog out to the environment)" : "single scattering");
+    }
     if (runtime_pending && !maps.has_runtime())
         ImGui::TextColored(ImVec4(0.6f, 0.8f, 1, 1), "making the run-time basis: any Tsv and the airlight in front when it is ready");
     using Basis = ViewState::Basis;
@@ -208,7 +225,7 @@ void engine_panel(ViewState& s, const EngineMaps& engine) {
 }
 
 void panel(ViewState& s, const EnvironmentMaps* maps, const EngineMaps* engine, bool has_scene, bool runtime_pending, const std::string& display_name,
-           double frame_ms) {
+           double frame_ms, const MediumControl* medium) {
     ImGui::Begin("fogview");
     ImGui::Text("frame %.2f ms (%.0f fps)", frame_ms, 1000.0 / std::max(frame_ms, 1e-3));
     int mode = static_cast<int>(s.mode);
@@ -229,7 +246,7 @@ void panel(ViewState& s, const EnvironmentMaps* maps, const EngineMaps* engine, 
     ImGui::SliderFloat("exposure (+/-)", &s.exposure, 0.01f, 16.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
     ImGui::TextUnformatted(display_name.c_str());
     if (s.mode == ViewState::Mode::Engine && engine) engine_panel(s, *engine);
-    else if (s.mode != ViewState::Mode::Points && maps) environment_panel(s, *maps, runtime_pending);
+    else if (s.mode != ViewState::Mode::Points && maps) environment_panel(s, *maps, runtime_pending, medium);
     else {
         ImGui::SliderFloat("beta", &s.beta, 0.0f, 1.0f, "%.3f", ImGuiSliderFlags_Logarithmic);
         ImGui::SliderFloat("kd", &s.kd, 0.0f, 1.0f);
@@ -288,7 +305,12 @@ void take_screenshot(Renderer& renderer, const ViewerOptions& o, const ViewState
 // `pending`: the run-time basis still being made (or null); `time_frames`:
 // draw that many frames, print the first's delay and the median frame, quit.
 void interact(GLFWwindow* window, Renderer& renderer, EnvironmentMaps* maps, const EngineMaps* engine, bool has_scene, const DisplayTransform& display,
-              ViewState& s, PendingRuntime* pending, std::optional<int> time_frames) {
+              ViewState& s, PendingRuntime* pending, std::optional<int> time_frames, const std::string& input_map, const fs::path& work) {
+    // An input map's medium: convolved again, on a thread, when g or the orders change.
+    std::optional<MediumControl> medium;
+    if (!input_map.empty() && maps) medium = MediumControl{s.hg_g, s.all_orders, false};
+    std::future<EnvironmentMaps> reconvolved;
+    int runs = 0;
     // What the callbacks saw since the last frame, reached through the
     // window's user pointer. Our callbacks go in before ImGui's, which chain to them.
     struct Input {
@@ -365,8 +387,29 @@ void interact(GLFWwindow* window, Renderer& renderer, EnvironmentMaps* maps, con
                 std::fprintf(stderr, "fogview: warning: the run-time basis could not be made: %s\n", e.what());
             }
         }
-        const bool runtime_pending = pending && pending->maps.valid();
-        panel(s, maps, engine, has_scene, runtime_pending, display.description(), frame_ms);
+        if (medium) {
+            if (reconvolved.valid() && reconvolved.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+                try {
+                    *maps = reconvolved.get();
+                    renderer.maps_changed();
+                    s.basis = maps->has_rank1() ? ViewState::Basis::Rank1 : ViewState::Basis::Exact;
+                    s.tsv = static_cast<float>(maps->exact_tsv);
+                } catch (const std::exception& e) {
+                    std::fprintf(stderr, "fogview: warning: the map could not be convolved again: %s\n", e.what());
+                }
+                medium->busy = false;
+            }
+            if (!medium->busy && (s.hg_g != medium->g || s.all_orders != medium->all)) {
+                if (pending) pending->cancelled = true;  // its basis holds the medium before
+                medium->g = s.hg_g, medium->all = s.all_orders, medium->busy = true;
+                const std::string folder = (work / ("medium" + std::to_string(++runs))).string();
+                const double tsv = maps->exact_tsv, g = s.hg_g;
+                const bool all = s.all_orders;
+                reconvolved = std::async(std::launch::async, [input_map, folder, tsv, g, all] { return convolve_and_load(input_map, tsv, folder, false, false, g, all); });
+            }
+        }
+        const bool runtime_pending = pending && pending->maps.valid() && !pending->cancelled;
+        panel(s, maps, engine, has_scene, runtime_pending, display.description(), frame_ms, medium ? &*medium : nullptr);
         int fw, fh;
         glfwGetFramebufferSize(window, &fw, &fh);
         if (fw > 0 && fh > 0) renderer.render(s, fw, fh, false);
@@ -415,6 +458,7 @@ int run(const std::vector<std::string>& argv) {
         const std::string& source = o.source;
         if (fs::is_directory(source)) {
             if (s.hg_g != 0.0 && s.mode != ViewState::Mode::Points) fogmap::throw_invalid("--phase: an output folder's maps hold their medium already (fogmap convolve --phase); --phase is for an input map");
+            if (s.all_orders) fogmap::throw_invalid("--scattering: an output folder's maps hold their scattering already (fogmap convolve --scattering); --scattering is for an input map");
             maps = std::make_unique<EnvironmentMaps>(load_output_folder(source));
         } else {
             fogmap::remove_stale_partials(fs::temp_directory_path(), "fogview-");  // left by fogviews that were killed
@@ -422,9 +466,9 @@ int run(const std::vector<std::string>& argv) {
             // In a window the run-time basis (the slow part: 20 s at 1024 x 512)
             // is made after the first frame, unless the view needs it at once.
             make_runtime_later = o.screenshot.empty() && !(o.basis && *o.basis == ViewState::Basis::Runtime) && s.split != ViewState::Split::Depth &&
-                                 s.mode != ViewState::Mode::Scene;
-            maps = std::make_unique<EnvironmentMaps>(
-                convolve_and_load(source, o.tsv.value_or(0.5), work->path.string(), isatty(STDERR_FILENO), !make_runtime_later, s.hg_g));
+                                 s.mode != ViewState::Mode::Scene && !s.all_orders;
+            maps = std::make_unique<EnvironmentMaps>(convolve_and_load(source, o.tsv.value_or(0.5), work->path.string(), isatty(STDERR_FILENO),
+                                                                       !make_runtime_later && !s.all_orders, s.hg_g, s.all_orders));
         }
         s.tsv = static_cast<float>(maps->exact_tsv);
         // The best basis the folder has, unless --basis asks for another.
@@ -488,7 +532,9 @@ int run(const std::vector<std::string>& argv) {
             pending->maps = std::async(std::launch::async, [input, folder, tsv, hg_g, stems, &cancelled] { return convolve_runtime(input, tsv, hg_g, folder, stems, cancelled); });
         }
         if (!o.screenshot.empty()) take_screenshot(renderer, o, s);
-        else interact(window.get(), renderer, maps.get(), engine.get(), scene != nullptr, display, s, pending ? &*pending : nullptr, o.time_frames);
+        else
+            interact(window.get(), renderer, maps.get(), engine.get(), scene != nullptr, display, s, pending ? &*pending : nullptr, o.time_frames,
+                     work && !engine_mode ? o.source : std::string(), work ? work->path : fs::path());
     } catch (const GlfwWindow::NoOpenGL& e) {
         std::cerr << "fogview: " << e.what() << "\n";
         return kExitNoOpenGL;

@@ -22,6 +22,7 @@ const std::vector<OptionSpec>& options() {
         {"roughness", "R", "engine mode: perceptual roughness of the specular spheres, 0..1 (default 0.5)"},
         {"mesh", "FILE", "scene mode: a fogmap transfer file (fogmap transfer MESH --ground -o FILE), or a mesh (its transfer made first)"},
         {"tsv", "T", "environment and engine modes: optical thickness (default: fogged.exr's or ibl.ktx2's; 0.5 for an input map); any Tsv needs runtime/ or ibl_runtime/"},
+ {"scattering", "MODEL", "environment mode's convolution of an input map: single (default, the paper's) or all (single + the higher orders of fog out to the environment)"},
  {"phase", "NAME", "the medium's phase, isotropic (default, the paper's) or hg:g=G (Henyey-Greenstein, -1 < G < 1): points mode's glows and surfaces, environment mode's convolution of an input map"},
         {"model", "NAME", "environment mode: clear, glfog, lighting (fog lighting only) or paper (default: fog lighting and airlight in front)"},
         {"basis", "NAME", "environment mode: the lighting at Tsv from runtime (default), rank1 (the paper's NPSF) or exact (fogged.exr's Tsv only)"},
@@ -187,6 +188,10 @@ ViewerOptions parse_viewer_options(const std::vector<std::string>& argv) {
         if (auto v = a.value("phase")) s.hg_g = fogmap::parse_phase(*v);
     } catch (...) {
         fogmap::cli::rethrow_naming_flags(options());
+    }
+    if (auto v = a.value("scattering")) {
+        if (*v != "single" && *v != "all") fogmap::throw_invalid("--scattering: expected single or all, got '" + *v + "'");
+        s.all_orders = *v == "all";
     }
     if (auto frames = a.integer("time-frames")) {
         if (*frames < 1 || *frames > 100000) fogmap::throw_invalid("--time-frames must lie in [1, 100000]");

@@ -41,6 +41,9 @@ struct ViewState {
     // The medium's Henyey-Greenstein asymmetry (--phase): points mode's
     // glows; environment mode's convolution of an input map.
     double hg_g = 0.0;
+    // Environment mode's convolution of an input map with all scattering
+    // orders (--scattering all), not the paper's single scattering.
+    bool all_orders = false;
     std::vector<Light> lights;
 };
 

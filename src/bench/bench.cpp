@@ -32,6 +32,7 @@
 #include "core/runtime_basis.h"
 #include "bench/bench_convolve.h"
 #include "bench/bench_engine.h"
+#include "bench/bench_orders.h"
 #include "io/image_io.h"
 #include "sh/latlong_sh.h"
 #include "reference/psf_table.h"
@@ -202,7 +203,7 @@ std::string svg_plot(const std::map<std::string, std::vector<std::pair<double, d
 }  // namespace
 
 const std::set<std::string>& bench_sections() {
-    static const std::set<std::string> names = {"sh", "io", "point", "psf", "runtime", "convolve", "scale", "engine"};
+    static const std::set<std::string> names = {"sh", "io", "point", "psf", "runtime", "convolve", "scale", "engine", "orders"};
     return names;
 }
 
@@ -499,6 +500,20 @@ BenchResult run_bench(const BenchOptions& o) {
         fs::remove_all(fs::path(o.output_dir) / "engine-runs", ec);
     }
 
+    // --- All scattering orders (bench/bench_orders.h): the bundled and the user's maps.
+    std::string orders_md;
+    if (wants("orders") && !o.quick) {
+        std::vector<std::pair<std::string, Image>> real_maps;
+        for (const auto& [name, img] : maps)
+            if (name != "furnace" && name != "tiny" && name != "large" && name != "sun" && name != "horizon") real_maps.emplace_back(name, img);
+        OrdersBenchOptions oo;
+        oo.repeats = std::min(repeats, 3);
+        oo.tolerance = o.tolerance;
+        bench_orders(real_maps, (fs::path(o.output_dir) / "orders-runs").string(), oo, rows, result.failed_checks, orders_md, say);
+        std::error_code ec;
+        fs::remove_all(fs::path(o.output_dir) / "orders-runs", ec);
+    }
+
     // --- Checks of --quick, from the rows above.
     if (o.quick) {
         // Error falls as lmax rises: from the lowest to the highest band on
@@ -562,6 +577,7 @@ BenchResult run_bench(const BenchOptions& o) {
     for (const auto& r : rows)
         md << "| " << r.map << " | " << r.family << " | " << r.setting << " | " << fmt(r.seconds) << " | " << fmt(r.rel_l2) << " | " << fmt(r.max_rel) << " | "
            << fmt(r.most_negative) << " | " << (r.baseline_ratio > 0 ? fmt(r.baseline_ratio, r.baseline_ratio < 0.1 ? "%.2g" : "%.2f") : "") << " | " << r.note << " |\n";
+    md << orders_md;
     if (!result.failed_checks.empty()) {
         md << "\n## Failed checks\n\n";
         for (const auto& f : result.failed_checks) md << "- " << f << "\n";
