@@ -835,6 +835,7 @@ void ConvolveJob::produce_sh(const Producer& p) {
     sh["tsv"] = o_.tsv;
     sh["psf"] = to_string(o_.psf);
     sh["kernel"] = psf_->spec();  // the medium: psf:tsv=T[,g=G][,albedo=A]
+    sh["scattering"] = all_orders_ ? "all" : "single";  // all: the kernel plus higher-orders:tsv=T[,g=G][,albedo=A]
     sh["fogged"] = real_sh_json(fogged_sh, bands);
     sh["irradiance"] = real_sh_json(irradiance_sh, bands);
     sh["irradiance_units"] = "E (divide by pi for the radiance of a white Lambertian surface)";
@@ -950,6 +951,7 @@ void ConvolveJob::produce_ibl(const Producer& p) {
         std::vector<std::pair<std::string, std::string>> kv = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:tsv", shortest(o_.tsv)},
                                                                {"fogmap:psf", to_string(o_.psf)}, {"fogmap:input", o_.input},
                                                                {"fogmap:conventions", conventions}, {"fogmap:tolerance", shortest(o_.tolerance)}};
+        if (all_orders_) kv.push_back({"fogmap:scattering", "all"});
         if (out.kind == OutputKind::Ibl) {
             const std::vector<IblLevel>& levels = make_chain();
             std::string roughness;
