@@ -140,7 +140,9 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
         const ZonalKernel kernel = higher_orders_kernel(orders, tsv, hg, 1.0);
         reference::RefKernel higher;
         higher.k = [kernel](double g) { return kernel.value(g); };
-        higher.width = kernel.features().width > 0 ? kernel.features().width : 1.0;
+        higher.width = 1.0;  // the truth's sub-sampling resolves the narrowest lobe, declared or not
+        for (double rho : orders.lobe_rho)
+            if (rho > 0.0) higher.width = std::min(higher.width, 1.0 - rho);
         const Image add = reference::brute_force_convolution(map, higher, w, h);
         for (size_t i = 0; i < air.rgb.size(); ++i) air.rgb[i] += add.rgb[i];
     }

@@ -296,6 +296,7 @@ private:
     double all_to_single_ = 1.0;   // largest ratio of the all-orders airlight to the single one
     double orders_change_ = 0.0;   // largest change the orders make to fogged.exr, relative to the bound's scale
     int orders_lmax_ = 0;
+    Image estimate_map_;           // the input averaged to about 128 rows: what the estimates read
     std::pair<Image, Image> scattering_estimates();
     ZonalKernel all_orders_kernel() const;
     std::pair<double, double> orders_change(const Image& single, const Image& orders) const;
@@ -439,7 +440,9 @@ void ConvolveJob::produce_airlight(const Producer& p) {
     } else {
         // All orders, or auto: all orders where the higher orders' estimate
         // changes some pixel of fogged.exr by more than the tolerance.
+        const auto t_estimate = Clock::now();
         const auto [single, orders] = scattering_estimates();
+        seconds_["orders_estimate"] = seconds_since(t_estimate);
         std::tie(orders_change_, all_to_single_) = orders_change(single, orders);
         all_orders_ = o_.scattering == Scattering::All || orders_change_ > o_.tolerance;
         air = airlight_split(input_, all_orders_ ? all_orders_kernel() : *psf_, full_lmax_, o_.progress, o_.tolerance);
@@ -478,11 +481,24 @@ void ConvolveJob::produce_airlight(const Producer& p) {
 // by and report.json's change and ratio read. The outputs themselves take
 // the kernel of all orders through the split (all_orders_kernel), right at every pixel.
 std::pair<Image, Image> ConvolveJob::scattering_estimates() {
-    orders_lmax_ = std::min(max_exact_band(input_.height), 64);
+    // On the map averaged over f x f blocks down to about 128 rows (band 64
+    // needs no more): the change is that of f x f blocks' means.
+    const int f = std::max(1, input_.height / 128);
+    estimate_map_ = input_;
+    if (f > 1) {
+        const int w = input_.width / f, h = input_.height / f;
+        estimate_map_ = Image{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3, 0.0f)};
+        for (int y = 0; y < h * f; ++y)
+            for (int x = 0; x < w * f; ++x)
+                for (int c = 0; c < 3; ++c)
+                    estimate_map_.rgb[3 * (static_cast<size_t>(y / f) * w + x / f) + c] +=
+                        input_.rgb[3 * (static_cast<size_t>(y) * input_.width + x) + c] / static_cast<float>(f * f);
+    }
+    orders_lmax_ = std::min(max_exact_band(estimate_map_.height), 64);
     ShCoefficients sh[3];
-    for (int c = 0; c < 3; ++c) sh[c] = analyse_channel(input_, c, orders_lmax_);
+    for (int c = 0; c < 3; ++c) sh[c] = analyse_channel(estimate_map_, c, orders_lmax_);
     auto filtered = [&](const std::vector<double>& lambda) {
-        Image out = filter_image(sh, lambda, Window::Hann, orders_lmax_, input_.width, input_.height);
+        Image out = filter_image(sh, lambda, Window::Hann, orders_lmax_, estimate_map_.width, estimate_map_.height);
         for (float& v : out.rgb) v = std::max(v, 0.0f);
         return out;
     };
@@ -496,8 +512,11 @@ ZonalKernel ConvolveJob::all_orders_kernel() const {
     KernelFeatures f = psf_->features();
     if (higher.features().width > 0.0) f.width = f.width > 0.0 ? std::min(f.width, higher.features().width) : higher.features().width;
     const ZonalKernel single = *psf_;
+    // gamma K tabulated as the PSF's own is (core/kernel.h: relative error < 1e-9):
+    // the split reads K at every near-field node, and the orders' lobes cost a root each.
+    auto table = std::make_shared<LogGammaTable>([single, higher](double g) { return single.value(g) + higher.value(g); }, 2);
     return ZonalKernel(
-        "psf+higher-orders", single.params(), [single, higher](double g) { return single.value(g) + higher.value(g); },
+        "psf+higher-orders", single.params(), [table](double g) { return (*table)(g); },
         [single, higher](int lmax) {
             std::vector<double> a = single.multipliers(lmax);
             const std::vector<double> b = higher.multipliers(lmax);
@@ -514,11 +533,11 @@ std::pair<double, double> ConvolveJob::orders_change(const Image& single, const 
     double change = 0.0, ratio = 1.0;
     for (int c = 0; c < 3; ++c) {
         double mean_fogged = 0.0, mean_air = 0.0;
-        for (size_t i = c; i < single.rgb.size(); i += 3) mean_fogged += single.rgb[i] + attenuation_ * input_.rgb[i], mean_air += single.rgb[i];
+        for (size_t i = c; i < single.rgb.size(); i += 3) mean_fogged += single.rgb[i] + attenuation_ * estimate_map_.rgb[i], mean_air += single.rgb[i];
         mean_fogged /= single.rgb.size() / 3.0, mean_air /= single.rgb.size() / 3.0;
         for (size_t i = c; i < single.rgb.size(); i += 3) {
             const double air = single.rgb[i], add = orders.rgb[i];
-            change = std::max(change, add / (std::abs(air + attenuation_ * input_.rgb[i]) + 1e-3 * mean_fogged));
+            change = std::max(change, add / (std::abs(air + attenuation_ * estimate_map_.rgb[i]) + 1e-3 * mean_fogged));
             if (air >= 1e-3 * mean_air && air > 0.0) ratio = std::max(ratio, (air + add) / air);
         }
     }

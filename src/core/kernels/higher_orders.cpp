@@ -20,8 +20,11 @@ ZonalKernel higher_orders_kernel(const HigherOrderMultipliers& orders, double ts
     auto walked = std::make_shared<const HigherOrderMultipliers>(orders);
     KernelFeatures f;
     f.support = std::numbers::pi;
-    for (double rho : orders.lobe_rho)  // the narrowest lobe's width, ~ 1 - rho
-        if (rho > 0.0) f.width = f.width > 0.0 ? std::min(f.width, 1.0 - rho) : 1.0 - rho;
+    // The narrowest lobe's width, ~ 1 - rho, declared where it is below a
+    // pixel of a 64-row map (0.05 rad): wider lobes are smooth over every
+    // cell a pixel-space rule integrates (and the isotropic airlight keeps its fast stencil).
+    for (double rho : orders.lobe_rho)
+        if (rho > 0.0 && 1.0 - rho < 0.05) f.width = f.width > 0.0 ? std::min(f.width, 1.0 - rho) : 1.0 - rho;
     return ZonalKernel("higher-orders", std::move(params), [walked](double gamma) { return walked->value(gamma); },
                        [walked](int lmax) { return walked->multipliers(lmax); }, f);
 }
