@@ -108,4 +108,31 @@ inline double zonal_brute(const std::function<double(double)>& kernel, int l, in
     return 2.0 * kPi * integrate_panels(f, breaks);
 }
 
+// Single scattering in a ball of fog |x| <= T from a pencil along +z out of
+// its centre (the tracer's and the walk's Geometry::Ball): the light that
+// reaches each point t of the view ray unscattered from the sphere,
+//     integral_0^T e^-t 2 pi integral_-1^1 p(mu) e^-s(t, mu) dmu dt,
+//     s = -t mu + sqrt(T^2 - t^2 (1 - mu^2)),
+// p the HG phase at the scattering angle (cos = mu), by 2-D Gauss (panels
+// in mu graded to the forward peak at mu = 1).
+inline double ball_single_scattering(double tsv, double g) {
+    const GaussRule& rule = gauss_legendre_20();
+    double single = 0.0;
+    for (int panel = 0; panel < 16; ++panel)
+        single += integrate_fixed(
+            [&](double t) {
+                double mean = 0.0;
+                for (int q = 0; q < 64; ++q)
+                    mean += integrate_fixed(
+                        [&](double mu) {
+                            const double s = -t * mu + std::sqrt(std::max(0.0, tsv * tsv - t * t * (1.0 - mu * mu)));
+                            return 2 * kPi * henyey_greenstein(g, mu) * std::exp(-s);
+                        },
+                        1.0 - 2.0 * std::pow((q + 1) / 64.0, 3.0), 1.0 - 2.0 * std::pow(q / 64.0, 3.0), rule);
+                return std::exp(-t) * mean;
+            },
+            tsv * panel / 16.0, tsv * (panel + 1) / 16.0, rule);
+    return single;
+}
+
 }  // namespace fogmap::test

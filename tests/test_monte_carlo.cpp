@@ -10,8 +10,8 @@
 #include <cstdio>
 
 #include "core/kernel.h"
-#include "core/quadrature.h"
 #include "reference/photon_tracer.h"
+#include "reference.h"
 
 using namespace fogmap;
 
@@ -44,7 +44,7 @@ TEST(MonteCarlo, DirectAndSingleScatteringAreTheKernels) {
 // reaches each point of the view ray unscattered from the sphere,
 //     integral_0^T e^-t (1/2) integral_-1^1 e^-s(t, mu) dmu dt,
 //     s = -t mu + sqrt(T^2 - t^2 (1 - mu^2)),
-// by 2-D Gauss here; and at albedo 1 every walk's light adds up to the
+// by 2-D Gauss (tests/reference.h); and at albedo 1 every walk's light adds up to the
 // map's: e^-T + sum of the orders' Lambda_0 = 1 (the white furnace).
 TEST(MonteCarlo, BallOfFogIsAWhiteFurnace) {
     for (double tsv : {0.5, 2.0}) {
@@ -60,18 +60,7 @@ TEST(MonteCarlo, BallOfFogIsAWhiteFurnace) {
         for (const auto& order : mc.mean) total += order[0];
         // What 60 orders leave in flight: 1.9e-9 at Tsv 2.
         EXPECT_NEAR(total, 1.0, 1e-7) << tsv;
-        const GaussRule& rule = gauss_legendre_20();
-        double single = 0.0;
-        for (int panel = 0; panel < 8; ++panel)
-            single += integrate_fixed(
-                [&](double t) {
-                    double mean = 0.0;
-                    for (int q = 0; q < 8; ++q)
-                        mean += 0.5 * integrate_fixed([&](double mu) { return std::exp(t * mu - std::sqrt(tsv * tsv - t * t * (1.0 - mu * mu))); }, -1.0 + 0.25 * q,
-                                                      -0.75 + 0.25 * q, rule);
-                    return std::exp(-t) * mean;
-                },
-                tsv * panel / 8.0, tsv * (panel + 1) / 8.0, rule);
+        const double single = test::ball_single_scattering(tsv, 0.0);
         std::printf("  ball Tsv %g: single %.5f +- %.5f, quadrature %.5f (the paper's PSF: %.5f)\n", tsv, mc.mean[1][0], mc.sigma[1][0], single,
                     psf_kernel(tsv).multipliers(0)[0]);
         EXPECT_NEAR(mc.mean[1][0], single, 4.0 * mc.sigma[1][0]) << tsv;

@@ -11,7 +11,6 @@
 #include "core/kernel.h"
 #include "core/multiple_scattering.h"
 #include "core/parallel.h"
-#include "core/quadrature.h"
 #include "reference.h"
 #include "reference/photon_tracer.h"
 
@@ -26,41 +25,17 @@ HigherOrderMultipliers walk(double tsv, double g, double albedo) {
     return higher_order_multipliers(o, psf_hg_kernel(tsv, g, albedo).multipliers(0)[0]);
 }
 
-// Single scattering in the ball |x| <= T from the pencil along +z: the light
-// that reaches each point t of the view ray unscattered from the sphere,
-//     integral_0^T e^-t 2 pi integral_-1^1 p(mu) e^-s(t, mu) dmu dt,
-//     s = -t mu + sqrt(T^2 - t^2 (1 - mu^2)),
-// p the HG phase at the scattering angle (cos = mu), by 2-D Gauss.
-double ball_single(double tsv, double g) {
-    const GaussRule& rule = gauss_legendre_20();
-    double single = 0.0;
-    for (int panel = 0; panel < 16; ++panel)
-        single += integrate_fixed(
-            [&](double t) {
-                double mean = 0.0;
-                for (int q = 0; q < 64; ++q)  // panels in mu, graded to the forward peak at mu = 1
-                    mean += integrate_fixed(
-                        [&](double mu) {
-                            const double s = -t * mu + std::sqrt(std::max(0.0, tsv * tsv - t * t * (1.0 - mu * mu)));
-                            return 2 * kPi * test::henyey_greenstein(g, mu) * std::exp(-s);
-                        },
-                        1.0 - 2.0 * std::pow((q + 1) / 64.0, 3.0), 1.0 - 2.0 * std::pow(q / 64.0, 3.0), rule);
-                return std::exp(-t) * mean;
-            },
-            tsv * panel / 16.0, tsv * (panel + 1) / 16.0, rule);
-    return single;
-}
 }  // namespace
 
 // At albedo 1 the ball is a white furnace: a uniform map of radiance 1 gives
 // radiance 1, so e^-T + single + higher Lambda_0 = 1 and the higher orders'
-// Lambda_0 is 1 - e^-T - single, single by quadrature above. Tolerance: four
+// Lambda_0 is 1 - e^-T - single, single by quadrature (tests/reference.h). Tolerance: four
 // of the walk's standard errors of Lambda_0, plus the fit's own error.
 TEST(HigherOrders, WhiteFurnaceFixesLambda0) {
     for (double g : {0.0, 0.85})
         for (double tsv : {0.1, 0.5, 2.0}) {
             const HigherOrderMultipliers h = walk(tsv, g, 1.0);
-            const double expected = -std::expm1(-tsv) - ball_single(tsv, g);
+            const double expected = -std::expm1(-tsv) - test::ball_single_scattering(tsv, g);
             std::printf("  g %g Tsv %g: higher Lambda_0 %.6f (walked %.6f +- %.1e), furnace %.6f, %lld walks, %.3f s\n", g, tsv, h.multiplier(0), h.lambda[0],
                         h.sigma[0], expected, h.walks, h.seconds);
             EXPECT_NEAR(h.multiplier(0), expected, 4.0 * h.sigma[0] + 1e-4 * h.scale) << "g " << g << " Tsv " << tsv;

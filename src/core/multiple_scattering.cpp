@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "core/zonal.h"
 
 namespace fogmap {
 namespace {
@@ -63,19 +64,6 @@ double to_sphere(Vec x, Vec u, double r) {
     const double c = std::min(0.0, (x.x * x.x + x.y * x.y + x.z * x.z) - r * r);
     const double root = std::sqrt(b * b - c);
     return b > 0.0 ? -c / (b + root) : root - b;
-}
-
-// sums[l] += w P_l(z), l = 0..lmax.
-void add_legendre(double z, double w, int lmax, double* sums) {
-    double p_prev = 1.0, p = z;
-    sums[0] += w;
-    if (lmax >= 1) sums[1] += w * z;
-    for (int l = 2; l <= lmax; ++l) {
-        const double next = ((2 * l - 1) * z * p - (l - 1) * p_prev) / l;
-        sums[l] += w * next;
-        p_prev = p;
-        p = next;
-    }
 }
 
 // One stratified batch: the sums over its walks of each order >= 2's

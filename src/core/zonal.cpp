@@ -53,17 +53,7 @@ std::vector<double> zonal_multipliers(const std::function<double(double)>& kerne
                 const double gamma = mid + half * rule.nodes[i];
                 const double f = rule.weights[i] * half * kernel_times_sin(gamma);
                 if (f == 0.0) continue;
-                // Legendre recurrence, l P_l = (2l-1) x P_{l-1} - (l-1) P_{l-2}.
-                const double x = std::cos(gamma);
-                double p0 = 1.0, p1 = x;
-                acc[0] += f;
-                if (lmax >= 1) acc[1] += f * x;
-                for (int l = 2; l <= lmax; ++l) {
-                    const double p2 = ((2.0 * l - 1.0) * x * p1 - (l - 1.0) * p0) / l;
-                    acc[l] += f * p2;
-                    p0 = p1;
-                    p1 = p2;
-                }
+                add_legendre(std::cos(gamma), f, lmax, acc.data());
             }
         }
         if (report) {

@@ -8,6 +8,20 @@
 
 namespace fogmap {
 
+// acc[l] += w P_l(x), l = 0..lmax, by the Legendre recurrence
+// l P_l = (2l-1) x P_(l-1) - (l-1) P_(l-2).
+inline void add_legendre(double x, double w, int lmax, double* acc) {
+    double p0 = 1.0, p1 = x;
+    acc[0] += w;
+    if (lmax >= 1) acc[1] += w * x;
+    for (int l = 2; l <= lmax; ++l) {
+        const double p2 = ((2.0 * l - 1.0) * x * p1 - (l - 1.0) * p0) / l;
+        acc[l] += w * p2;
+        p0 = p1;
+        p1 = p2;
+    }
+}
+
 // Lambda_0..lmax of any zonal kernel, given K(gamma) sin(gamma) (bounded).
 // Composite 20-point Gauss-Legendre: one panel per wavelength of P_lmax and
 // geometric panels towards gamma = 0, where a 1/gamma kernel gives a
