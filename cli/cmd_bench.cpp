@@ -24,7 +24,7 @@ const std::vector<OptionSpec>& bench_options() {
         {"no-bundled", "", "leave out the bundled sample map"},
         {"tolerance", "X", "the per-pixel bound of the convolve and runtime sections' runs (default 1e-3, convolve's)"},
         {"phase", "NAME", "convolve: the medium's phase, isotropic (default) or hg:g=G, in the runs and their direct quadrature"},
-        {"sections", "LIST", "comma list of sh,io,point,psf,runtime,convolve,scale,engine,orders (default all; scale, engine and orders are left out of --quick)"},
+        {"sections", "LIST", "comma list of sh,io,point,psf,runtime,convolve,scale,engine,orders (default all; scale, runtime, engine and orders are left out of --quick)"},
         {"cmgen", "PATH", "engine: Filament's cmgen to run side by side (default: cmgen in PATH, if any)"},
         {"engine-samples", "N", "engine: texels per level held to the direct quadrature (default 64)"},
         {"scale-widths", "LIST", "widths of the scale section's whole runs, of the first map resampled (default 2048,8192)"},
