@@ -311,11 +311,13 @@ HigherOrderMultipliers higher_order_multipliers(const HigherOrderOptions& o, dou
         if ((round >= 1 && r.converged) || r.walks >= o.max_walks) break;
         // The walks the target needs, at the noise measured (sigma ~ 1/sqrt(walks)).
         const double need = n * std::pow(r.sigma_max / o.sigma_target, 2.0) * 1.1 - n;
+        if (o.progress) o.progress(std::min(0.99, n / std::max(n, n + need)));
         round_batches = static_cast<int>(std::clamp(need, static_cast<double>(kFirstRoundBatches), static_cast<double>(kMaxRoundBatches)));
         round_batches = static_cast<int>(std::min<long long>(round_batches, std::max<long long>(1, (o.max_walks - r.walks + kBatchWalks - 1) / kBatchWalks)));
     }
     r.lmax = lmax;
     fit_lobes(r, o.g);
+    if (o.progress) o.progress(1.0);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
 }

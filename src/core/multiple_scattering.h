@@ -16,6 +16,7 @@
 // fall below their noise.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace fogmap {
@@ -30,6 +31,9 @@ struct HigherOrderOptions {
     long long max_walks = 8'000'000;
     int lmax_cap = 256;
     std::uint64_t seed = 0x5eed'f09'3a9ULL;
+    // Called after each round of walks with the fraction done (the walks
+    // run over the walks the noise target needs, as last estimated); may be empty.
+    std::function<void(double)> progress;
 };
 
 // The walked multipliers carry noise in every band, which summed into

@@ -350,6 +350,7 @@ void ConvolveJob::make_kernels(const ReadInfo& info) {
         HigherOrderOptions ho;
         ho.tsv = o_.tsv, ho.g = o_.hg_g, ho.albedo = o_.albedo;
         ho.sigma_target = std::max(o_.tolerance, 1e-4);  // the walk's noise, per band, relative to all orders' Lambda_0
+        ho.progress = [this](double f) { progress("orders", f); };
         higher_ = higher_order_multipliers(ho, psf_->multipliers(0)[0]);
         seconds_["higher_orders"] = higher_->seconds;
         if (!split_) {

@@ -123,7 +123,7 @@ struct ConvolveOptions {
     NonFinitePolicy nonfinite = NonFinitePolicy::Error;
     bool keep_negative = false;
     size_t max_pixels = kDefaultMaxPixels;  // larger inputs are refused before they are read
-    // The run's progress (core/progress.h): stages read, analysis, airlight,
+    // The run's progress (core/progress.h): stages read, analysis, orders (the higher orders' walk), airlight,
     // irradiance, specular, runtime, done; may be empty.
     Progress progress;
 };
