@@ -782,3 +782,31 @@ TEST(Fogview, InputMapDrawsBeforeTheRuntimeBasis) {
         EXPECT_FALSE(work_folder && !fs::exists("/proc/" + name.substr(8))) << entry.path() << " left behind";
     }
 }
+
+// An input map with --scattering all (docs/design.md section 20): fogview's
+// own run convolves with all orders, so its background is fogmap's fogged.exr
+// of all orders (1 %), and not the single-scattering one (the orders add
+// more than 5 % there at Tsv 1).
+TEST(Fogview, AllOrdersBackgroundIsTheAllOrdersMap) {
+    auto fogged_of = [](Scattering scattering, const std::string& name) {
+        ConvolveOptions o;
+        o.input = fixture_input();
+        o.output_dir = (test::scratch_dir(name) / "out").string();
+        o.tsv = 1.0;
+        o.scattering = scattering;
+        o.lobes = phong_lobes({16, 64, 256, 1024});  // fogview's own run
+        o.outputs = {OutputKind::Fogged};
+        run_convolve(o);
+        return load(fs::path(o.output_dir) / "fogged.exr");
+    };
+    const fogmap::Image all = fogged_of(Scattering::All, "fogview-all-orders"), single = fogged_of(Scattering::Single, "fogview-single-order");
+    double d[3], want[3], alone[3];
+    forward(30.0, -20.0, d);
+    fogview::sample_latlong(all, d, want);
+    fogview::sample_latlong(single, d, alone);
+    const auto got = centre_pixel(fixture_input() + " --tsv 1 --scattering all --camera 30,-20,6 --target 0,8,0");
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(got[c] / want[c], 1.0, 0.01) << "channel " << c;
+        EXPECT_GT(want[c] / alone[c], 1.05) << "channel " << c;
+    }
+}
