@@ -372,6 +372,7 @@ void ConvolveJob::make_kernels(const ReadInfo& info) {
     meta_.floats = {{"fogmap:tsv", static_cast<float>(o_.tsv)}};
     if (o_.hg_g != 0.0) meta_.floats.push_back({"fogmap:hg_g", static_cast<float>(o_.hg_g)});
     if (o_.albedo != 1.0) meta_.floats.push_back({"fogmap:albedo", static_cast<float>(o_.albedo)});
+    if (!split_ && all_orders_) meta_.strings.push_back({"fogmap:scattering", "all"});  // the split decides in produce_airlight
     if (o_.beta >= 0) meta_.floats.push_back({"fogmap:beta", static_cast<float>(o_.beta)});
     if (o_.distance >= 0) meta_.floats.push_back({"fogmap:distance", static_cast<float>(o_.distance)});
 }
