@@ -94,7 +94,7 @@ void bench_orders(const std::vector<std::pair<std::string, Image>>& maps, const 
                         worst = std::max(worst, std::abs(h.multiplier(l) - mc.higher_mean[l]) / joint);
                         sigma = std::max(sigma, mc.higher_sigma[l] / h.scale);
                     }
-                    const double kernel_error = std::max(h.sigma_max, h.fit_worst);
+                    const double kernel_error = h.stated_error();
                     rows.push_back({"-", "orders vs tracer", "Tsv " + num(tsv) + " g " + num(g) + " albedo " + num(albedo), h.seconds, sigma, worst, 0.0, 0.0,
                                     "walks " + std::to_string(h.walks) + ", kernel error " + num(kernel_error) + ", tracer walks " + std::to_string(r.walks)});
                     out << "| " << num(tsv) << " | " << num(g) << " | " << num(albedo) << " | " << num(h.multiplier(0), "%.5f") << " | " << num(h.scale, "%.5f")

@@ -15,6 +15,7 @@
 // pencil from the viewer, single scattering removed, to the band where they
 // fall below their noise.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -58,6 +59,9 @@ struct HigherOrderMultipliers {
     double fit_chi2 = 0.0;       // sum over the walked bands of ((fit - walked) / sigma)^2, over their count
     double fit_worst = 0.0;      // max |fit - walked| / scale
 
+    // The kernel's stated error, over all orders' Lambda_0: the larger of
+    // three of the walk's standard errors and the fit's departure from it.
+    double stated_error() const { return std::max(3.0 * sigma_max, fit_worst); }
     // Lambda_l of the fitted kernel, any l.
     double multiplier(int l) const;
     std::vector<double> multipliers(int lmax_out) const;  // Lambda_0..lmax_out

@@ -1110,7 +1110,7 @@ void ConvolveJob::produce_report(const Producer& p, const ReadInfo& info) {
                                    {"sigma", h.sigma_max},
                                    {"fit_chi2", h.fit_chi2},
                                    {"fit_error", h.fit_worst},
-                                   {"kernel_error", std::max(h.sigma_max, h.fit_worst)},
+                                   {"kernel_error", h.stated_error()},
                                    {"converged", h.converged},
                                    {"lobes", lobes},
                                    {"lmax", split_ ? orders_lmax_ : analysis_lmax_},
