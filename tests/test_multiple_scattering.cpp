@@ -65,7 +65,7 @@ TEST(HigherOrders, KernelIsPositiveAndItsMultipliers) {
     struct Case {
         double tsv, g, albedo;
     };
-    for (const Case c : {Case{1e-3, 0.0, 1.0}, Case{0.1, 0.95, 1.0}, Case{0.5, -0.5, 1.0}, Case{3.0, 0.85, 0.8}, Case{50.0, 0.5, 0.5}, Case{2.0, 0.0, 0.0}}) {
+    for (const Case c : {Case{1e-3, 0.0, 1.0}, Case{0.1, 0.95, 1.0}, Case{0.5, -0.5, 1.0}, Case{3.0, 0.85, 0.8}, Case{50.0, 0.5, 0.1}, Case{2.0, 0.0, 0.0}}) {
         const HigherOrderMultipliers h = walk(c.tsv, c.g, c.albedo);
         const int band = std::min(4000, h.band_for(h.scale > 0 ? 1e-13 * h.multiplier(0) / h.scale : 0.0));
         const std::vector<double> lambda = h.multipliers(band);
