@@ -26,6 +26,7 @@ run_expect(2 "--phase: expected isotropic or hg:g=G, got 'mie'" ${FOGMAP} convol
 run_expect(2 "--albedo must lie in \\[0, 1\\]" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --albedo 2)
 run_expect(2 "--scattering: expected single, all or auto, got 'double'" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --scattering double)
 run_expect(2 "outputs: runtime holds single scattering only" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --scattering all --outputs runtime)
+run_expect(2 "--scattering: all orders at Tsv 800 \\(g 0, albedo 1\\) take walks of about 320800 collisions, beyond the 2000" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 800 --scattering all)
 run_expect(2 "--outputs: basis is the paper's factorisation \\(eq. 22\\), isotropic" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --phase hg:g=0.85 --outputs basis)
 run_expect(2 "--outputs: runtime is built for albedo 1" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --albedo 0.8 --outputs runtime)
 run_expect(2 "--psf: the factorisation npsf is the paper's isotropic medium" ${FOGMAP} convolve ${map} -o ${WORK}/o --tsv 1 --albedo 0.8 --psf npsf)

@@ -310,6 +310,7 @@ void interact(GLFWwindow* window, Renderer& renderer, EnvironmentMaps* maps, con
     std::optional<MediumControl> medium;
     if (!input_map.empty() && maps) medium = MediumControl{s.hg_g, s.all_orders, false};
     std::future<EnvironmentMaps> reconvolved;
+    MediumControl shown = medium ? *medium : MediumControl{};  // the medium the maps on screen hold
     int runs = 0;
     // What the callbacks saw since the last frame, reached through the
     // window's user pointer. Our callbacks go in before ImGui's, which chain to them.
@@ -395,8 +396,12 @@ void interact(GLFWwindow* window, Renderer& renderer, EnvironmentMaps* maps, con
                     s.basis = maps->has_rank1() ? ViewState::Basis::Rank1 : ViewState::Basis::Exact;
                     s.tsv = static_cast<float>(maps->exact_tsv);
                 } catch (const std::exception& e) {
+                    // The view keeps the maps it has, and says which medium they hold.
                     std::fprintf(stderr, "fogview: warning: the map could not be convolved again: %s\n", e.what());
+                    s.hg_g = medium->g = shown.g;
+                    s.all_orders = medium->all = shown.all;
                 }
+                shown = *medium;
                 medium->busy = false;
             }
             if (!medium->busy && (s.hg_g != medium->g || s.all_orders != medium->all)) {

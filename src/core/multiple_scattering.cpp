@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "core/error.h"
@@ -259,10 +260,23 @@ double HigherOrderMultipliers::value(double gamma) const {
     return v;
 }
 
+double higher_order_walk_length(double tsv, double g, double albedo) {
+    const double diffusion = 0.5 * tsv * tsv * (1.0 - g) + tsv;
+    return albedo < 1.0 ? std::min(diffusion, 4.0 / (1.0 - albedo) + tsv) : diffusion;
+}
+
 HigherOrderMultipliers higher_order_multipliers(const HigherOrderOptions& o, double single_lambda0) {
     if (!(o.tsv >= 0.0) || !std::isfinite(o.tsv)) throw_invalid("higher orders: tsv must be finite and >= 0");
     if (!(o.g > -1.0 && o.g < 1.0)) throw_invalid("higher orders: g must lie in (-1, 1)");
     if (!(o.albedo >= 0.0 && o.albedo <= 1.0)) throw_invalid("higher orders: albedo must lie in [0, 1]");
+    if (const double n = higher_order_walk_length(o.tsv, o.g, o.albedo); n > kMaxHigherOrderWalk) {
+        char what[320];
+        std::snprintf(what, sizeof what,
+                      "higher orders: at Tsv %g (g %g, albedo %g) a walk takes about %.0f collisions, beyond the %.0f fogmap walks "
+                      "(the cost grows as Tsv^2): take a smaller Tsv, an albedo below 1, or single scattering",
+                      o.tsv, o.g, o.albedo, n, kMaxHigherOrderWalk);
+        throw_invalid(what);
+    }
     const auto t0 = std::chrono::steady_clock::now();
     HigherOrderMultipliers r;
     r.lmax = 0;

@@ -71,8 +71,19 @@ struct HigherOrderMultipliers {
     double value(double gamma) const;
 };
 
+// The collisions a walk takes, about: diffusion out of the ball,
+// T^2 (1 - g) / 2 + T (the transport path grows each collision's reach by
+// 1 / (1 - g)), or fewer where absorption ends it, 4 / (1 - albedo) + T
+// (the weight falls below the roulette's fiftieth). The walk's cost goes
+// as this times its walks.
+double higher_order_walk_length(double tsv, double g, double albedo);
+// Longer walks are refused: at Tsv 50 (isotropic, albedo 1: 1300
+// collisions) the walk took 54 s on 2 cores; the limit is Tsv ~ 62 there.
+constexpr double kMaxHigherOrderWalk = 2000.0;
+
 // single_lambda0: Lambda_0 of the single-scattering kernel the orders are
-// added to (the scale of the noise target).
+// added to (the scale of the noise target). Throws InvalidArgument for a
+// walk longer than kMaxHigherOrderWalk.
 HigherOrderMultipliers higher_order_multipliers(const HigherOrderOptions& options, double single_lambda0);
 
 }  // namespace fogmap

@@ -151,6 +151,11 @@ void check_options(const ConvolveOptions& o) {
     }
     if (o.scattering != Scattering::Single) {
         if (o.psf != PsfModel::Exact) throw_invalid("scattering: all orders add to the exact PSF; the factorisation npsf is single scattering");
+        if (const double n = higher_order_walk_length(o.tsv, o.hg_g, o.albedo); n > kMaxHigherOrderWalk)
+            throw_invalid("scattering: all orders at Tsv " + shortest(o.tsv) + " (g " + shortest(o.hg_g) + ", albedo " + shortest(o.albedo) +
+                          ") take walks of about " + std::to_string(std::lround(n)) + " collisions, beyond the " +
+                          std::to_string(std::lround(kMaxHigherOrderWalk)) +
+                          " fogmap walks (the cost grows as Tsv^2); take a smaller Tsv, an albedo below 1, or scattering single");
         for (OutputKind k : {OutputKind::Basis, OutputKind::Runtime, OutputKind::IblRuntime})
             if (o.outputs.count(k))
                 throw_invalid(std::string("outputs: ") + to_string(k) + " holds single scattering only (its kernels follow Tsv and depth); use scattering single");
