@@ -1186,7 +1186,8 @@ void ConvolveJob::produce_report(const Producer& p, const ReadInfo& info) {
         // every value is below FLT_MIN have lost all precision, or are 0.
         std::string underflowed;
         for (const OutputRecord& r : result_.outputs)
-            if (r.max_value < std::numeric_limits<float>::min() && r.file.rfind("runtime/", 0) != 0) underflowed += (underflowed.empty() ? "" : ", ") + r.file;
+            if (r.max_value < std::numeric_limits<float>::min() && r.file.rfind("runtime/", 0) != 0 && !(o_.albedo == 0.0 && r.file == "airlight.exr"))
+                underflowed += (underflowed.empty() ? "" : ", ") + r.file;  // (albedo 0: no airlight, by the physics)
         if (!underflowed.empty())
             warnings.push_back("Tsv " + Json(o_.tsv).dump() + ": " + underflowed + " underflow float: every value is below 1.2e-38 (e^-Tsv = " +
                                Json(std::exp(-o_.tsv)).dump() + "), so they hold 0 or denormals where the physics says positive");
