@@ -35,15 +35,7 @@ inline bool write_rgb(const std::string& path, const Image& image) {
 }
 
 // `image` box-filtered by `factor`: each factor x factor block's mean.
-inline Image box_filtered(const Image& image, int factor) {
-    const int w = image.width / factor, h = image.height / factor;
-    Image small{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3, 0.0f)};
-    for (int y = 0; y < image.height; ++y)
-        for (int x = 0; x < image.width; ++x)
-            for (int c = 0; c < 3; ++c)
-                small.rgb[3 * (static_cast<size_t>(y / factor) * w + x / factor) + c] += image.rgb[3 * (static_cast<size_t>(y) * image.width + x) + c] / (factor * factor);
-    return small;
-}
+inline Image box_filtered(const Image& image, int factor) { return block_means(image, factor); }
 
 // Writes a grey float EXR whose pixel (x, y) is f(direction of its centre).
 template <class F>

@@ -134,9 +134,7 @@ int check_default_outputs(const Image& map, const std::string& name, double tsv,
         // All orders: the truth adds the higher orders' kernel, the one the
         // run's walk makes (the same seeds and noise target: deterministic),
         // integrated over each input pixel like the PSF.
-        HigherOrderOptions ho;
-        ho.tsv = tsv, ho.g = hg, ho.sigma_target = std::max(X, 1e-4);
-        const HigherOrderMultipliers orders = higher_order_multipliers(ho, psf_hg_kernel(tsv, hg).multipliers(0)[0]);
+        const HigherOrderMultipliers orders = higher_order_multipliers(higher_order_options(tsv, hg, 1.0, X), psf_hg_kernel(tsv, hg).multipliers(0)[0]);
         const ZonalKernel kernel = higher_orders_kernel(orders, tsv, hg, 1.0);
         reference::RefKernel higher;
         higher.k = [kernel](double g) { return kernel.value(g); };

@@ -234,17 +234,7 @@ BenchResult run_bench(const BenchOptions& o) {
         ReadInfo info;
         Image img = read_image(f, ColorOptions{}, info);
         for (float& v : img.rgb) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
-        if (o.quick && img.width > 256) {  // --quick: box-downsample to 256 wide
-            const int k = img.width / 256;
-            Image small;
-            small.width = img.width / k, small.height = img.height / k;
-            small.rgb.assign(small.pixels() * 3, 0.0f);
-            for (int y = 0; y < small.height * k; ++y)
-                for (int x = 0; x < small.width * k; ++x)
-                    for (int c = 0; c < 3; ++c)
-                        small.rgb[3 * (static_cast<size_t>(y / k) * small.width + x / k) + c] += img.rgb[3 * (static_cast<size_t>(y) * img.width + x) + c] / (k * k);
-            img = std::move(small);
-        }
+        if (o.quick && img.width > 256) img = block_means(img, img.width / 256);  // --quick: box-downsample to 256 wide
         maps.emplace_back(fs::path(f).stem().string(), std::move(img));
     }
 
@@ -486,16 +476,20 @@ BenchResult run_bench(const BenchOptions& o) {
     }
 
     // --- 9. The engine set beside cmgen, on the real maps (not --quick).
-    if (wants("engine") && !o.quick) {
-        std::vector<std::pair<std::string, Image>> real_maps;
+    // The real maps among them (the bundled and the user's), for the sections that compare whole runs on them.
+    auto real_maps = [&] {
+        std::vector<std::pair<std::string, Image>> real;
         for (const auto& [name, img] : maps)
-            if (name != "furnace" && name != "tiny" && name != "large" && name != "sun" && name != "horizon") real_maps.emplace_back(name, img);
+            if (name != "furnace" && name != "tiny" && name != "large" && name != "sun" && name != "horizon") real.emplace_back(name, img);
+        return real;
+    };
+    if (wants("engine") && !o.quick) {
         EngineBenchOptions eo;
         eo.cmgen = o.cmgen;
         eo.samples = o.engine_samples;
         eo.repeats = std::min(repeats, 3);
         eo.tolerance = o.tolerance;
-        bench_engine(real_maps, (fs::path(o.output_dir) / "engine-runs").string(), eo, rows, result.failed_checks, say);
+        bench_engine(real_maps(), (fs::path(o.output_dir) / "engine-runs").string(), eo, rows, result.failed_checks, say);
         std::error_code ec;
         fs::remove_all(fs::path(o.output_dir) / "engine-runs", ec);
     }
@@ -503,13 +497,10 @@ BenchResult run_bench(const BenchOptions& o) {
     // --- All scattering orders (bench/bench_orders.h): the bundled and the user's maps.
     std::string orders_md;
     if (wants("orders") && !o.quick) {
-        std::vector<std::pair<std::string, Image>> real_maps;
-        for (const auto& [name, img] : maps)
-            if (name != "furnace" && name != "tiny" && name != "large" && name != "sun" && name != "horizon") real_maps.emplace_back(name, img);
         OrdersBenchOptions oo;
         oo.repeats = std::min(repeats, 3);
         oo.tolerance = o.tolerance;
-        bench_orders(real_maps, (fs::path(o.output_dir) / "orders-runs").string(), oo, rows, result.failed_checks, orders_md, say);
+        bench_orders(real_maps(), (fs::path(o.output_dir) / "orders-runs").string(), oo, rows, result.failed_checks, orders_md, say);
         std::error_code ec;
         fs::remove_all(fs::path(o.output_dir) / "orders-runs", ec);
     }

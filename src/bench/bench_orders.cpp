@@ -30,9 +30,7 @@ std::string num(double v, const char* f = "%.3g") {
 }
 
 HigherOrderMultipliers walk(double tsv, double g, double albedo, double tolerance) {
-    HigherOrderOptions o;
-    o.tsv = tsv, o.g = g, o.albedo = albedo, o.sigma_target = std::max(tolerance, 1e-4);
-    return higher_order_multipliers(o, psf_hg_kernel(tsv, g, albedo).multipliers(0)[0]);
+    return higher_order_multipliers(higher_order_options(tsv, g, albedo, tolerance), psf_hg_kernel(tsv, g, albedo).multipliers(0)[0]);
 }
 
 // Relative RMS of single against all orders over the hemisphere about a

@@ -27,6 +27,19 @@ inline Image replicate_pixels(const Image& image, int factor) {
     return out;
 }
 
+// The mean of each factor x factor block (rows and columns past the last
+// whole block are left out): the map at a coarser grid.
+inline Image block_means(const Image& image, int factor) {
+    Image out{image.width / factor, image.height / factor, {}};
+    out.rgb.assign(out.pixels() * 3, 0.0f);
+    for (int y = 0; y < out.height * factor; ++y)
+        for (int x = 0; x < out.width * factor; ++x)
+            for (int c = 0; c < 3; ++c)
+                out.rgb[3 * (static_cast<size_t>(y / factor) * out.width + x / factor) + c] +=
+                    image.rgb[3 * (static_cast<size_t>(y) * image.width + x) + c] / static_cast<float>(factor * factor);
+    return out;
+}
+
 // The centre pixel of each odd factor x factor block: a map evaluated on a
 // replicated grid, read back at the original pixels' centres.
 inline Image block_centres(const Image& image, int factor) {

@@ -260,6 +260,13 @@ double HigherOrderMultipliers::value(double gamma) const {
     return v;
 }
 
+HigherOrderOptions higher_order_options(double tsv, double g, double albedo, double tolerance) {
+    HigherOrderOptions o;
+    o.tsv = tsv, o.g = g, o.albedo = albedo;
+    o.sigma_target = std::max(tolerance, 1e-4);
+    return o;
+}
+
 double higher_order_walk_length(double tsv, double g, double albedo) {
     const double diffusion = 0.5 * tsv * tsv * (1.0 - g) + tsv;
     return albedo < 1.0 ? std::min(diffusion, 4.0 / (1.0 - albedo) + tsv) : diffusion;

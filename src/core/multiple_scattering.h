@@ -45,6 +45,10 @@ struct HigherOrderOptions {
 // weighted by their standard errors: positive and smooth at every angle,
 // with every band (the twice-scattered light, whose multipliers go as
 // g^2l, is such a lobe; each order of an unbounded medium is one).
+// The walk of a run at per-pixel tolerance X: the noise target max(X, 1e-4)
+// (fogmap convolve, and the bench and tests that hold its outputs).
+HigherOrderOptions higher_order_options(double tsv, double g, double albedo, double tolerance);
+
 struct HigherOrderMultipliers {
     std::vector<double> lambda;  // Lambda_0..lmax of orders >= 2, as walked
     std::vector<double> sigma;   // their standard errors (from the spread of batch means)

@@ -302,6 +302,10 @@ private:
     double orders_change_ = 0.0;   // largest change the orders make to fogged.exr, relative to the bound's scale
     int orders_lmax_ = 0;
     Image estimate_map_;           // the input averaged to about 128 rows: what the estimates read
+    // All orders: the higher orders' multipliers join the PSF's.
+    void add_higher_orders();
+    // The fogged map's and the irradiance's multipliers from the PSF's (eq. 26).
+    void derive_fogged_multipliers();
     std::pair<Image, Image> scattering_estimates();
     ZonalKernel all_orders_kernel() const;
     std::pair<double, double> orders_change(const Image& single, const Image& orders) const;
@@ -352,24 +356,15 @@ void ConvolveJob::make_kernels(const ReadInfo& info) {
     npsf_lambda_ = zonal_npsf(analysis_lmax_);  // the multipliers alone: no table of the kernel
     psf_lambda_ = psf_->multipliers(analysis_lmax_);
     if (o_.scattering != Scattering::Single) {
-        HigherOrderOptions ho;
-        ho.tsv = o_.tsv, ho.g = o_.hg_g, ho.albedo = o_.albedo;
-        ho.sigma_target = std::max(o_.tolerance, 1e-4);  // the walk's noise, per band, relative to all orders' Lambda_0
+        HigherOrderOptions ho = higher_order_options(o_.tsv, o_.hg_g, o_.albedo, o_.tolerance);
         ho.progress = [this](double f) { progress("orders", f); };
         higher_ = higher_order_multipliers(ho, psf_->multipliers(0)[0]);
         seconds_["higher_orders"] = higher_->seconds;
-        if (!split_) {
-            // The SH method: all orders where they change Lambda_0 by more than the tolerance.
-            all_orders_ = o_.scattering == Scattering::All || higher_->lambda[0] > o_.tolerance * higher_->scale;
-            if (all_orders_) {
-                const std::vector<double> h = higher_->multipliers(analysis_lmax_);
-                for (int l = 0; l <= analysis_lmax_; ++l) psf_lambda_[l] += h[l];
-            }
-        }
+        // The SH method: all orders where they change Lambda_0 by more than
+        // the tolerance (the split decides in produce_airlight, per pixel).
+        if (!split_ && (o_.scattering == Scattering::All || higher_->lambda[0] > o_.tolerance * higher_->scale)) add_higher_orders();
     }
-    fogged_lambda_ = psf_lambda_;  // attenuated + airlight in SH (eq. 26)
-    for (double& v : fogged_lambda_) v += attenuation_;
-    irradiance_lambda_ = product(fogged_lambda_, zonal_clamped_cosine(analysis_lmax_));
+    derive_fogged_multipliers();
     seconds_["kernels"] = seconds_since(t);
 
     meta_.strings = {{"fogmap:version", FOGMAP_VERSION}, {"fogmap:psf", to_string(o_.psf)}, {"fogmap:kernel", psf_->spec()}, {"fogmap:window", to_string(o_.window)},
@@ -377,7 +372,7 @@ void ConvolveJob::make_kernels(const ReadInfo& info) {
     meta_.floats = {{"fogmap:tsv", static_cast<float>(o_.tsv)}};
     if (o_.hg_g != 0.0) meta_.floats.push_back({"fogmap:hg_g", static_cast<float>(o_.hg_g)});
     if (o_.albedo != 1.0) meta_.floats.push_back({"fogmap:albedo", static_cast<float>(o_.albedo)});
-    if (!split_ && all_orders_) meta_.strings.push_back({"fogmap:scattering", "all"});  // the split decides in produce_airlight
+    if (all_orders_) meta_.strings.push_back({"fogmap:scattering", "all"});
     if (o_.beta >= 0) meta_.floats.push_back({"fogmap:beta", static_cast<float>(o_.beta)});
     if (o_.distance >= 0) meta_.floats.push_back({"fogmap:distance", static_cast<float>(o_.distance)});
 }
@@ -451,12 +446,11 @@ void ConvolveJob::produce_airlight(const Producer& p) {
         const auto [single, orders] = scattering_estimates();
         seconds_["orders_estimate"] = seconds_since(t_estimate);
         std::tie(orders_change_, all_to_single_) = orders_change(single, orders);
-        all_orders_ = o_.scattering == Scattering::All || orders_change_ > o_.tolerance;
-        air = airlight_split(input_, all_orders_ ? all_orders_kernel() : *psf_, full_lmax_, o_.progress, o_.tolerance);
-        if (all_orders_) {
-            const std::vector<double> lambda = higher_->multipliers(analysis_lmax_);
-            for (int l = 0; l <= analysis_lmax_; ++l) psf_lambda_[l] += lambda[l], fogged_lambda_[l] += lambda[l];
-            irradiance_lambda_ = product(fogged_lambda_, zonal_clamped_cosine(analysis_lmax_));
+        const bool all_orders = o_.scattering == Scattering::All || orders_change_ > o_.tolerance;
+        air = airlight_split(input_, all_orders ? all_orders_kernel() : *psf_, full_lmax_, o_.progress, o_.tolerance);
+        if (all_orders) {
+            add_higher_orders();
+            derive_fogged_multipliers();
             meta_.strings.push_back({"fogmap:scattering", "all"});
         }
     }
@@ -491,16 +485,7 @@ std::pair<Image, Image> ConvolveJob::scattering_estimates() {
     // On the map averaged over f x f blocks down to about 128 rows (band 64
     // needs no more): the change is that of f x f blocks' means.
     const int f = std::max(1, input_.height / 128);
-    estimate_map_ = input_;
-    if (f > 1) {
-        const int w = input_.width / f, h = input_.height / f;
-        estimate_map_ = Image{w, h, PixelBuffer(static_cast<size_t>(w) * h * 3, 0.0f)};
-        for (int y = 0; y < h * f; ++y)
-            for (int x = 0; x < w * f; ++x)
-                for (int c = 0; c < 3; ++c)
-                    estimate_map_.rgb[3 * (static_cast<size_t>(y / f) * w + x / f) + c] +=
-                        input_.rgb[3 * (static_cast<size_t>(y) * input_.width + x) + c] / static_cast<float>(f * f);
-    }
+    estimate_map_ = f > 1 ? block_means(input_, f) : input_;
     orders_lmax_ = std::min(max_exact_band(estimate_map_.height), 64);
     ShCoefficients sh[3];
     for (int c = 0; c < 3; ++c) sh[c] = analyse_channel(estimate_map_, c, orders_lmax_);
@@ -510,6 +495,18 @@ std::pair<Image, Image> ConvolveJob::scattering_estimates() {
         return out;
     };
     return {filtered(psf_->multipliers(orders_lmax_)), filtered(higher_->multipliers(orders_lmax_))};
+}
+
+void ConvolveJob::add_higher_orders() {
+    all_orders_ = true;
+    const std::vector<double> h = higher_->multipliers(analysis_lmax_);
+    for (int l = 0; l <= analysis_lmax_; ++l) psf_lambda_[l] += h[l];
+}
+
+void ConvolveJob::derive_fogged_multipliers() {
+    fogged_lambda_ = psf_lambda_;  // attenuated + airlight in SH (eq. 26)
+    for (double& v : fogged_lambda_) v += attenuation_;
+    irradiance_lambda_ = product(fogged_lambda_, zonal_clamped_cosine(analysis_lmax_));
 }
 
 // Single scattering plus the higher orders, one kernel: the PSF's core and

@@ -30,13 +30,11 @@ ZonalKernel higher_orders_kernel(const HigherOrderMultipliers& orders, double ts
 }
 
 ZonalKernel higher_orders_kernel(double tsv, double g, double albedo) {
-    HigherOrderOptions o;
-    o.tsv = tsv, o.g = g, o.albedo = albedo;
     if (!(tsv >= 0.0) || !std::isfinite(tsv)) throw_invalid("higher-orders: tsv must be finite and >= 0");
     if (!(g > -1.0 && g < 1.0)) throw_invalid("higher-orders: g must lie in (-1, 1)");
     if (!(albedo >= 0.0 && albedo <= 1.0)) throw_invalid("higher-orders: albedo must lie in [0, 1]");
     const double single = psf_hg_kernel(tsv, g, albedo).multipliers(0)[0];
-    return higher_orders_kernel(higher_order_multipliers(o, single), tsv, g, albedo);
+    return higher_orders_kernel(higher_order_multipliers(higher_order_options(tsv, g, albedo, 1e-3), single), tsv, g, albedo);
 }
 
 KernelInfo kernel_info_higher_orders() {
