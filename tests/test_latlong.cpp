@@ -182,6 +182,23 @@ double brute_cell(const ZonalKernel& k, const Vec3& o, const Cell& c) {
     return sum * std::abs(b - a) * (c.lon1 - c.lon0) / (4.0 * m * m);
 }
 
+// brute_cell for a bounded kernel over the cell that holds o, `levels`
+// times finer in the quarters that hold o (a peak narrower than the
+// sub-cells: 48 x 2^6 of them across a pixel), where cell_integral's 2x2
+// Gauss misses the cusp of K(angle) at o by up to 1e-4 of the weight.
+double brute_cell_around(const ZonalKernel& k, const Vec3& o, const Cell& c, int levels) {
+    if (levels == 0) return brute_cell(k, o, c);
+    const double uo = o.y, lo = std::atan2(o.x, o.z);
+    const double um = 0.5 * (c.u0 + c.u1), lm = 0.5 * (c.lon0 + c.lon1);
+    double sum = 0.0;
+    for (const Cell& q : {Cell{c.u0, um, c.lon0, lm}, Cell{c.u0, um, lm, c.lon1}, Cell{um, c.u1, c.lon0, lm}, Cell{um, c.u1, lm, c.lon1}}) {
+        const double half_lon = 0.5 * std::abs(q.lon1 - q.lon0), off = std::remainder(lo - 0.5 * (q.lon0 + q.lon1), 2.0 * kPi);
+        const bool holds = uo >= std::min(q.u0, q.u1) && uo <= std::max(q.u0, q.u1) && std::abs(off) <= half_lon;
+        sum += holds ? brute_cell_around(k, o, q, levels - 1) : brute_cell(k, o, q);
+    }
+    return sum;
+}
+
 // The stencil's shared-geometry rules (src/pixel/direct.cpp, FastStencil: a
 // Duffy map in the cell that holds the output centre, quartered 4x4 Gauss
 // next to it, fixed 3x3 and 4x4 rules beyond) against independent
@@ -193,8 +210,11 @@ double brute_cell(const ZonalKernel& k, const Vec3& o, const Cell& c) {
 // general rule, places its nodes in u and is 5e-4 off in a pole's row; it
 // is the reference only for the holding cell away from the poles' rows,
 // where its refinement reaches 2^-16 of a pixel.
-TEST(LatLong, StencilWeightsMatchIndependentQuadrature) {
-    const ZonalKernel psf = psf_kernel(0.5);
+// The worst |stencil weight - independent quadrature| / weight of `kernel`
+// over the sources below, at 64x32 and 512x256 (see the test after it);
+// one in `far_sample` of the pixels beyond 1.5 px is checked at 256 rows.
+double worst_stencil_weight(const ZonalKernel& kernel, const char* label, int far_sample = 17) {
+    double worst_all = 0.0;
     for (const auto& [w, h] : {std::pair{64, 32}, std::pair{512, 256}}) {
         const LatLongGrid g{w, h};
         NearField near;
@@ -202,7 +222,7 @@ TEST(LatLong, StencilWeightsMatchIndependentQuadrature) {
         for (const auto& [sx, sy] : {std::pair{5, 0}, std::pair{w / 3, 1}, std::pair{w / 2, h - 1}, std::pair{7, h / 3}}) {
             Image one{w, h, PixelBuffer(3 * static_cast<size_t>(w) * h, 0.0f)};
             one.rgb[3 * (static_cast<size_t>(sy) * w + sx)] = 1.0f;
-            const Image out = stencil_convolve(one, psf, near);
+            const Image out = stencil_convolve(one, kernel, near);
             const Cell cell = pixel_cell(g, sx, sy);
             double worst = 0.0;
             int checked = 0;
@@ -213,18 +233,44 @@ TEST(LatLong, StencilWeightsMatchIndependentQuadrature) {
                     const bool holding = x == sx && y == sy;
                     // The holding cell, a third of the pixels within 1.5 px
                     // (a pole's rows hold hundreds), a sample of the rest.
-                    if (d > near.radius || (!holding && (x + 3 * y) % (d <= 1.5 * kPi / h ? 3 : 17) != 0)) continue;
+                    if (d > near.radius || (!holding && (x + 3 * y) % (d <= 1.5 * kPi / h ? 3 : h > 64 ? far_sample : 17) != 0)) continue;
                     if (holding && (sy == 0 || sy == h - 1)) continue;
                     // The sub-cells' reach: the pole row's neighbours lie 0.006 px apart at 512.
                     if (!holding && d < 0.5 * kPi / h) continue;
-                    const double expected = holding ? cell_integral(psf, o, cell) : brute_cell(psf, o, cell);
+                    const double expected = !holding ? brute_cell(kernel, o, cell) : kernel.features().core > 0.0 ? cell_integral(kernel, o, cell)
+                                                                                                           : brute_cell_around(kernel, o, cell, 6);
                     const double got = out.rgb[3 * (static_cast<size_t>(y) * w + x)];
                     worst = std::max(worst, std::abs(got - expected) / expected);
                     ++checked;
                 }
-            EXPECT_GE(checked, 8) << w << "x" << h << " source " << sx << "," << sy;
-            EXPECT_LT(worst, 1e-5) << w << "x" << h << " source " << sx << "," << sy;
-            std::printf("%dx%d source (%d, %d): %d weights, worst %.2g\n", w, h, sx, sy, checked, worst);
+            EXPECT_GE(checked, 8) << label << " " << w << "x" << h << " source " << sx << "," << sy;
+            std::printf("%s %dx%d source (%d, %d): %d weights, worst %.2g\n", label, w, h, sx, sy, checked, worst);
+            worst_all = std::max(worst_all, worst);
         }
     }
+    return worst_all;
+}
+
+TEST(LatLong, StencilWeightsMatchIndependentQuadrature) {
+    EXPECT_LT(worst_stencil_weight(psf_kernel(0.5), "psf:tsv=0.5"), 1e-5);
+}
+
+// The same rules for peaks whose tails fall as a power of gamma
+// (KernelFeatures::power_law): the airlight in front of a surface, whose
+// peak is (Tsv - Tvp) / Tsv wide, from half the sphere to a thousandth of
+// a pixel at 32 rows, and the HG phase's forward lobe (the PSF's and that
+// of a ray stopping short of the source). References as for the PSF, the
+// holding cell's by brute_cell_around (levels 6, 9 and 14 agree to 9
+// digits). 1e-5 of the weight as for the PSF (measured worst 1.2e-7 for
+// peaks down to 1/200 of a pixel), except the peak of 1e-4 rad at 64x32,
+// 2.1e-5 off in the holding cell next to a pole's row (5e-5 allowed; the
+// general rule these kernels took before was 6.8e-3 off there, and 1.4e-4
+// at mid-latitude, where the fixed rules are within 1.2e-7).
+TEST(LatLong, StencilWeightsOfPowerLawPeaksMatchIndependentQuadrature) {
+    for (const auto& [tsv, tvp] : {std::pair{10.0, 5.3}, std::pair{0.5, 0.45}, std::pair{10.0, 9.98}, std::pair{10.0, 9.999}}) {
+        const ZonalKernel k = depth_kernel(tsv, tvp);
+        ASSERT_TRUE(k.features().power_law);
+        EXPECT_LT(worst_stencil_weight(k, k.spec().c_str(), 67), tvp == 9.999 ? 5e-5 : 1e-5);
+    }
+    for (const ZonalKernel& k : {psf_hg_kernel(0.5, 0.85), depth_kernel(2.0, 1.9, 0.95)}) EXPECT_LT(worst_stencil_weight(k, k.spec().c_str(), 67), 1e-5);
 }

@@ -28,6 +28,12 @@ struct KernelFeatures {
     // support's end (GGX): a stencil over the support would cover half the
     // sphere, so a lobe too narrow for the SH band is split as the airlight is.
     bool heavy_tail = false;
+    // Beyond its width the kernel varies on the scale of gamma itself: a
+    // bounded peak (or none) over a tail that falls as a power of gamma, as
+    // the PSF's 1/gamma core does (the airlight at a depth, the HG phase).
+    // Fixed cell rules that resolve a 1/gamma core at some distance resolve
+    // it there too (pixel/direct.cpp, FastStencil).
+    bool power_law = false;
 };
 
 class ZonalKernel {

@@ -41,6 +41,7 @@ ZonalKernel runtime_basis_kernel(double tsv, double tvp, double hg_g) {
     if (tvp == 0.0 && hg_g != 0.0) {  // the limit: the phase itself, Lambda_l = g^l
         KernelFeatures f;
         f.support = kPi;
+        f.power_law = true;  // the HG phase: gamma^-3 beyond its forward lobe
         if (hg_g > 0.0) f.width = psf_hg_width(hg_g);
         return ZonalKernel("runtime", std::move(params), [hg_g](double gamma) { return hg_phase(hg_g, std::cos(gamma)); },
                            [hg_g](int lmax) {
@@ -53,6 +54,7 @@ ZonalKernel runtime_basis_kernel(double tsv, double tvp, double hg_g) {
     if (tvp == 0.0) {  // the limit: a uniform kernel of integral 1
         KernelFeatures f;
         f.support = kPi;
+        f.power_law = true;  // a constant: smooth on every scale
         return ZonalKernel("runtime", std::move(params), [](double) { return 1.0 / (4.0 * kPi); },
                            [](int lmax) {
                                std::vector<double> lambda(lmax + 1, 0.0);

@@ -66,16 +66,22 @@ public:
     // quadrature (tests/test_latlong.cpp); at 2.5, cell_integral's choice,
     // with nodes still in u, a pole's long thin cells were 3e-5 off.
     static constexpr double kRuleReach = 3.5;
+    // A 1/gamma core, or a peak whose tail falls as a power of gamma (the
+    // airlight at a depth, the HG phase: KernelFeatures::power_law). Beyond
+    // its width such a peak varies on the scale of gamma, more slowly than
+    // the core, so the same rules hold; cells that a peak narrower than two
+    // cell radii reaches are refined to it (reaches_narrow_peak), and the
+    // cell holding it takes Gauss panels in t graded from its width.
     static bool applies(const ZonalKernel& kernel, const NearField& near) {
         const KernelFeatures& f = kernel.features();
-        if (!(f.core > 0.0) || f.kink >= 0.0 || f.width > 0.0 || f.support < kPi) return false;
+        if (!(f.core > 0.0 || f.power_law) || f.kink >= 0.0 || (f.width > 0.0 && !f.power_law) || f.support < kPi) return false;
         if (!near.far) return true;
         const KernelFeatures& g = near.far->features();
         return g.core == 0.0 && g.kink < 0.0 && g.support >= kPi;
     }
 
     FastStencil(const LatLongGrid& g, const ZonalKernel& kernel, const NearField& near)
-        : kernel_(&kernel), far_(near.far ? &*near.far : nullptr), width_(g.width) {
+        : kernel_(&kernel), far_(near.far ? &*near.far : nullptr), width_(g.width), peak_(kernel.features().width) {
         const int w = g.width, h = g.height;
         rows_.resize(h);
         out_u_.resize(h);
@@ -111,6 +117,7 @@ public:
         // curvature: far below 1e-6.
         double max_radius = 0.0;
         for (const Row& r : rows_) max_radius = std::max(max_radius, r.radius);
+        pixel_radius_ = max_radius;
         const double reach = std::min(kPi, near.radius + 2.0 * max_radius);
         const double s_max = 2.0 * std::sin(0.5 * reach) + 1e-12;
         step_ = kPi / h / 32.0;
@@ -141,7 +148,7 @@ public:
         const double ou = out_u_[y], oc = out_c_[y];
         // Distance to the cell's centre (mid-u, as cell_integral takes it).
         const double dist = std::acos(std::clamp(ou * p.u + oc * p.c * col.cos_mid, -1.0, 1.0));
-        if (!(dist >= kRuleReach * p.radius)) {
+        if (!(dist >= kRuleReach * p.radius) || reaches_narrow_peak(dist, p.radius, p.radius)) {
             const double u0 = p.u - p.hu, u1 = p.u + p.hu, l0 = 2.0 * kPi * d / width_ - hl_, l1 = l0 + 2.0 * hl_;
             if (row == y && d == 0) return holding_core(ou, oc, u0, u1, l0, l1);
             return near_core(ou, oc, u0, u1, l0, l1, 0);
@@ -179,14 +186,23 @@ private:
                 const int ku = std::clamp(static_cast<int>(std::lround(along_u / along_lon)), 1, 4096);
                 const int kl = std::clamp(static_cast<int>(std::lround(along_lon / along_u)), 1, 4096);
                 const double pa = a / ku, pb = b / kl;  // the part at o: [0, pa] x [0, pb]
+                // Gauss panels in t: one, or, where a bounded peak is narrower
+                // than the part, graded by doubling from the peak's width.
+                const double extent = std::hypot(std::abs(pa) / oc, std::abs(pb) * oc);
+                std::vector<double> edges{0.0};
+                for (double e = peak_ / extent; peak_ > 0.0 && e < 0.5; e *= 2.0) edges.push_back(e);
+                edges.push_back(1.0);
                 for (int tri = 0; tri < 2; ++tri)
-                    for (int i = 0; i < 12; ++i) {
-                        const double t = 0.5 * (1.0 + kGauss12Nodes[i]);
-                        for (int j = 0; j < 12; ++j) {
-                            const double q = 0.5 * (1.0 + kGauss12Nodes[j]);
-                            const double du = tri == 0 ? t * pa : t * q * pa, dl = tri == 0 ? t * q * pb : t * pb;
-                            const double s = chord(ou, oc, ou + du, dl);
-                            sum += 0.25 * kGauss12Weights[i] * kGauss12Weights[j] * t * std::abs(pa * pb) * (s > 0.0 ? direct(s) : 0.0);
+                    for (size_t panel = 0; panel + 1 < edges.size(); ++panel) {
+                        const double t0 = edges[panel], span = edges[panel + 1] - t0;
+                        for (int i = 0; i < 12; ++i) {
+                            const double t = t0 + span * (0.5 * (1.0 + kGauss12Nodes[i]));
+                            for (int j = 0; j < 12; ++j) {
+                                const double q = 0.5 * (1.0 + kGauss12Nodes[j]);
+                                const double du = tri == 0 ? t * pa : t * q * pa, dl = tri == 0 ? t * q * pb : t * pb;
+                                const double s = chord(ou, oc, ou + du, dl);
+                                sum += 0.25 * span * kGauss12Weights[i] * kGauss12Weights[j] * t * std::abs(pa * pb) * (s > 0.0 ? direct(s) : 0.0);
+                            }
                         }
                     }
                 // The rest of the rectangle: the strip beyond the part, along its long side.
@@ -196,8 +212,17 @@ private:
         return sum;
     }
 
+    // Whether a cell of radius r at distance dist from o lies within reach
+    // of a peak narrower than two radii of the row's pixels (`pixel`): such
+    // a cell is refined until its parts are under 0.3 of the peak's width,
+    // as cell_integral refines, but with its nodes placed in latitude.
+    bool reaches_narrow_peak(double dist, double r, double pixel) const {
+        return peak_ > 0.0 && peak_ < 2.0 * pixel && r > 0.3 * peak_ && dist - r < 8.0 * peak_;
+    }
+
     // A cell within kRuleReach of its radii of o that does not hold it:
-    // halved or quartered until each part lies that far, then 4x4 Gauss.
+    // halved or quartered until each part lies that far (and, for a narrow
+    // peak, is small beside it), then 4x4 Gauss.
     double near_core(double ou, double oc, double u0, double u1, double l0, double l1, int depth) const {
         const double um = 0.5 * (u0 + u1), lm = 0.5 * (l0 + l1);
         const double dist = chord(ou, oc, um, lm);
@@ -209,7 +234,7 @@ private:
                 const double dx = q.x - centre.x, dy = q.y - centre.y, dz = q.z - centre.z;
                 r = std::max(r, std::sqrt(dx * dx + dy * dy + dz * dz));
             }
-        if (dist < kRuleReach * r && depth < 24) {
+        if ((dist < kRuleReach * r || reaches_narrow_peak(dist, r, pixel_radius_)) && depth < 24) {
             // Halve the long side only (a cell near a pole is long and thin), both when near-square.
             const double c = std::sqrt(std::max(1e-300, 1.0 - um * um)), along_u = (u1 - u0) / c, along_lon = (l1 - l0) * c;
             if (along_u > 2.0 * along_lon) return near_core(ou, oc, u0, um, l0, l1, depth + 1) + near_core(ou, oc, um, u1, l0, l1, depth + 1);
@@ -281,6 +306,8 @@ private:
     const ZonalKernel* kernel_;
     const ZonalKernel* far_;
     int width_;
+    double peak_;  // the kernel's peak width (0: a 1/gamma core, or none)
+    double pixel_radius_ = 0.0;  // the largest pixel radius of the grid (near_core's narrow-peak test)
     std::vector<Row> rows_;
     std::vector<Column> columns_;
     std::vector<double> out_u_, out_c_;

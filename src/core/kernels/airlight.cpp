@@ -46,6 +46,7 @@ ZonalKernel psf_hg_kernel(double tsv, double g, double albedo) {
     KernelFeatures f;
     f.core = albedo * psf_hg_core(tsv, g);
     f.width = psf_hg_width(g);  // the forward lobe, 2 (1-g)/(1+g)
+    f.power_law = true;         // the phase falls like gamma^-3 beyond it
     f.support = kPi;
     if (tsv == 0.0 || albedo == 0.0)
         return ZonalKernel("psf", std::move(params), [](double) { return 0.0; }, [](int lmax) { return std::vector<double>(lmax + 1, 0.0); }, {});

@@ -34,7 +34,12 @@ ZonalKernel depth_kernel(double tsv, double tvp, double hg_g) {
         KernelFeatures f;
         f.support = std::numbers::pi;
         f.core = psf_hg_core_at_depth(tsv, tvp, hg_g);
-        f.width = std::min(std::min(1.0, std::abs(tsv - tvp) / tsv), hg_g > 0.0 ? psf_hg_width(hg_g) : 1.0);
+        // The forward lobe (width w_g in the scattering angle) seen from a
+        // segment that stops short of the source by a fraction 1 - d: the
+        // angles of its points reach gamma / (1 - d), so the peak is about
+        // (1 - d) w_g wide (g = 0.95, d = 0.95: K halves by gamma = 0.003).
+        f.width = std::min(1.0, std::abs(tsv - tvp) / tsv) * (hg_g > 0.0 ? std::min(1.0, psf_hg_width(hg_g)) : 1.0);
+        f.power_law = true;
         auto table = std::make_shared<LogGammaTable>([tsv, tvp, hg_g](double g) { return psf_hg_depth(g, tsv, tvp, hg_g); }, 2);
         const bool bounded = tvp < tsv;
         const double max_panel = psf_hg_panel(hg_g);
@@ -52,6 +57,7 @@ ZonalKernel depth_kernel(double tsv, double tvp, double hg_g) {
     const double core = tsv * std::exp(-tsv) / 4.0;
     f.core = tvp > tsv ? core : tvp == tsv ? 0.5 * core : 0.0;
     f.width = std::min(1.0, std::abs(tsv - tvp) / tsv);
+    f.power_law = true;  // beyond its width, the 1/gamma of the segment's nearest point to the source
     auto table = std::make_shared<LogGammaTable>([tsv, tvp](double g) { return psf_depth(g, tsv, tvp); });
     const bool bounded = tvp < tsv;
     return ZonalKernel("depth", std::move(params),
