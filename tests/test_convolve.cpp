@@ -341,7 +341,11 @@ void runtime_gives_the_exact_maps(double hg, const std::string& folder) {
         std::printf("runtime (g %g) %s at Tsv 0.5: worst %.3g of the bound\n", hg, stem, worst);
     }
     // An object at Tvp = 0.3: La_env = min(Tvp, Tsv) e^-Tsv sum_k c_k B_k
-    // against the depth kernel's own airlight (the split method), per pixel.
+    // against the depth kernel's own airlight (the split method), per pixel,
+    // within X: the pixels next to the sun take each member's integral over
+    // the cap of half a pixel, which the fit matches (measured 1.2e-4 of the
+    // bound; 1.75e-3 when the fit took the angles from half a pixel only, a
+    // member with a peak narrower than a pixel holding its energy inside it).
     {
         const Image input = test::read_rgb(o.input);
         const Image exact = airlight_split(input, depth_kernel(0.5, 0.3, hg), max_exact_band(input.height)).image;
@@ -349,7 +353,7 @@ void runtime_gives_the_exact_maps(double hg, const std::string& folder) {
             int w, h;
             const std::vector<double> got = combine_maps(out, rt["maps"]["background"], documented_coefficients(rt, 0.5, tvp), tvp * e, 0.0, w, h);
             const double worst = worst_relative(got, exact.rgb);
-            EXPECT_LE(worst, 2e-3);
+            EXPECT_LE(worst, 1e-3);
             std::printf("runtime (g %g) La_env at Tsv 0.5, Tvp %g: worst %.3g of the bound\n", hg, tvp, worst);
         }
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <numbers>
 
@@ -11,6 +12,7 @@
 #include "core/parallel.h"
 #include "core/progress.h"
 #include "core/psf.h"
+#include "core/quadrature.h"
 #include "core/zonal.h"
 
 namespace fogmap {
@@ -100,7 +102,34 @@ double kernel_mean(const std::vector<double>& angles, const std::vector<double>&
     return 0.5 * integral;
 }
 
-// One (Tsv, Tvp): its kernel M at the fit angles and its floor.
+// The mean of M over the cap gamma < a (a = min_angle, half a pixel):
+// integral_0^a M sin gamma d gamma / (1 - cos a), in ln gamma over 18
+// e-folds (below, gamma^2 M is under 1e-15 of the cap's share), 8-point
+// Gauss per 2 e-folds. A pixel next to a bright one takes the kernel's
+// integral over the cap, not its values at the angles, and a member whose
+// peak is narrower than a pixel (an object all but at the environment)
+// holds its energy there: the fit matches this mean as one more angle.
+double cap_mean(double a, const std::function<double(double)>& m) {
+    double sum = 0.0;
+    for (int panel = 0; panel < 9; ++panel) {
+        const double hi = std::log(a) - 2.0 * panel, lo = hi - 2.0;
+        for (int i = 0; i < 8; ++i) {
+            const double t = 0.5 * (lo + hi) + 0.5 * (hi - lo) * kGauss8Nodes[i], g = std::exp(t);
+            sum += 0.5 * (hi - lo) * kGauss8Weights[i] * m(g) * std::sin(g) * g;
+        }
+    }
+    return sum / (1.0 - std::cos(a));
+}
+
+// A kernel at the fit angles, then its cap mean (the last entry).
+std::vector<double> fit_values(const std::vector<double>& angles, double min_angle, const std::function<double(double)>& m) {
+    std::vector<double> n(angles.size() + 1);
+    for (size_t a = 0; a < angles.size(); ++a) n[a] = m(angles[a]);
+    n.back() = cap_mean(min_angle, m);
+    return n;
+}
+
+// One (Tsv, Tvp): its kernel M at the fit angles and its cap mean, and its floor.
 struct Sample {
     double tsv, tvp;
     bool node, verified;
@@ -313,15 +342,13 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
         }
     parallel_for(static_cast<int>(samples.size()), [&](int i) {
         Sample& s = samples[i];
-        s.n.resize(angles.size());
-        for (size_t a = 0; a < angles.size(); ++a) s.n[a] = runtime_kernel_value(angles[a], s.tsv, s.tvp, o.hg_g);
+        s.n = fit_values(angles, o.min_angle, [&](double g) { return runtime_kernel_value(g, s.tsv, s.tvp, o.hg_g); });
         s.floor = kFloor * kernel_mean(angles, s.n);
     });
 
     // The paper's rank 1: NPSF (N at Tsv = 1, d = inf) with c = 1 (for HG,
     // the same kernel with the phase).
-    std::vector<double> npsf(angles.size());
-    for (size_t a = 0; a < angles.size(); ++a) npsf[a] = runtime_kernel_value(angles[a], 1.0, INFINITY, o.hg_g);
+    const std::vector<double> npsf = fit_values(angles, o.min_angle, [&](double g) { return runtime_kernel_value(g, 1.0, INFINITY, o.hg_g); });
     for (const Sample& s : samples)
         if (std::isinf(s.tvp)) b.rank1_npsf_error = std::max(b.rank1_npsf_error, relative_error(s, npsf));
 
@@ -381,12 +408,11 @@ double runtime_basis_error(const RuntimeBasis& basis, double tsv, double tvp, in
     std::sort(g.begin(), g.end());
     g.erase(std::unique(g.begin(), g.end()), g.end());
     Sample s;
-    s.n.resize(g.size());
-    for (size_t a = 0; a < g.size(); ++a) s.n[a] = runtime_kernel_value(g[a], tsv, tvp, basis.options.hg_g);
+    const double hg = basis.options.hg_g;
+    s.n = fit_values(g, lo, [&](double x) { return runtime_kernel_value(x, tsv, tvp, hg); });
     s.floor = kFloor * kernel_mean(g, s.n);
-    std::vector<std::vector<double>> basis_n(basis.rank, std::vector<double>(g.size()));
-    for (int k = 0; k < basis.rank; ++k)
-        for (size_t a = 0; a < g.size(); ++a) basis_n[k][a] = runtime_kernel_value(g[a], basis.tsv_k[k], basis.tvp_k[k], basis.options.hg_g);
+    std::vector<std::vector<double>> basis_n(basis.rank);
+    for (int k = 0; k < basis.rank; ++k) basis_n[k] = fit_values(g, lo, [&](double x) { return runtime_kernel_value(x, basis.tsv_k[k], basis.tvp_k[k], hg); });
     return relative_error(s, combine(basis_n, basis.coefficients(tsv, tvp)));
 }
 
