@@ -284,6 +284,10 @@ std::vector<double> combine_maps(const fs::path& dir, const nlohmann::json& file
     std::vector<double> out(l.size());
     for (size_t i = 0; i < l.size(); ++i) out[i] = l_weight * l[i];
     for (size_t k = 0; k < c.size(); ++k) {
+        if (k >= files["basis"].size()) {  // a lobe lists the background column's members only
+            EXPECT_EQ(c[k], 0.0) << "member " << k;
+            continue;
+        }
         int wk, hk;
         const PixelBuffer b = read_pixels((dir / files["basis"][k].get<std::string>()).string(), wk, hk);
         EXPECT_EQ(wk, w) << files["basis"][k];

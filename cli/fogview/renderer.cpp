@@ -209,11 +209,13 @@ void set_airlight_uniforms(GLuint program, const EnvironmentMaps& maps, const En
 std::vector<float> lighting_weights(ViewState::Basis basis, bool clear, double T, const fogmap::RuntimeBasis* rb) {
     if (basis == ViewState::Basis::Exact) return {1.0f};
     if (basis == ViewState::Basis::Rank1) return {clear ? 1.0f : static_cast<float>(std::exp(-T)), clear ? 0.0f : static_cast<float>(T * std::exp(-T))};
-    std::vector<float> w(1 + rb->rank, 0.0f);
+    // Tvp = inf takes the background column's members alone (c_k = 0 beyond):
+    // the layers every filter holds.
+    std::vector<float> w(1 + rb->column_rank, 0.0f);
     if (clear) w[0] = 1.0f;
     else {
         const std::vector<double> fogged = rb->background_weights(T);
-        std::copy(fogged.begin(), fogged.end(), w.begin());
+        std::copy(fogged.begin(), fogged.begin() + static_cast<long>(w.size()), w.begin());
     }
     return w;
 }

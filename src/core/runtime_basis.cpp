@@ -104,15 +104,19 @@ double kernel_mean(const std::vector<double>& angles, const std::vector<double>&
 
 // The mean of M over the cap gamma < a (a = min_angle, half a pixel):
 // integral_0^a M sin gamma d gamma / (1 - cos a), in ln gamma over 18
-// e-folds (below, gamma^2 M is under 1e-15 of the cap's share), 8-point
-// Gauss per 2 e-folds. A pixel next to a bright one takes the kernel's
-// integral over the cap, not its values at the angles, and a member whose
-// peak is narrower than a pixel (an object all but at the environment)
-// holds its energy there: the fit matches this mean as one more angle.
+// e-folds (below, gamma^2 M is under 1e-15 of the cap's share, gamma M
+// under 1.5e-8 for a 1/gamma core): 8-point Gauss per 2 e-folds to 8, then
+// per 5 (the angles below a e^-8 take J by quadrature, not in closed form,
+// and hold under 3e-4 of the cap). A pixel next to a bright one takes the
+// kernel's integral over the cap, not its values at the angles, and a
+// member whose peak is narrower than a pixel (an object all but at the
+// environment) holds its energy there: the fit matches this mean as one
+// more angle.
 double cap_mean(double a, const std::function<double(double)>& m) {
+    constexpr double kEdges[7] = {0.0, 2.0, 4.0, 6.0, 8.0, 13.0, 18.0};  // e-folds below a
     double sum = 0.0;
-    for (int panel = 0; panel < 9; ++panel) {
-        const double hi = std::log(a) - 2.0 * panel, lo = hi - 2.0;
+    for (int panel = 0; panel < 6; ++panel) {
+        const double hi = std::log(a) - kEdges[panel], lo = std::log(a) - kEdges[panel + 1];
         for (int i = 0; i < 8; ++i) {
             const double t = 0.5 * (lo + hi) + 0.5 * (hi - lo) * kGauss8Nodes[i], g = std::exp(t);
             sum += 0.5 * (hi - lo) * kGauss8Weights[i] * m(g) * std::sin(g) * g;
@@ -355,16 +359,20 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
     // Greedy: start from the NPSF, then add the kernel of the sample the
     // basis fits worst, until every verified sample is within X. Each node's
     // coefficients are its own kernel's fit; each midpoint's come from the
-    // interpolated table, as at run time.
+    // interpolated table, as at run time. With column_first, the samples at
+    // d = inf are taken first, and once they are all within X (column_rank
+    // members) their fit keeps to those members.
     std::vector<std::vector<double>> basis_n{npsf};
     b.tsv_k = {1.0};
     b.tvp_k = {INFINITY};
     std::vector<double> errors(samples.size(), 0.0);
+    int column_rank = o.column_first ? 0 : -1;  // 0: the column's members still being chosen; -1: no column phase
     for (;;) {
         b.rank = static_cast<int>(basis_n.size());
         b.table.assign(nodes * b.rank, 0.0);
+        const std::vector<std::vector<double>> column_n(basis_n.begin(), basis_n.begin() + (column_rank > 0 ? column_rank : b.rank));
         parallel_for(static_cast<int>(nodes), [&](int i) {
-            const std::vector<double> c = fit_sample(samples[i], basis_n);
+            const std::vector<double> c = fit_sample(samples[i], std::isinf(samples[i].tvp) ? column_n : basis_n);
             std::copy(c.begin(), c.end(), b.table.begin() + static_cast<long>(i) * b.rank);
         });
         parallel_for(static_cast<int>(samples.size()), [&](int i) {
@@ -374,13 +382,19 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
                                                  : b.coefficients(s.tsv, s.tvp);
             errors[i] = relative_error(s, combine(basis_n, c));
         });
-        size_t worst = SIZE_MAX;
+        // While the column's members are chosen, the worst sample is the column's.
+        size_t worst = SIZE_MAX, worst_column = SIZE_MAX;
         b.max_error = b.node_error = 0.0;
         for (size_t i = 0; i < samples.size(); ++i) {
             if (!samples[i].verified) continue;
             if (worst == SIZE_MAX || errors[i] > errors[worst]) worst = i;
+            if (std::isinf(samples[i].tvp) && (worst_column == SIZE_MAX || errors[i] > errors[worst_column])) worst_column = i;
             b.max_error = std::max(b.max_error, errors[i]);
             if (samples[i].node) b.node_error = std::max(b.node_error, errors[i]);
+        }
+        if (column_rank == 0) {
+            if (errors[worst_column] <= o.tolerance || b.rank == o.max_rank) column_rank = b.rank;
+            else worst = worst_column;
         }
         b.error_by_rank.push_back(b.max_error);
         if (work_progress_wanted())
@@ -389,12 +403,13 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
         // Stop when met, at the rank cap, or when eight more kernels have not
         // helped (the table's interpolation, not the basis, is what is left).
         const size_t n = b.error_by_rank.size();
-        const bool stalled = n > 8 && b.error_by_rank[n - 1] >= 0.99 * b.error_by_rank[n - 9];
-        if (b.met || b.rank == o.max_rank || stalled) break;
+        const bool stalled = column_rank != 0 && n > 8 && b.error_by_rank[n - 1] >= 0.99 * b.error_by_rank[n - 9];
+        if ((b.met && column_rank != 0) || b.rank == o.max_rank || stalled) break;
         basis_n.push_back(samples[worst].n);
         b.tsv_k.push_back(samples[worst].tsv);
         b.tvp_k.push_back(samples[worst].tvp);
     }
+    b.column_rank = column_rank > 0 ? column_rank : b.rank;
     return b;
 }
 

@@ -11,7 +11,8 @@
 //     |error| <= X (M(gamma) + 1e-3 mean(M))   for gamma >= min_angle.
 // For a non-negative map L that bounds every pixel of the airlight by the
 // same X, relative to the pixel plus 1e-3 of the map's mean, so
-//     fogged(Tsv)      = e^-Tsv X[L] + Tsv e^-Tsv sum_k c_k(Tsv, inf) X[L conv M_k],
+//     fogged(Tsv)      = e^-Tsv X[L] + Tsv e^-Tsv sum_k c_k(Tsv, inf) X[L conv M_k]
+//                        (k < column_rank with column_first),
 //     La_env(Tsv, Tvp) =     min(Tvp, Tsv) e^-Tsv sum_k c_k(Tsv, Tvp) X[L conv M_k]
 // for any filter X (the background itself, irradiance, a specular lobe).
 // Rank 1 with M_1 = NPSF and c = 1 is the paper's factorisation (eq. 22).
@@ -36,6 +37,12 @@ struct RuntimeBasisOptions {
     // The medium's Henyey-Greenstein asymmetry (0: isotropic, the paper's);
     // every kernel of the basis and of the fit has this phase.
     double hg_g = 0.0;
+    // The background column first: members are added for the samples at
+    // d = inf until all of them are within X, and those samples keep their
+    // fit by these first column_rank members (c_k(Tsv, inf) = 0 beyond);
+    // the depth samples then add theirs. The fogged lighting, and so every
+    // filter but the background, then needs the first column_rank maps only.
+    bool column_first = false;
 };
 
 struct RuntimeBasis {
@@ -47,6 +54,9 @@ struct RuntimeBasis {
     int rows = 0, depth_columns = 0;
     double eps = 0.0, depth_scale = 0.0, depth_max = 0.0;
     int rank = 0;
+    // Members 0..column_rank-1 alone carry the background column (d = inf):
+    // c_k(Tsv, inf) = 0 for k >= column_rank (rank without column_first).
+    int column_rank = 0;
     std::vector<double> tsv_k, tvp_k;  // the basis kernels' parameters (tvp_k may be inf)
     // c_k at the nodes (the least-squares fit of each node's own kernel): [(row * (depth_columns + 1) + column) * rank + k].
     std::vector<double> table;

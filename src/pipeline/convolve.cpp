@@ -650,8 +650,10 @@ double ConvolveJob::runtime_min_angle() const {
 }
 
 // The run-time basis (docs/design.md section 11): R kernels and their
-// coefficient table, then each filter of L and of each basis map
-// B_k = L conv M_k, every map made and written one at a time.
+// coefficient table, then each filter of L and of the basis maps
+// B_k = L conv M_k, every map made and written one at a time: the
+// background of every B_k, the lobes of the background column's
+// members (k < column_rank) only.
 void ConvolveJob::produce_runtime(const Producer& p) {
     const PlannedOutput& folder = p.outputs.at(0);
     progress("runtime", 0.0);
@@ -662,6 +664,8 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     ro.tolerance = o_.tolerance;
     ro.min_angle = runtime_min_angle();
     ro.hg_g = o_.hg_g;
+    // The lobes filter the fogged lighting, the background column: only its members' maps.
+    ro.column_first = true;
     const RuntimeBasis basis = build_runtime_basis(ro);
     if (!basis.met)
         result_.warnings.push_back("runtime: rank " + std::to_string(basis.rank) + " reaches " + Json(basis.max_error).dump() + " of the bound, not tolerance " +
@@ -720,6 +724,7 @@ void ConvolveJob::produce_runtime(const Producer& p) {
         const Image background = replicate_ > 1 ? block_centres(air.image, replicate_) : std::move(air.image);
         emit_runtime(name("background", k), background, air.lmax, air.far_error);
         files.back().second.basis.push_back(name("background", k));
+        if (k >= basis.column_rank) continue;  // a depth member: the background's alone
         const MapAnalysis analysis = analysis_of(background);
         for (size_t i = 0; i < lobes_.size(); ++i) {
             make_lobe_map(i, k, background, made_height[i].front(), analysis);
@@ -734,7 +739,7 @@ void ConvolveJob::produce_runtime(const Producer& p) {
         while (std::any_of(made_height[i].begin(), made_height[i].end(), [&](int h) { return h != height; })) {
             made_height[i].clear();
             make_lobe_map(i, -1, input_at_size(), height, input_analysis);
-            for (int k = 0; k < basis.rank; ++k) {
+            for (int k = 0; k < basis.column_rank; ++k) {
                 ReadInfo staged_info;
                 const Image staged = read_image(staging_->path(name("background", k)), ColorOptions{}, staged_info);
                 make_lobe_map(i, k, staged, height, analysis_of(staged));

@@ -30,7 +30,7 @@ std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool 
     for (const auto& [stem, f] : maps) files[stem] = {{"L", f.L}, {"basis", f.basis}};
     Json j;
     j["formula"] = {
-        {"fogged", "X_fogged(Tsv) = e^-Tsv X[L] + Tsv e^-Tsv sum_k c_k(Tsv, inf) X[B_k]"},
+        {"fogged", "X_fogged(Tsv) = e^-Tsv X[L] + Tsv e^-Tsv sum_(k < column_rank) c_k(Tsv, inf) X[B_k]"},
         {"airlight", "La_env(Tsv, Tvp) = min(Tvp, Tsv) e^-Tsv sum_k c_k(Tsv, Tvp) X[B_k]; an object at depth Tvp is e^-Tvp L_surface + La_env"},
         {"rows", "row = (r(Tsv) - r(tsv_min)) / (r(tsv_max) - r(tsv_min)) (rows - 1), r(T) = ln T + T, Tsv clamped to the range; Catmull-Rom across rows (a row past either end is extrapolated linearly: 2 c_0 - c_1)"},
         {"columns", "d = min(Tvp / Tsv, 1 - eps); column = (depth_scale d - ln(1 - d)) / depth_max (depth_columns - 1), linear across columns; Tvp = inf is column depth_columns"}};
@@ -40,6 +40,9 @@ std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool 
     j["tolerance"] = basis.options.tolerance;
     j["min_angle"] = basis.options.min_angle;
     j["rank"] = basis.rank;
+    // Members 0..column_rank-1 alone carry Tvp = inf (their coefficients
+    // beyond are 0 there): every filter but the background lists those maps only.
+    j["column_rank"] = basis.column_rank;
     j["max_error"] = basis.max_error;
     // Met only if the kernels' fit and every basis map are within the bound.
     j["met"] = basis.met && maps_met;
@@ -86,6 +89,8 @@ RuntimeOutput read_runtime_output(const std::string& dir) {
         b.options.tolerance = number(j.at("tolerance"), "tolerance");
         b.options.min_angle = number(j.at("min_angle"), "min_angle");
         b.rank = j.at("rank").get<int>();
+        b.column_rank = j.contains("column_rank") ? j.at("column_rank").get<int>() : b.rank;  // files before it: every filter at full rank
+        if (b.column_rank < 1 || b.column_rank > b.rank) throw bad("column_rank is out of range");
         b.rows = j.at("rows").get<int>();
         b.depth_columns = j.at("depth_columns").get<int>();
         b.eps = number(j.at("eps"), "eps");
@@ -115,7 +120,9 @@ RuntimeOutput read_runtime_output(const std::string& dir) {
             RuntimeFilterFiles f;
             f.L = files.at("L").get<std::string>();
             for (const auto& name : files.at("basis")) f.basis.push_back(name.get<std::string>());
-            if (static_cast<int>(f.basis.size()) != b.rank) throw bad("maps." + stem + " does not list rank basis maps");
+            const int listed = stem == "background" ? b.rank : b.column_rank;
+            if (static_cast<int>(f.basis.size()) != listed)
+                throw bad("maps." + stem + " does not list " + (stem == "background" ? "rank" : "column_rank") + " basis maps");
             out.maps[stem] = f;
         }
         if (!out.maps.count("background")) throw bad("maps has no background");
