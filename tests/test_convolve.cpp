@@ -332,6 +332,11 @@ void runtime_gives_the_exact_maps(double hg, const std::string& folder) {
     const nlohmann::json rt = nlohmann::json::parse(slurp(dir / "out" / "runtime.json"));
     ASSERT_TRUE(rt["met"].get<bool>());
     EXPECT_LE(rt["max_error"].get<double>(), 1e-3);
+    // The lobes hold the background column's members only, the background every member.
+    const int column_rank = rt["column_rank"], rank = rt["rank"];
+    EXPECT_LT(column_rank, rank);
+    EXPECT_EQ(rt["maps"]["background"]["basis"].size(), static_cast<size_t>(rank));
+    EXPECT_EQ(rt["maps"]["irradiance"]["basis"].size(), static_cast<size_t>(column_rank));
     const fs::path out = dir / "out";
     const std::vector<double> c = documented_coefficients(rt, 0.5, INFINITY);
     const double t = 0.5, e = std::exp(-t);

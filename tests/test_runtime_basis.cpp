@@ -120,6 +120,29 @@ TEST(RuntimeBasis, MeetsTheToleranceOffTheTableNodes) {
     }
 }
 
+// The background column first (docs/design.md section 11): the first
+// column_rank members alone carry Tvp = inf (their coefficients beyond are
+// exactly 0 there, at the nodes and between them), fewer than the whole
+// basis, and the bound holds off the nodes at every depth as without it.
+TEST(RuntimeBasis, BackgroundColumnFirstKeepsToItsMembers) {
+    RuntimeBasisOptions o;
+    o.tsv_min = 0.2;
+    o.tsv_max = 2.0;
+    o.min_angle = 6e-3;
+    o.column_first = true;
+    const RuntimeBasis b = build_runtime_basis(o);
+    ASSERT_TRUE(b.met) << b.max_error;
+    EXPECT_GE(b.column_rank, 2);
+    EXPECT_LT(b.column_rank, b.rank);
+    for (double tsv : {0.2, 0.37, 1.0, 1.93, 2.0}) {
+        const std::vector<double> c = b.coefficients(tsv, INFINITY);
+        for (int k = b.column_rank; k < b.rank; ++k) EXPECT_EQ(c[k], 0.0) << tsv << " member " << k;
+        EXPECT_LE(runtime_basis_error(b, tsv, INFINITY), o.tolerance) << tsv;
+    }
+    expect_within_off_the_nodes(b, 40, 11, 4);
+    std::printf("column_rank %d of rank %d, fit %.3g\n", b.column_rank, b.rank, b.max_error);
+}
+
 // The run-time basis of a forward-scattering medium: fog of any Tsv and
 // objects at any depth from R maps, within the bound off the table's nodes.
 // (docs/design.md section 19)
