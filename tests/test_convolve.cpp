@@ -352,7 +352,7 @@ void runtime_gives_the_exact_maps(double hg, const std::string& folder) {
     // An object at Tvp = 0.3: La_env = min(Tvp, Tsv) e^-Tsv sum_k c_k B_k
     // against the depth kernel's own airlight (the split method), per pixel,
     // within X: the pixels next to the sun take each member's integral over
-    // the cap of half a pixel, which the fit matches (measured 1.2e-4 of the
+    // the cap of half a pixel, which the fit matches (measured 4.6e-5 of the
     // bound; 1.75e-3 when the fit took the angles from half a pixel only, a
     // member with a peak narrower than a pixel holding its energy inside it).
     {

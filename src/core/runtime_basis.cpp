@@ -103,25 +103,28 @@ double kernel_mean(const std::vector<double>& angles, const std::vector<double>&
 }
 
 // The mean of M over the cap gamma < a (a = min_angle, half a pixel):
-// integral_0^a M sin gamma d gamma / (1 - cos a), in ln gamma over 18
-// e-folds (below, gamma^2 M is under 1e-15 of the cap's share, gamma M
-// under 1.5e-8 for a 1/gamma core): 8-point Gauss per 2 e-folds to 8, then
-// per 5 (the angles below a e^-8 take J by quadrature, not in closed form,
-// and hold under 3e-4 of the cap). A pixel next to a bright one takes the
-// kernel's integral over the cap, not its values at the angles, and a
-// member whose peak is narrower than a pixel (an object all but at the
-// environment) holds its energy there: the fit matches this mean as one
-// more angle.
+// integral_0^a M sin gamma d gamma / (1 - cos a), in ln gamma by 8-point
+// Gauss per 2 e-folds down to g0 = a e^-8; below g0, where the kernel goes
+// as a power gamma^-p (p = 1 for a 1/gamma core, 0 below a bounded peak;
+// p from M at g0 and g0 / e), integral_0^g0 M gamma d gamma =
+// M(g0) g0^2 / (2 - p). That part is under 3e-4 of the cap (a 1/gamma
+// core), and a peak narrower than g0 holds under (g0 / a)^2 of it. A pixel
+// next to a bright one takes the kernel's integral over the cap, not its
+// values at the angles, and a member whose peak is narrower than a pixel
+// (an object all but at the environment) holds its energy there: the fit
+// matches this mean as one more angle.
 double cap_mean(double a, const std::function<double(double)>& m) {
-    constexpr double kEdges[7] = {0.0, 2.0, 4.0, 6.0, 8.0, 13.0, 18.0};  // e-folds below a
     double sum = 0.0;
-    for (int panel = 0; panel < 6; ++panel) {
-        const double hi = std::log(a) - kEdges[panel], lo = std::log(a) - kEdges[panel + 1];
+    for (int panel = 0; panel < 4; ++panel) {
+        const double hi = std::log(a) - 2.0 * panel, lo = hi - 2.0;
         for (int i = 0; i < 8; ++i) {
             const double t = 0.5 * (lo + hi) + 0.5 * (hi - lo) * kGauss8Nodes[i], g = std::exp(t);
             sum += 0.5 * (hi - lo) * kGauss8Weights[i] * m(g) * std::sin(g) * g;
         }
     }
+    const double g0 = a * std::exp(-8.0), m0 = m(g0), m1 = m(g0 / std::numbers::e);
+    const double p = m0 > 0.0 && m1 > 0.0 ? std::clamp(std::log(m1 / m0), 0.0, 1.5) : 0.0;
+    sum += m0 * g0 * g0 / (2.0 - p);
     return sum / (1.0 - std::cos(a));
 }
 
