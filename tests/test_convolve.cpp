@@ -337,6 +337,18 @@ void runtime_gives_the_exact_maps(double hg, const std::string& folder) {
     EXPECT_LT(column_rank, rank);
     EXPECT_EQ(rt["maps"]["background"]["basis"].size(), static_cast<size_t>(rank));
     EXPECT_EQ(rt["maps"]["irradiance"]["basis"].size(), static_cast<size_t>(column_rank));
+    // The lobes' maps in PXR24 (2^-16 rounding) where the column's fit with
+    // it stays within X; the background's lossless (the run's PIZ).
+    EXPECT_EQ(rt["lobe_codec"], "pxr24");
+    EXPECT_LE(rt["lobe_error"].get<double>(), 1e-3);
+    EXPECT_NEAR(rt["lobe_rounding"].get<double>(), std::ldexp(1.0, -16) * std::max(1.0, rt["column_amplification"].get<double>()), 1e-15);
+    auto codec = [&](const std::string& file) {
+        auto in = OIIO::ImageInput::open((dir / "out" / file).string());
+        return in ? std::string(in->spec().get_string_attribute("compression")) : std::string("unreadable");
+    };
+    EXPECT_EQ(codec(rt["maps"]["irradiance"]["basis"][0]), "pxr24");
+    EXPECT_EQ(codec(rt["maps"]["irradiance"]["L"]), "pxr24");
+    EXPECT_EQ(codec(rt["maps"]["background"]["basis"][0]), "piz");
     const fs::path out = dir / "out";
     const std::vector<double> c = documented_coefficients(rt, 0.5, INFINITY);
     const double t = 0.5, e = std::exp(-t);

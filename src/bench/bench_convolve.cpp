@@ -288,6 +288,19 @@ void bench_runtime_maps(const std::vector<std::pair<std::string, Image>>& maps, 
         const ConvolveResult r = run_convolve(o);
         const RuntimeOutput table = read_runtime_output(o.output_dir);
         const RuntimeBasis& basis = table.basis;
+        // Its cost against the default run on the same map at the same Tsv, and its folder.
+        ConvolveOptions plain = o;
+        plain.output_dir = (dir / "default").string();
+        plain.outputs = ConvolveOptions{}.outputs;
+        plain.lobes = ConvolveOptions{}.lobes;
+        const ConvolveResult d = run_convolve(plain);
+        std::uintmax_t bytes = 0;
+        int files = 0;
+        for (const auto& entry : fs::recursive_directory_iterator(fs::path(o.output_dir) / "runtime"))
+            if (entry.is_regular_file()) bytes += entry.file_size(), ++files;
+        rows.push_back({name, "runtime basis cost", "against the default run", r.seconds_total, 0, 0, 0, r.seconds_total / d.seconds_total,
+                        "whole run (irradiance, s64) " + fmt(r.seconds_total) + " s against the default run's " + fmt(d.seconds_total) + " s; runtime/: " +
+                            fmt(static_cast<double>(bytes) / 1e6) + " MB in " + std::to_string(files) + " files (lobes " + table.lobe_codec + ")"});
         auto stack = [&](const std::string& stem) {
             std::vector<Image> b;
             for (const std::string& f : table.maps.at(stem).basis) b.push_back(read_float(fs::path(o.output_dir) / f));

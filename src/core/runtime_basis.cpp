@@ -413,6 +413,18 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
         b.tvp_k.push_back(samples[worst].tvp);
     }
     b.column_rank = column_rank > 0 ? column_rank : b.rank;
+    for (size_t i = 0; i < samples.size(); ++i) {
+        const Sample& s = samples[i];
+        if (!s.verified || !std::isinf(s.tvp)) continue;
+        b.column_error = std::max(b.column_error, errors[i]);
+        const std::vector<double> c = s.node ? std::vector<double>(b.table.begin() + static_cast<long>(i) * b.rank, b.table.begin() + static_cast<long>(i + 1) * b.rank)
+                                             : b.coefficients(s.tsv, s.tvp);
+        for (size_t g = 0; g < s.n.size(); ++g) {
+            double sum = 0.0;
+            for (int k = 0; k < b.column_rank; ++k) sum += std::abs(c[k] * basis_n[k][g]);
+            b.column_amplification = std::max(b.column_amplification, sum / (s.n[g] + s.floor));
+        }
+    }
     return b;
 }
 

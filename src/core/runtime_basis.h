@@ -57,6 +57,12 @@ struct RuntimeBasis {
     // Members 0..column_rank-1 alone carry the background column (d = inf):
     // c_k(Tsv, inf) = 0 for k >= column_rank (rank without column_first).
     int column_rank = 0;
+    // Over the verified samples at Tvp = inf: the fit's error, and
+    // max of sum_(k < column_rank) |c_k M_k| / (M + floor) over the fit's
+    // entries, by which a relative rounding u of the maps the background
+    // column combines (every filter's L and first column_rank maps) adds at
+    // most u max(1, amplification) to the bound's X.
+    double column_error = 0.0, column_amplification = 0.0;
     std::vector<double> tsv_k, tvp_k;  // the basis kernels' parameters (tvp_k may be inf)
     // c_k at the nodes (the least-squares fit of each node's own kernel): [(row * (depth_columns + 1) + column) * rank + k].
     std::vector<double> table;

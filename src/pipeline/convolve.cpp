@@ -256,7 +256,8 @@ private:
     void analyse();
     void make_kernels(const ReadInfo& info);
     // Writes `image` as `file`, one of `planned` (or, for a planned folder, a file in it).
-    OutputRecord& emit(const PlannedOutput& planned, const std::string& file, const Image& image, int lmax, double error);
+    // `compression`: a run-time map's own codec (produce_runtime), else the run's.
+    OutputRecord& emit(const PlannedOutput& planned, const std::string& file, const Image& image, int lmax, double error, const std::string& compression = "");
     OutputRecord& emit(const PlannedOutput& planned, const Image& image, int lmax, double error) { return emit(planned, planned.file, image, lmax, error); }
 
     void produce_attenuated(const Producer& p);
@@ -378,7 +379,7 @@ void ConvolveJob::make_kernels(const ReadInfo& info) {
     if (o_.distance >= 0) meta_.floats.push_back({"fogmap:distance", static_cast<float>(o_.distance)});
 }
 
-OutputRecord& ConvolveJob::emit(const PlannedOutput& planned, const std::string& file, const Image& image, int lmax, double error) {
+OutputRecord& ConvolveJob::emit(const PlannedOutput& planned, const std::string& file, const Image& image, int lmax, double error, const std::string& compression) {
     if (file != planned.file && !(planned.file.back() == '/' && file.rfind(planned.file, 0) == 0))
         throw std::logic_error(file + " is made but was not planned");
     const auto t_write = Clock::now();
@@ -398,6 +399,7 @@ OutputRecord& ConvolveJob::emit(const PlannedOutput& planned, const std::string&
         m.strings.push_back({"fogmap:irradiance", "E (irradiance; divide by pi for the radiance of a white Lambertian surface)"});
     WriteOptions write = o_.write;
     if (planned.kind == OutputKind::Runtime) write.half = false;  // combined with signed coefficients: half would cancel
+    if (!compression.empty()) write.compression = compression;
     clamped_half_ += write_exr(staging_->path(file), image, m, write);
     write_seconds_ += seconds_since(t_write);
     // A file made again (a run-time filter at a larger size) replaces its record.
@@ -675,8 +677,18 @@ void ConvolveJob::produce_runtime(const Producer& p) {
         std::snprintf(buf, sizeof buf, "_b%02d.exr", k);
         return "runtime/" + stem + buf;
     };
-    auto emit_runtime = [&](const std::string& file, const Image& image, int lmax, double error) {
-        OutputRecord& rec = emit(folder, file, image, lmax, error);
+    // Every filter but the background is combined by the background
+    // column alone, whose amplification is small: with the default codec
+    // those maps are PXR24 (float rounded to 15 mantissa bits, 2^-16
+    // relative, losslessly deflated; a third of PIZ's bytes on these maps)
+    // where the column's fit with that rounding stays within X. The
+    // background's maps also serve the depths, whose members cancel
+    // (docs/design.md section 11): lossless.
+    constexpr double kPxr24Rounding = 0x1p-16;
+    const double lobe_storage = kPxr24Rounding * std::max(1.0, basis.column_amplification);
+    const bool lobes_pxr24 = o_.write.compression == "piz" && basis.column_error + lobe_storage <= o_.tolerance;
+    auto emit_runtime = [&](const std::string& file, const Image& image, int lmax, double error, bool lobe = false) {
+        OutputRecord& rec = emit(folder, file, image, lmax, error, lobe && lobes_pxr24 ? "pxr24" : "");
         rec.method = "runtime";
         rec.error_estimate = error;
     };
@@ -701,13 +713,13 @@ void ConvolveJob::produce_runtime(const Producer& p) {
             if (k >= 0) worst_map_error = std::max(worst_map_error, r.far_error), maps_met &= r.far_error <= o_.tolerance;
             const Image image = at_input_size(r.image);
             made_height[i].push_back(image.height);
-            emit_runtime(k < 0 ? "runtime/" + stem + "_L.exr" : name(stem, k), image, r.lmax, r.far_error);
+            emit_runtime(k < 0 ? "runtime/" + stem + "_L.exr" : name(stem, k), image, r.lmax, r.far_error, true);
             return;
         }
         const PrefilterResult r = prefilter_split(working_grid(source), kernel, o_.tolerance, full_lmax_, height, {}, &analysis);
         if (k >= 0) worst_map_error = std::max(worst_map_error, r.error_estimate), maps_met &= r.met;
         made_height[i].push_back(r.image.height);
-        emit_runtime(k < 0 ? "runtime/" + stem + "_L.exr" : name(stem, k), r.image, r.lmax, r.error_estimate);
+        emit_runtime(k < 0 ? "runtime/" + stem + "_L.exr" : name(stem, k), r.image, r.lmax, r.error_estimate, true);
     };
     const MapAnalysis input_analysis = analysis_of(input_at_size());
     for (size_t i = 0; i < lobes_.size(); ++i) {
@@ -756,7 +768,10 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     Metadata tm = meta_;
     tm.strings.push_back({"fogmap:output", "runtime"});
     write_exr_channels(staging_->path("runtime/coefficients.exr"), cols, basis.rows, basis.rank, coefficients, "c", tm);
-    write_text_file(staging_->path(p.outputs.at(1).file), runtime_json_text(basis, worst_map_error, maps_met, files));
+    RuntimeStorage storage;
+    storage.lobe_codec = lobes_pxr24 ? "pxr24" : o_.write.compression;
+    storage.lobe_rounding = lobes_pxr24 ? lobe_storage : 0.0;
+    write_text_file(staging_->path(p.outputs.at(1).file), runtime_json_text(basis, worst_map_error, maps_met, storage, files));
 }
 
 // The chain at any Tsv (docs/design.md section 17): the run-time basis of

@@ -11,7 +11,7 @@ namespace fs = std::filesystem;
 
 namespace fogmap {
 
-std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool maps_met,
+std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool maps_met, const RuntimeStorage& storage,
                               const std::vector<std::pair<std::string, RuntimeFilterFiles>>& maps) {
     using Json = nlohmann::ordered_json;
     auto number_or_inf = [](double v) { return std::isinf(v) ? Json("inf") : Json(v); };
@@ -44,9 +44,16 @@ std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool 
     // beyond are 0 there): every filter but the background lists those maps only.
     j["column_rank"] = basis.column_rank;
     j["max_error"] = basis.max_error;
-    // Met only if the kernels' fit and every basis map are within the bound.
-    j["met"] = basis.met && maps_met;
+    // Met only if the kernels' fit (with the lobes' rounding) and every basis map are within the bound.
+    const bool lobes_met = basis.column_error + storage.lobe_rounding <= basis.options.tolerance;
+    j["met"] = basis.met && maps_met && lobes_met;
     j["kernels_met"] = basis.met;
+    // The background column (Tvp = inf), which every filter but the background takes alone.
+    j["column_error"] = basis.column_error;
+    j["column_amplification"] = basis.column_amplification;
+    j["lobe_codec"] = storage.lobe_codec;
+    j["lobe_rounding"] = storage.lobe_rounding;
+    j["lobe_error"] = basis.column_error + storage.lobe_rounding;
     j["error_by_rank"] = basis.error_by_rank;
     j["rank1_npsf_error"] = basis.rank1_npsf_error;
     j["map_error"] = map_error;
@@ -101,6 +108,7 @@ RuntimeOutput read_runtime_output(const std::string& dir) {
         b.rank1_npsf_error = number(j.at("rank1_npsf_error"), "rank1_npsf_error");
         for (const auto& e : j.at("error_by_rank")) b.error_by_rank.push_back(number(e, "error_by_rank"));
         out.map_error = number(j.at("map_error"), "map_error");
+        if (j.contains("lobe_codec")) out.lobe_codec = j.at("lobe_codec").get<std::string>();
         if (b.rank < 1 || b.rows < 1 || b.depth_columns < 2 || !(b.options.tsv_min > 0) || !(b.options.tsv_max >= b.options.tsv_min) || !(b.depth_max > 0))
             throw bad("rank, rows, depth_columns or the axes are out of range");
         for (const auto& k : j.at("kernels")) {

@@ -19,6 +19,7 @@ struct RuntimeFilterFiles {
 struct RuntimeOutput {
     RuntimeBasis basis;              // axes, rank, the coefficient table and the fit's errors
     double map_error = 0.0;          // the basis maps' own split error (runtime.json)
+    std::string lobe_codec = "piz";  // how every filter but the background is stored (runtime.json)
     // "background", "irradiance", "specular_sNNNN": the filter's maps.
     std::map<std::string, RuntimeFilterFiles> maps;
 };
@@ -28,10 +29,19 @@ struct RuntimeOutput {
 // (sizes against rank, rows and columns; non-finite numbers).
 RuntimeOutput read_runtime_output(const std::string& dir);
 
+// How the maps of every filter but the background are stored: their
+// codec, and what its rounding adds to the bound's X where they combine
+// (0 for a lossless codec; PXR24: 2^-16 max(1, column_amplification)).
+struct RuntimeStorage {
+    std::string lobe_codec = "piz";
+    double lobe_rounding = 0.0;
+};
+
 // What runtime.json holds, as the convolve job writes it: the basis, the
-// worst error estimate of its maps (and whether each met the bound), and
-// each filter's files in the order given ("background" among them).
-std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool maps_met,
+// worst error estimate of its maps (and whether each met the bound), how
+// the lobes' maps are stored, and each filter's files in the order given
+// ("background" among them).
+std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool maps_met, const RuntimeStorage& storage,
                               const std::vector<std::pair<std::string, RuntimeFilterFiles>>& maps);
 
 }  // namespace fogmap
