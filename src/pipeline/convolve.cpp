@@ -727,10 +727,18 @@ void ConvolveJob::produce_runtime(const Producer& p) {
         files.push_back({lobes_[i].stem, {"runtime/" + lobes_[i].stem + "_L.exr", {}}});
     }
     files.push_back({"background", {"runtime/background_L.exr", {}}});
+    // The input's analysis for the basis maps' far fields, made once where
+    // its three channels take at most 256 MiB (to band 2900: every map up
+    // to 5800x2900), else each map analyses a channel at a time.
+    const double analysis_bytes = 3.0 * (full_lmax_ + 1.0) * (full_lmax_ + 2.0) / 2.0 * 16.0;
+    std::vector<ShCoefficients> input_far;
+    if (analysis_bytes <= 256.0 * 1024 * 1024)
+        for (int c = 0; c < 3; ++c) input_far.push_back(analyse_channel_cells(input_, c, full_lmax_, RingRule::CellsMidpoint));
     for (int k = 0; k < basis.rank; ++k) {
         progress("runtime", (k + 0.5) / basis.rank);
         const ZonalKernel kernel = runtime_basis_kernel(basis.tsv_k[k], basis.tvp_k[k], basis.options.hg_g);
-        AirlightResult air = airlight_split(input_, kernel, full_lmax_, {}, o_.tolerance);
+        const AirlightSplitPlan plan(kernel, full_lmax_, input_.height, o_.tolerance);
+        AirlightResult air = plan.apply(input_, {}, input_far.empty() ? nullptr : input_far.data());
         worst_map_error = std::max(worst_map_error, air.far_error);
         maps_met &= air.far_error <= o_.tolerance;
         const Image background = replicate_ > 1 ? block_centres(air.image, replicate_) : std::move(air.image);

@@ -269,7 +269,7 @@ bool splits_near_far(const ZonalKernel& lobe, double tolerance, int cap, bool ba
 AirlightSplitPlan::AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height, double tolerance)
     : psf_(psf), lmax_(lmax), split_(make_far_split(psf, lmax, height, tolerance)) {}
 
-AirlightResult AirlightSplitPlan::apply(const Image& input, const Progress& progress) const {
+AirlightResult AirlightSplitPlan::apply(const Image& input, const Progress& progress, const ShCoefficients* analysed) const {
     AirlightResult r;
     r.lmax = lmax_;
     r.near_radius = split_.near.radius;
@@ -285,7 +285,7 @@ AirlightResult AirlightSplitPlan::apply(const Image& input, const Progress& prog
     Image far_image{input.width, input.height, PixelBuffer(input.rgb.size())};
     for (int c = 0; c < 3; ++c) {
         // One node per row (the far kernel is smooth over its 12-pixel scale; docs/design.md section 4).
-        ShCoefficients far = analyse_channel_cells(input, c, lmax_, RingRule::CellsMidpoint);
+        ShCoefficients far = analysed ? analysed[c] : analyse_channel_cells(input, c, lmax_, RingRule::CellsMidpoint);
         sh_multiply_in_place(far, split_.lambda);
         synthesize_channel(far, c, far_image);
         report(progress, "airlight", 0.2 + 0.1 * (c + 1));

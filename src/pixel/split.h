@@ -94,7 +94,10 @@ bool splits_near_far(const ZonalKernel& lobe, double tolerance, int cap, bool ba
 class AirlightSplitPlan {
 public:
     AirlightSplitPlan(const ZonalKernel& psf, int lmax, int height, double tolerance = 1e-3);
-    AirlightResult apply(const Image& input, const Progress& progress = {}) const;
+    // `analysed`: the input's three channels as analyse_channel_cells(input,
+    // c, lmax, RingRule::CellsMidpoint) gives them, shared by many kernels
+    // on one map (else each channel is analysed here, one at a time).
+    AirlightResult apply(const Image& input, const Progress& progress = {}, const ShCoefficients* analysed = nullptr) const;
 
 private:
     ZonalKernel psf_;
