@@ -396,7 +396,7 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
             if (samples[i].node) b.node_error = std::max(b.node_error, errors[i]);
         }
         if (column_rank == 0) {
-            if (errors[worst_column] <= o.tolerance || b.rank == o.max_rank) column_rank = b.rank;
+            if (worst_column == SIZE_MAX || errors[worst_column] <= o.tolerance || b.rank == o.max_rank) column_rank = b.rank;
             else worst = worst_column;
         }
         b.error_by_rank.push_back(b.max_error);
