@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <tuple>
@@ -218,4 +219,5 @@ TEST(Airlight, ClosedFormMatchesQuadrature) {
             }
         }
     EXPECT_GT(worst, 0.0);  // the two are computed independently: not the same code path everywhere
+    std::printf("closed form (and its fixed-rule fallback for short segments) against the adaptive quadrature: worst %.2g\n", worst);
 }

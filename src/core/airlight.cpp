@@ -85,6 +85,10 @@ double airlight_integral_small_k(double k, double c, double umax) {
 
 }  // namespace
 
+namespace {
+double airlight_integral_pieces(double k, double c, double umax, bool fixed);
+}  // namespace
+
 double airlight_integral(double tsv, double gamma, double umax) {
     const double c = 0.5 * supplement(gamma);
     umax = std::min(umax, c);
@@ -96,6 +100,14 @@ double airlight_integral(double tsv, double gamma, double umax) {
     // to a relative O(1/k) (Laplace), below 1e-12 here; quadrature would chase a
     // feature of width 1/k (and never end for k ~ 1e150).
     if (k > 1e12) return std::sin(c) / k * -std::expm1(-k * umax / std::sin(c));
+    return airlight_integral_pieces(k, c, umax, false);
+}
+
+namespace {
+// J's quadrature for 1e-12 <= k <= 1e12 (airlight_integral): adaptive to
+// 1e-14 on each piece, or (`fixed`) 20-point Gauss on pieces graded by
+// factors of 4 from both of the integrand's features.
+double airlight_integral_pieces(double k, double c, double umax, bool fixed) {
     // The integrand has two features that need breakpoints, or bisection
     // spends thousands of steps finding them:
     // - for large k it falls off within scale = sin(c)/k of u = 0; since
@@ -108,20 +120,29 @@ double airlight_integral(double tsv, double gamma, double umax) {
     const double sin_c = std::sin(c), scale = sin_c / k, r0 = k * sin_c;
     const double half = 0.5 * c;
     const double u_end = std::min({umax, half, 60.0 * scale});
+    auto pieces = [fixed](const auto& f, const std::vector<double>& breaks) {
+        if (!fixed) return integrate_pieces(f, breaks);
+        double total = 0.0;
+        for (size_t i = 0; i + 1 < breaks.size(); ++i)
+            if (breaks[i + 1] > breaks[i]) total += integrate_fixed(f, breaks[i], breaks[i + 1], gauss_legendre_20());
+        return total;
+    };
     std::vector<double> u_breaks{0.0};
     for (double b = 0.25 * scale; b < u_end; b *= 4.0) u_breaks.push_back(b);
     u_breaks.push_back(u_end);
-    double total = integrate_pieces([k, c](double u) { return std::exp(-k * std::sin(u) / std::sin(c - u)); }, u_breaks);
+    double total = pieces([k, c](double u) { return std::exp(-k * std::sin(u) / std::sin(c - u)); }, u_breaks);
     if (umax > half && 60.0 * scale > half) {
         const double r_begin = std::max(c - umax, r0 / 64.0);
         std::vector<double> r_breaks{r_begin};
-        for (double r = 16.0 * r0; r < half; r *= 4.0)
+        // The fixed rule's pieces grow by 4 from r_begin as well: the drop e^(-r0 / r) lies between.
+        for (double r = fixed ? 4.0 * r_begin : 16.0 * r0; r < half; r *= 4.0)
             if (r > r_begin) r_breaks.push_back(r);
         r_breaks.push_back(half);
-        total += integrate_pieces([k, c](double r) { return std::exp(-k * std::sin(c - r) / std::sin(r)); }, r_breaks);
+        total += pieces([k, c](double r) { return std::exp(-k * std::sin(c - r) / std::sin(r)); }, r_breaks);
     }
     return total;
 }
+}  // namespace
 
 namespace {
 // G(w) = e^w E1(w) for Re w >= 0, w != 0, to ~1e-15 relative; NaN where
@@ -191,8 +212,10 @@ double airlight_integral_closed(double tsv, double gamma, double umax) {
         }
     }
     // Each G is good to ~1e-14 of its size: the difference keeps 1e-10 of j
-    // only where j is at least 1e-4 of what it is taken from.
-    if (!(std::isfinite(j) && j > 1e-4 * scale)) return airlight_integral(tsv, gamma, umax);
+    // only where j is at least 1e-4 of what it is taken from. Else (short
+    // segments) the quadrature's pieces by a fixed rule: within 1e-10 as
+    // well (tests/test_airlight.cpp), at a tenth of its adaptive cost.
+    if (!(std::isfinite(j) && j > 1e-4 * scale)) return airlight_integral_pieces(k, c, umax, true);
     return j;
 }
 
