@@ -140,7 +140,13 @@ TEST(RuntimeBasis, BackgroundColumnFirstKeepsToItsMembers) {
         EXPECT_LE(runtime_basis_error(b, tsv, INFINITY), o.tolerance) << tsv;
     }
     expect_within_off_the_nodes(b, 40, 11, 4);
-    std::printf("column_rank %d of rank %d, fit %.3g\n", b.column_rank, b.rank, b.max_error);
+    // The cancellation: sum |c_k M_k| is at least |sum c_k M_k|, within X of M,
+    // so each amplification is at least (1 - X) M / (M + floor) ~ 1; the whole
+    // basis's is at least the column's (its samples among them).
+    EXPECT_GE(b.column_amplification, 0.99);
+    EXPECT_GE(b.amplification, b.column_amplification);
+    std::printf("column_rank %d of rank %d, fit %.3g, amplification %.3g (column %.3g)\n", b.column_rank, b.rank, b.max_error, b.amplification,
+                b.column_amplification);
 }
 
 // The run-time basis of a forward-scattering medium: fog of any Tsv and

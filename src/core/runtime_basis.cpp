@@ -285,6 +285,27 @@ std::vector<double> RuntimeBasis::background_weights(double tsv) const {
     return w;
 }
 
+namespace {
+// max over the verified samples (at Tvp = inf only, for `column_only`) and
+// the fit's entries of sum_(k < members) |c_k M_k| / (M + floor).
+double amplification_of(const std::vector<Sample>& samples, const RuntimeBasis& b, const std::vector<std::vector<double>>& basis_n, int members,
+                        bool column_only = false) {
+    std::vector<double> worst(samples.size(), 0.0);
+    parallel_for(static_cast<int>(samples.size()), [&](int i) {
+        const Sample& s = samples[i];
+        if (!s.verified || (column_only && !std::isinf(s.tvp))) return;
+        const std::vector<double> c = s.node ? std::vector<double>(b.table.begin() + static_cast<long>(i) * b.rank, b.table.begin() + static_cast<long>(i + 1) * b.rank)
+                                             : b.coefficients(s.tsv, s.tvp);
+        for (size_t g = 0; g < s.n.size(); ++g) {
+            double sum = 0.0;
+            for (int k = 0; k < members; ++k) sum += std::abs(c[k] * basis_n[k][g]);
+            worst[i] = std::max(worst[i], sum / (s.n[g] + s.floor));
+        }
+    });
+    return *std::max_element(worst.begin(), worst.end());
+}
+}  // namespace
+
 RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
     if (!(o.tsv_min > 0.0 && o.tsv_max >= o.tsv_min && o.tsv_max <= 700.0))
         throw_invalid("tsv_range: expected 0 < A <= B <= 700, got " + std::to_string(o.tsv_min) + ":" + std::to_string(o.tsv_max));
@@ -413,18 +434,11 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
         b.tvp_k.push_back(samples[worst].tvp);
     }
     b.column_rank = column_rank > 0 ? column_rank : b.rank;
-    for (size_t i = 0; i < samples.size(); ++i) {
-        const Sample& s = samples[i];
-        if (!s.verified || !std::isinf(s.tvp)) continue;
-        b.column_error = std::max(b.column_error, errors[i]);
-        const std::vector<double> c = s.node ? std::vector<double>(b.table.begin() + static_cast<long>(i) * b.rank, b.table.begin() + static_cast<long>(i + 1) * b.rank)
-                                             : b.coefficients(s.tsv, s.tvp);
-        for (size_t g = 0; g < s.n.size(); ++g) {
-            double sum = 0.0;
-            for (int k = 0; k < b.column_rank; ++k) sum += std::abs(c[k] * basis_n[k][g]);
-            b.column_amplification = std::max(b.column_amplification, sum / (s.n[g] + s.floor));
-        }
-    }
+    for (size_t i = 0; i < samples.size(); ++i)
+        if (samples[i].verified && std::isinf(samples[i].tvp)) b.column_error = std::max(b.column_error, errors[i]);
+    b.column_amplification = amplification_of(samples, b, basis_n, b.column_rank, true);
+    b.amplification = amplification_of(samples, b, basis_n, b.rank);
+    b.rounding_bound = o.rounding * std::max(1.0, b.amplification);
     return b;
 }
 

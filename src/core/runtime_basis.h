@@ -43,6 +43,9 @@ struct RuntimeBasisOptions {
     // the depth samples then add theirs. The fogged lighting, and so every
     // filter but the background, then needs the first column_rank maps only.
     bool column_first = false;
+    // The relative rounding of the stored maps and coefficients (2^-24 for
+    // float), for RuntimeBasis::rounding_bound.
+    double rounding = 0.0;
 };
 
 struct RuntimeBasis {
@@ -63,6 +66,13 @@ struct RuntimeBasis {
     // column combines (every filter's L and first column_rank maps) adds at
     // most u max(1, amplification) to the bound's X.
     double column_error = 0.0, column_amplification = 0.0;
+    // The same over every verified sample: the members' cancellation (over
+    // the cap, where members with 1/gamma cores fit bounded kernels, it
+    // reaches thousands), and what options.rounding would cost through it
+    // were every rounding of one sum to fall the same way: a worst case,
+    // not an estimate (it is not in max_error or met). Fitting to leave room
+    // for it adds members that cancel more (rank 25 reached 4.9e5).
+    double amplification = 0.0, rounding_bound = 0.0;
     std::vector<double> tsv_k, tvp_k;  // the basis kernels' parameters (tvp_k may be inf)
     // c_k at the nodes (the least-squares fit of each node's own kernel): [(row * (depth_columns + 1) + column) * rank + k].
     std::vector<double> table;
@@ -70,7 +80,7 @@ struct RuntimeBasis {
     double node_error = 0.0;       // at the nodes alone
     std::vector<double> error_by_rank;  // max error with the first r kernels, r = 1..rank
     double rank1_npsf_error = 0.0;  // the paper's NPSF (c = 1) at d = inf over the Tsv range
-    bool met = false;
+    bool met = false;  // max_error <= X
 
     // c_k at (tsv, tvp), as an engine interpolates them: Catmull-Rom in the
     // row coordinate (rows past the ends extrapolated linearly; Tsv is one

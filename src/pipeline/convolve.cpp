@@ -668,10 +668,16 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     ro.hg_g = o_.hg_g;
     // The lobes filter the fogged lighting, the background column: only its members' maps.
     ro.column_first = true;
+    // The background's maps and coefficients.exr are float: 2^-24 each.
+    ro.rounding = 2.0 * 0x1p-24;
     const RuntimeBasis basis = build_runtime_basis(ro);
     if (!basis.met)
         result_.warnings.push_back("runtime: rank " + std::to_string(basis.rank) + " reaches " + Json(basis.max_error).dump() + " of the bound, not tolerance " +
                                    Json(o_.tolerance).dump());
+    if (basis.met && basis.max_error + basis.rounding_bound > o_.tolerance)
+        result_.warnings.push_back("runtime: the coefficients cancel by up to " + Json(std::round(basis.amplification)).dump() +
+                                   " (members with 1/gamma cores fitting objects at depth, over the pixel next to a bright one): the float maps' rounding "
+                                   "could add up to " + Json(basis.rounding_bound).dump() + " of the bound there, were it all to fall one way (runtime.json: rounding_bound)");
     auto name = [](const std::string& stem, int k) {
         char buf[32];
         std::snprintf(buf, sizeof buf, "_b%02d.exr", k);
@@ -798,6 +804,7 @@ void ConvolveJob::produce_ibl_runtime(const Producer& p) {
     ro.tolerance = o_.tolerance;
     ro.min_angle = runtime_min_angle();
     ro.hg_g = o_.hg_g;
+    ro.rounding = 0x1p-24;  // the chains' RGBA32F texels (the coefficients are JSON doubles)
     const RuntimeBasis basis = build_runtime_basis(ro);
     if (!basis.met)
         result_.warnings.push_back("ibl-runtime: rank " + std::to_string(basis.rank) + " reaches " + Json(basis.max_error).dump() + " of the bound, not tolerance " +
@@ -879,6 +886,7 @@ void ConvolveJob::produce_ibl_runtime(const Producer& p) {
     j["basis_kernels"] = Json::array();
     for (int k = 0; k < basis.rank; ++k) j["basis_kernels"].push_back({{"tsv", basis.tsv_k[k]}, {"tvp", std::isinf(basis.tvp_k[k]) ? Json("inf") : Json(basis.tvp_k[k])}});
     j["basis_error"] = basis.max_error;
+    j["rounding_bound"] = basis.rounding_bound;  // the float texels' rounding, amplified by the coefficients, all falling one way
     j["map_error"] = worst;
     j["met"] = basis.met && met;
     j["rows"] = basis.rows;

@@ -44,6 +44,10 @@ std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool 
     // beyond are 0 there): every filter but the background lists those maps only.
     j["column_rank"] = basis.column_rank;
     j["max_error"] = basis.max_error;
+    // The float maps' and table's rounding, amplified by the coefficients'
+    // cancellation, were every rounding of a sum to fall the same way.
+    j["amplification"] = basis.amplification;
+    j["rounding_bound"] = basis.rounding_bound;
     // Met only if the kernels' fit (with the lobes' rounding) and every basis map are within the bound.
     const bool lobes_met = basis.column_error + storage.lobe_rounding <= basis.options.tolerance;
     j["met"] = basis.met && maps_met && lobes_met;
