@@ -338,7 +338,7 @@ void runtime_gives_the_exact_maps(double hg, const std::string& folder) {
     EXPECT_EQ(rt["maps"]["background"]["basis"].size(), static_cast<size_t>(rank));
     EXPECT_EQ(rt["maps"]["irradiance"]["basis"].size(), static_cast<size_t>(column_rank));
     // The lobes' maps in PXR24 (2^-16 rounding) where the column's fit with
-    // it stays within X; the background's lossless (the run's PIZ).
+    // it stays within X.
     EXPECT_EQ(rt["lobe_codec"], "pxr24");
     EXPECT_LE(rt["lobe_error"].get<double>(), 1e-3);
     EXPECT_NEAR(rt["lobe_rounding"].get<double>(), std::ldexp(1.0, -16) * std::max(1.0, rt["column_amplification"].get<double>()), 1e-15);
@@ -348,7 +348,14 @@ void runtime_gives_the_exact_maps(double hg, const std::string& folder) {
     };
     EXPECT_EQ(codec(rt["maps"]["irradiance"]["basis"][0]), "pxr24");
     EXPECT_EQ(codec(rt["maps"]["irradiance"]["L"]), "pxr24");
-    EXPECT_EQ(codec(rt["maps"]["background"]["basis"][0]), "piz");
+    // The background's as runtime.json states (PXR24 where its fit with that
+    // rounding, through the coefficients kept from cancelling by the fit's
+    // ridge, is within X: isotropic here), within the bound either way.
+    if (hg == 0.0) EXPECT_EQ(rt["background_codec"], "pxr24");
+    EXPECT_LE(rt["background_error"].get<double>(), 1e-3);
+    EXPECT_EQ(codec(rt["maps"]["background"]["basis"][0]), rt["background_codec"].get<std::string>());
+    std::printf("runtime (g %g): background %s, error %.3g with its rounding; lobes %s, %.3g\n", hg, rt["background_codec"].get<std::string>().c_str(),
+                rt["background_error"].get<double>(), rt["lobe_codec"].get<std::string>().c_str(), rt["lobe_error"].get<double>());
     const fs::path out = dir / "out";
     const std::vector<double> c = documented_coefficients(rt, 0.5, INFINITY);
     const double t = 0.5, e = std::exp(-t);

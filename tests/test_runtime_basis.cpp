@@ -149,6 +149,29 @@ TEST(RuntimeBasis, BackgroundColumnFirstKeepsToItsMembers) {
                 b.column_amplification);
 }
 
+// The fit's ridge (docs/design.md section 11): without it, members with
+// 1/gamma cores fit objects at depth by cancelling over the pixel next to a
+// bright one (amplification 8.4e4 here); with it the cancellation stays
+// small, so that float or PXR24 rounding of the maps cannot pass the bound,
+// and the fit still holds X off the nodes.
+TEST(RuntimeBasis, RidgeKeepsTheCoefficientsFromCancelling) {
+    RuntimeBasisOptions o;
+    o.tsv_min = 0.2;
+    o.tsv_max = 2.0;
+    o.min_angle = 6e-3;
+    o.column_first = true;
+    const RuntimeBasis plain = build_runtime_basis(o);
+    o.ridge = 1e-3;
+    const RuntimeBasis ridged = build_runtime_basis(o);
+    ASSERT_TRUE(ridged.met) << ridged.max_error;
+    EXPECT_GT(plain.amplification, 1e3);
+    EXPECT_LT(ridged.amplification, 20.0);
+    // Float rounding (maps and table, 2^-24 each) through it: negligible beside X.
+    EXPECT_LT(2.0 * std::ldexp(1.0, -24) * ridged.amplification, 1e-5);
+    expect_within_off_the_nodes(ridged, 40, 13, 4);
+    std::printf("amplification %.3g (rank %d) without the ridge, %.3g (rank %d) with it\n", plain.amplification, plain.rank, ridged.amplification, ridged.rank);
+}
+
 // The run-time basis of a forward-scattering medium: fog of any Tsv and
 // objects at any depth from R maps, within the bound off the table's nodes.
 // (docs/design.md section 19)

@@ -154,20 +154,25 @@ std::vector<double> combine(const std::vector<std::vector<double>>& basis_n, con
 // The coefficients of one kernel: least squares weighted by 1 / (M + floor),
 // so that the residual is the relative error at each angle (modified
 // Gram-Schmidt, twice; a basis column this kernel cannot tell from the
-// others gets 0).
-std::vector<double> fit_sample(const Sample& s, const std::vector<std::vector<double>>& basis_n) {
-    const size_t m = s.n.size(), rank = basis_n.size();
+// others gets 0). With `ridge` > 0 each member k adds a row ridge d_k c_k,
+// d_k its largest weighted value: the coefficients' cancellation, which
+// the maps' rounding goes through, is weighed against the residual.
+std::vector<double> fit_sample(const Sample& s, const std::vector<std::vector<double>>& basis_n, double ridge) {
+    const size_t m0 = s.n.size(), rank = basis_n.size();
+    const size_t m = m0 + (ridge > 0.0 ? rank : 0);
     std::vector<double> c(rank, 0.0);
-    std::vector<double> w(m);
-    for (size_t g = 0; g < m; ++g) w[g] = s.n[g] + s.floor > 0.0 ? 1.0 / (s.n[g] + s.floor) : 0.0;
+    std::vector<double> w(m0);
+    for (size_t g = 0; g < m0; ++g) w[g] = s.n[g] + s.floor > 0.0 ? 1.0 / (s.n[g] + s.floor) : 0.0;
     std::vector<std::vector<double>> q;
     std::vector<double> r(rank * rank, 0.0), y(rank, 0.0);
-    std::vector<double> residual(m);
-    for (size_t g = 0; g < m; ++g) residual[g] = w[g] * s.n[g];
+    std::vector<double> residual(m, 0.0);
+    for (size_t g = 0; g < m0; ++g) residual[g] = w[g] * s.n[g];
     std::vector<size_t> kept;
     for (size_t k = 0; k < rank; ++k) {
-        std::vector<double> a(m);
-        for (size_t g = 0; g < m; ++g) a[g] = w[g] * basis_n[k][g];
+        std::vector<double> a(m, 0.0);
+        double largest = 0.0;
+        for (size_t g = 0; g < m0; ++g) a[g] = w[g] * basis_n[k][g], largest = std::max(largest, std::abs(a[g]));
+        if (ridge > 0.0) a[m0 + k] = ridge * largest;
         double norm0 = 0.0;
         for (double v : a) norm0 += v * v;
         for (int pass = 0; pass < 2; ++pass)
@@ -396,7 +401,7 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
         b.table.assign(nodes * b.rank, 0.0);
         const std::vector<std::vector<double>> column_n(basis_n.begin(), basis_n.begin() + (column_rank > 0 ? column_rank : b.rank));
         parallel_for(static_cast<int>(nodes), [&](int i) {
-            const std::vector<double> c = fit_sample(samples[i], std::isinf(samples[i].tvp) ? column_n : basis_n);
+            const std::vector<double> c = fit_sample(samples[i], std::isinf(samples[i].tvp) ? column_n : basis_n, o.ridge);
             std::copy(c.begin(), c.end(), b.table.begin() + static_cast<long>(i) * b.rank);
         });
         parallel_for(static_cast<int>(samples.size()), [&](int i) {

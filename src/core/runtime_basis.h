@@ -46,6 +46,13 @@ struct RuntimeBasisOptions {
     // The relative rounding of the stored maps and coefficients (2^-24 for
     // float), for RuntimeBasis::rounding_bound.
     double rounding = 0.0;
+    // Each node's fit also weighs ridge |d_k c_k| (d_k: member k's largest
+    // value over M + floor) against its residual. Without it (0) members
+    // with 1/gamma cores fit objects at depth by cancelling over the pixel
+    // next to a bright one, by 4.7e5 at the 1024x512 defaults, so that the
+    // maps' rounding can pass the bound there; at 1e-3 the cancellation
+    // stays under ~5, for a few more members.
+    double ridge = 0.0;
 };
 
 struct RuntimeBasis {

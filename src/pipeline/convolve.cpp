@@ -668,33 +668,41 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     ro.hg_g = o_.hg_g;
     // The lobes filter the fogged lighting, the background column: only its members' maps.
     ro.column_first = true;
-    // The background's maps and coefficients.exr are float: 2^-24 each.
+    // The background's maps and coefficients.exr in float: 2^-24 each.
     ro.rounding = 2.0 * 0x1p-24;
+    // Coefficients that do not cancel (design.md section 11): every map's rounding stays small.
+    ro.ridge = 1e-3;
     const RuntimeBasis basis = build_runtime_basis(ro);
     if (!basis.met)
         result_.warnings.push_back("runtime: rank " + std::to_string(basis.rank) + " reaches " + Json(basis.max_error).dump() + " of the bound, not tolerance " +
                                    Json(o_.tolerance).dump());
-    if (basis.met && basis.max_error + basis.rounding_bound > o_.tolerance)
-        result_.warnings.push_back("runtime: the coefficients cancel by up to " + Json(std::round(basis.amplification)).dump() +
-                                   " (members with 1/gamma cores fitting objects at depth, over the pixel next to a bright one): the float maps' rounding "
-                                   "could add up to " + Json(basis.rounding_bound).dump() + " of the bound there, were it all to fall one way (runtime.json: rounding_bound)");
     auto name = [](const std::string& stem, int k) {
         char buf[32];
         std::snprintf(buf, sizeof buf, "_b%02d.exr", k);
         return "runtime/" + stem + buf;
     };
-    // Every filter but the background is combined by the background
-    // column alone, whose amplification is small: with the default codec
-    // those maps are PXR24 (float rounded to 15 mantissa bits, 2^-16
-    // relative, losslessly deflated; a third of PIZ's bytes on these maps)
-    // where the column's fit with that rounding stays within X. The
-    // background's maps also serve the depths, whose members cancel
-    // (docs/design.md section 11): lossless.
-    constexpr double kPxr24Rounding = 0x1p-16;
+    // With the default codec the maps are PXR24 (float rounded to 15
+    // mantissa bits, 2^-16 relative, then deflated: a third of PIZ's bytes
+    // or less here) where the fit with that rounding, through the
+    // coefficients' cancellation, stays within X. Every filter but the
+    // background is combined by the background column alone (its
+    // amplification); the background by every member, with coefficients.exr's
+    // float rounding besides. Else the run's codec, lossless.
+    constexpr double kPxr24Rounding = 0x1p-16, kFloatRounding = 0x1p-24;
+    const bool default_codec = o_.write.compression == "piz";
     const double lobe_storage = kPxr24Rounding * std::max(1.0, basis.column_amplification);
-    const bool lobes_pxr24 = o_.write.compression == "piz" && basis.column_error + lobe_storage <= o_.tolerance;
+    const bool lobes_pxr24 = default_codec && basis.column_error + lobe_storage <= o_.tolerance;
+    const double background_storage = kPxr24Rounding * std::max(1.0, basis.amplification) + kFloatRounding * basis.amplification;
+    const bool background_pxr24 = default_codec && basis.max_error + background_storage <= o_.tolerance;
+    // What the background's rounding adds as written (float: RuntimeBasis::rounding_bound).
+    const double background_rounding = background_pxr24 ? background_storage : basis.rounding_bound;
+    if (basis.met && basis.max_error + background_rounding > o_.tolerance)
+        result_.warnings.push_back("runtime: the coefficients cancel by up to " + Json(std::round(basis.amplification)).dump() +
+                                   ": the maps' rounding could add up to " + Json(background_rounding).dump() +
+                                   " of the bound to the fit's " + Json(basis.max_error).dump() + " (runtime.json: background_error)");
     auto emit_runtime = [&](const std::string& file, const Image& image, int lmax, double error, bool lobe = false) {
-        OutputRecord& rec = emit(folder, file, image, lmax, error, lobe && lobes_pxr24 ? "pxr24" : "");
+        const bool pxr24 = lobe ? lobes_pxr24 : background_pxr24;
+        OutputRecord& rec = emit(folder, file, image, lmax, error, pxr24 ? "pxr24" : "");
         rec.method = "runtime";
         rec.error_estimate = error;
     };
@@ -785,6 +793,8 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     RuntimeStorage storage;
     storage.lobe_codec = lobes_pxr24 ? "pxr24" : o_.write.compression;
     storage.lobe_rounding = lobes_pxr24 ? lobe_storage : 0.0;
+    storage.background_codec = background_pxr24 ? "pxr24" : o_.write.compression;
+    storage.background_rounding = background_rounding;
     write_text_file(staging_->path(p.outputs.at(1).file), runtime_json_text(basis, worst_map_error, maps_met, storage, files));
 }
 

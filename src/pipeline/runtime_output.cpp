@@ -50,7 +50,8 @@ std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool 
     j["rounding_bound"] = basis.rounding_bound;
     // Met only if the kernels' fit (with the lobes' rounding) and every basis map are within the bound.
     const bool lobes_met = basis.column_error + storage.lobe_rounding <= basis.options.tolerance;
-    j["met"] = basis.met && maps_met && lobes_met;
+    const bool background_met = basis.max_error + storage.background_rounding <= basis.options.tolerance;
+    j["met"] = basis.met && maps_met && lobes_met && background_met;
     j["kernels_met"] = basis.met;
     // The background column (Tvp = inf), which every filter but the background takes alone.
     j["column_error"] = basis.column_error;
@@ -58,6 +59,9 @@ std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool 
     j["lobe_codec"] = storage.lobe_codec;
     j["lobe_rounding"] = storage.lobe_rounding;
     j["lobe_error"] = basis.column_error + storage.lobe_rounding;
+    j["background_codec"] = storage.background_codec;
+    j["background_rounding"] = storage.background_rounding;
+    j["background_error"] = basis.max_error + storage.background_rounding;
     j["error_by_rank"] = basis.error_by_rank;
     j["rank1_npsf_error"] = basis.rank1_npsf_error;
     j["map_error"] = map_error;

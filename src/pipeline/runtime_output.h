@@ -29,12 +29,14 @@ struct RuntimeOutput {
 // (sizes against rank, rows and columns; non-finite numbers).
 RuntimeOutput read_runtime_output(const std::string& dir);
 
-// How the maps of every filter but the background are stored: their
-// codec, and what its rounding adds to the bound's X where they combine
-// (0 for a lossless codec; PXR24: 2^-16 max(1, column_amplification)).
+// How the maps are stored: the codec of every filter but the background
+// and the background's, and what their rounding adds to the bound's X
+// where they combine (lobes: 0 lossless, PXR24 2^-16 max(1,
+// column_amplification); the background: its maps' rounding and
+// coefficients.exr's through the whole basis's amplification).
 struct RuntimeStorage {
-    std::string lobe_codec = "piz";
-    double lobe_rounding = 0.0;
+    std::string lobe_codec = "piz", background_codec = "piz";
+    double lobe_rounding = 0.0, background_rounding = 0.0;
 };
 
 // What runtime.json holds, as the convolve job writes it: the basis, the
