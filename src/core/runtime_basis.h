@@ -74,11 +74,10 @@ struct RuntimeBasis {
     // most u max(1, amplification) to the bound's X.
     double column_error = 0.0, column_amplification = 0.0;
     // The same over every verified sample: the members' cancellation (over
-    // the cap, where members with 1/gamma cores fit bounded kernels, it
-    // reaches thousands), and what options.rounding would cost through it
-    // were every rounding of one sum to fall the same way: a worst case,
-    // not an estimate (it is not in max_error or met). Fitting to leave room
-    // for it adds members that cancel more (rank 25 reached 4.9e5).
+    // the cap, without options.ridge, members with 1/gamma cores fit bounded
+    // kernels by cancelling: 4.7e5 at the 1024x512 defaults; 5.1 with the
+    // ridge of 1e-3), and options.rounding through it: what the stored
+    // maps' and table's rounding can add to max_error (not in met).
     double amplification = 0.0, rounding_bound = 0.0;
     std::vector<double> tsv_k, tvp_k;  // the basis kernels' parameters (tvp_k may be inf)
     // c_k at the nodes (the least-squares fit of each node's own kernel): [(row * (depth_columns + 1) + column) * rank + k].
