@@ -351,7 +351,9 @@ void runtime_gives_the_exact_maps(double hg, const std::string& folder) {
     // The background's as runtime.json states (PXR24 where its fit with that
     // rounding, through the coefficients kept from cancelling by the fit's
     // ridge, is within X: isotropic here), within the bound either way.
-    if (hg == 0.0) EXPECT_EQ(rt["background_codec"], "pxr24");
+    if (hg == 0.0) {
+        EXPECT_EQ(rt["background_codec"], "pxr24");
+    }
     EXPECT_LE(rt["background_error"].get<double>(), 1e-3);
     EXPECT_EQ(codec(rt["maps"]["background"]["basis"][0]), rt["background_codec"].get<std::string>());
     std::printf("runtime (g %g): background %s, error %.3g with its rounding; lobes %s, %.3g\n", hg, rt["background_codec"].get<std::string>().c_str(),
