@@ -120,16 +120,23 @@ TEST(RuntimeBasis, MeetsTheToleranceOffTheTableNodes) {
     }
 }
 
-// The background column first (docs/design.md section 11): the first
-// column_rank members alone carry Tvp = inf (their coefficients beyond are
-// exactly 0 there, at the nodes and between them), fewer than the whole
-// basis, and the bound holds off the nodes at every depth as without it.
-TEST(RuntimeBasis, BackgroundColumnFirstKeepsToItsMembers) {
+// Tsv 0.2-2 at every depth, angles from 6e-3, the background column first:
+// a basis of a second's fit.
+RuntimeBasisOptions small_column_first_options() {
     RuntimeBasisOptions o;
     o.tsv_min = 0.2;
     o.tsv_max = 2.0;
     o.min_angle = 6e-3;
     o.column_first = true;
+    return o;
+}
+
+// The background column first (docs/design.md section 11): the first
+// column_rank members alone carry Tvp = inf (their coefficients beyond are
+// exactly 0 there, at the nodes and between them), fewer than the whole
+// basis, and the bound holds off the nodes at every depth as without it.
+TEST(RuntimeBasis, BackgroundColumnFirstKeepsToItsMembers) {
+    const RuntimeBasisOptions o = small_column_first_options();
     const RuntimeBasis b = build_runtime_basis(o);
     ASSERT_TRUE(b.met) << b.max_error;
     EXPECT_GE(b.column_rank, 2);
@@ -155,11 +162,7 @@ TEST(RuntimeBasis, BackgroundColumnFirstKeepsToItsMembers) {
 // small, so that float or PXR24 rounding of the maps cannot pass the bound,
 // and the fit still holds X off the nodes.
 TEST(RuntimeBasis, RidgeKeepsTheCoefficientsFromCancelling) {
-    RuntimeBasisOptions o;
-    o.tsv_min = 0.2;
-    o.tsv_max = 2.0;
-    o.min_angle = 6e-3;
-    o.column_first = true;
+    RuntimeBasisOptions o = small_column_first_options();
     const RuntimeBasis plain = build_runtime_basis(o);
     o.ridge = 1e-3;
     const RuntimeBasis ridged = build_runtime_basis(o);

@@ -300,7 +300,7 @@ void bench_runtime_maps(const std::vector<std::pair<std::string, Image>>& maps, 
             if (entry.is_regular_file()) bytes += entry.file_size(), ++files;
         rows.push_back({name, "runtime basis cost", "against the default run", r.seconds_total, 0, 0, 0, r.seconds_total / d.seconds_total,
                         "whole run (irradiance, s64) " + fmt(r.seconds_total) + " s against the default run's " + fmt(d.seconds_total) + " s; runtime/: " +
-                            fmt(static_cast<double>(bytes) / 1e6) + " MB in " + std::to_string(files) + " files (lobes " + table.lobe_codec + ")"});
+                            fmt(static_cast<double>(bytes) / 1e6) + " MB in " + std::to_string(files) + " files (background " + table.background_codec + ", lobes " + table.lobe_codec + ")"});
         auto stack = [&](const std::string& stem) {
             std::vector<Image> b;
             for (const std::string& f : table.maps.at(stem).basis) b.push_back(read_float(fs::path(o.output_dir) / f));
@@ -373,8 +373,6 @@ pid_t start_convolve(const std::string& exe, const std::string& input, const std
     }
     return pid;
 }
-
-double seconds_since(std::chrono::steady_clock::time_point t) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(); }
 
 // N default runs one after the other, then N started together, each into
 // its own folder: the time of all N either way (a farm or `xargs -P`

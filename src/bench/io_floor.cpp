@@ -49,7 +49,6 @@ Pixels frame_for(const Imf::Header& header) {
 
 IoFloor measure_io_floor(const std::string& input, const std::string& run_folder, const std::string& scratch) {
     using Clock = std::chrono::steady_clock;
-    auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
     IoFloor floor;
     Imf::setGlobalThreadCount(thread_count());  // as the run: OpenEXR's pool on every core
     {
@@ -60,7 +59,7 @@ IoFloor measure_io_floor(const std::string& input, const std::string& run_folder
         in.setFrameBuffer(p.frame);
         const Imath::Box2i w = in.header().dataWindow();
         in.readPixels(w.min.y, w.max.y);
-        floor.read_seconds = since(t);
+        floor.read_seconds = seconds_since(t);
         floor.cpu_seconds += process_cpu_seconds() - cpu;
     }
     fs::create_directories(scratch);
@@ -84,7 +83,7 @@ IoFloor measure_io_floor(const std::string& input, const std::string& run_folder
             out.writePixels(w.max.y - w.min.y + 1);
         }
         sync_file(target);  // as the run's staging does before each rename
-        floor.write_seconds += since(t);
+        floor.write_seconds += seconds_since(t);
         floor.cpu_seconds += process_cpu_seconds() - cpu;
         floor.bytes += fs::file_size(target);
         ++floor.files;

@@ -443,7 +443,6 @@ RuntimeBasis build_runtime_basis(const RuntimeBasisOptions& o) {
         if (samples[i].verified && std::isinf(samples[i].tvp)) b.column_error = std::max(b.column_error, errors[i]);
     b.column_amplification = amplification_of(samples, b, basis_n, b.column_rank, true);
     b.amplification = amplification_of(samples, b, basis_n, b.rank);
-    b.rounding_bound = o.rounding * std::max(1.0, b.amplification);
     return b;
 }
 

@@ -43,9 +43,6 @@ struct RuntimeBasisOptions {
     // the depth samples then add theirs. The fogged lighting, and so every
     // filter but the background, then needs the first column_rank maps only.
     bool column_first = false;
-    // The relative rounding of the stored maps and coefficients (2^-24 for
-    // float), for RuntimeBasis::rounding_bound.
-    double rounding = 0.0;
     // Each node's fit also weighs ridge |d_k c_k| (d_k: member k's largest
     // value over M + floor) against its residual. Without it (0) members
     // with 1/gamma cores fit objects at depth by cancelling over the pixel
@@ -76,9 +73,9 @@ struct RuntimeBasis {
     // The same over every verified sample: the members' cancellation (over
     // the cap, without options.ridge, members with 1/gamma cores fit bounded
     // kernels by cancelling: 4.7e5 at the 1024x512 defaults; 5.1 with the
-    // ridge of 1e-3), and options.rounding through it: what the stored
-    // maps' and table's rounding can add to max_error (not in met).
-    double amplification = 0.0, rounding_bound = 0.0;
+    // ridge of 1e-3). A relative rounding u of the maps and table adds at
+    // most u max(1, amplification) to max_error (not in met).
+    double amplification = 0.0;
     std::vector<double> tsv_k, tvp_k;  // the basis kernels' parameters (tvp_k may be inf)
     // c_k at the nodes (the least-squares fit of each node's own kernel): [(row * (depth_columns + 1) + column) * rank + k].
     std::vector<double> table;

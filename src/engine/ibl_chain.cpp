@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/cpu_time.h"
 #include "core/error.h"
 #include "core/parallel.h"
 
@@ -15,7 +16,6 @@ constexpr double kPi = std::numbers::pi;
 // chain is far above that (Filament's 5 levels: 0.134; 12 levels: 0.047).
 constexpr double kMinLevelRoughness = 0.01;
 
-double seconds_since(std::chrono::steady_clock::time_point t) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(); }
 bool power_of_two(int n) { return n > 0 && (n & (n - 1)) == 0; }
 }  // namespace
 

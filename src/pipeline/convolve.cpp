@@ -36,7 +36,6 @@ namespace fogmap {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // The smallest and largest value of an image, in one pass ({0, 0} if empty).
 std::pair<double, double> value_range(const Image& image) {
@@ -668,8 +667,6 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     ro.hg_g = o_.hg_g;
     // The lobes filter the fogged lighting, the background column: only its members' maps.
     ro.column_first = true;
-    // The background's maps and coefficients.exr in float: 2^-24 each.
-    ro.rounding = 2.0 * 0x1p-24;
     // Coefficients that do not cancel (design.md section 11): every map's rounding stays small.
     ro.ridge = 1e-3;
     const RuntimeBasis basis = build_runtime_basis(ro);
@@ -692,10 +689,10 @@ void ConvolveJob::produce_runtime(const Producer& p) {
     const bool default_codec = o_.write.compression == "piz";
     const double lobe_storage = kPxr24Rounding * std::max(1.0, basis.column_amplification);
     const bool lobes_pxr24 = default_codec && basis.column_error + lobe_storage <= o_.tolerance;
-    const double background_storage = kPxr24Rounding * std::max(1.0, basis.amplification) + kFloatRounding * basis.amplification;
-    const bool background_pxr24 = default_codec && basis.max_error + background_storage <= o_.tolerance;
-    // What the background's rounding adds as written (float: RuntimeBasis::rounding_bound).
-    const double background_rounding = background_pxr24 ? background_storage : basis.rounding_bound;
+    // The background's maps rounded by `map_rounding`, through every member, with the float table's.
+    auto background_storage = [&](double map_rounding) { return map_rounding * std::max(1.0, basis.amplification) + kFloatRounding * basis.amplification; };
+    const bool background_pxr24 = default_codec && basis.max_error + background_storage(kPxr24Rounding) <= o_.tolerance;
+    const double background_rounding = background_storage(background_pxr24 ? kPxr24Rounding : kFloatRounding);  // as written
     if (basis.met && basis.max_error + background_rounding > o_.tolerance)
         result_.warnings.push_back("runtime: the coefficients cancel by up to " + Json(std::round(basis.amplification)).dump() +
                                    ": the maps' rounding could add up to " + Json(background_rounding).dump() +
@@ -814,7 +811,6 @@ void ConvolveJob::produce_ibl_runtime(const Producer& p) {
     ro.tolerance = o_.tolerance;
     ro.min_angle = runtime_min_angle();
     ro.hg_g = o_.hg_g;
-    ro.rounding = 0x1p-24;  // the chains' RGBA32F texels (the coefficients are JSON doubles)
     const RuntimeBasis basis = build_runtime_basis(ro);
     if (!basis.met)
         result_.warnings.push_back("ibl-runtime: rank " + std::to_string(basis.rank) + " reaches " + Json(basis.max_error).dump() + " of the bound, not tolerance " +
@@ -896,7 +892,8 @@ void ConvolveJob::produce_ibl_runtime(const Producer& p) {
     j["basis_kernels"] = Json::array();
     for (int k = 0; k < basis.rank; ++k) j["basis_kernels"].push_back({{"tsv", basis.tsv_k[k]}, {"tvp", std::isinf(basis.tvp_k[k]) ? Json("inf") : Json(basis.tvp_k[k])}});
     j["basis_error"] = basis.max_error;
-    j["rounding_bound"] = basis.rounding_bound;  // the float texels' rounding, amplified by the coefficients, all falling one way
+    // The RGBA32F texels' rounding (2^-24; the coefficients are JSON doubles) through the coefficients' cancellation.
+    j["rounding_bound"] = 0x1p-24 * std::max(1.0, basis.amplification);
     j["map_error"] = worst;
     j["met"] = basis.met && met;
     j["rows"] = basis.rows;

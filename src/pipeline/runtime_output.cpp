@@ -44,10 +44,9 @@ std::string runtime_json_text(const RuntimeBasis& basis, double map_error, bool 
     // beyond are 0 there): every filter but the background lists those maps only.
     j["column_rank"] = basis.column_rank;
     j["max_error"] = basis.max_error;
-    // The float maps' and table's rounding, amplified by the coefficients'
-    // cancellation, were every rounding of a sum to fall the same way.
+    // The coefficients' cancellation, through which the maps' and table's
+    // rounding goes (background_rounding, lobe_rounding).
     j["amplification"] = basis.amplification;
-    j["rounding_bound"] = basis.rounding_bound;
     // Met only if the kernels' fit (with the lobes' rounding) and every basis map are within the bound.
     const bool lobes_met = basis.column_error + storage.lobe_rounding <= basis.options.tolerance;
     const bool background_met = basis.max_error + storage.background_rounding <= basis.options.tolerance;
@@ -117,6 +116,7 @@ RuntimeOutput read_runtime_output(const std::string& dir) {
         for (const auto& e : j.at("error_by_rank")) b.error_by_rank.push_back(number(e, "error_by_rank"));
         out.map_error = number(j.at("map_error"), "map_error");
         if (j.contains("lobe_codec")) out.lobe_codec = j.at("lobe_codec").get<std::string>();
+        if (j.contains("background_codec")) out.background_codec = j.at("background_codec").get<std::string>();
         if (b.rank < 1 || b.rows < 1 || b.depth_columns < 2 || !(b.options.tsv_min > 0) || !(b.options.tsv_max >= b.options.tsv_min) || !(b.depth_max > 0))
             throw bad("rank, rows, depth_columns or the axes are out of range");
         for (const auto& k : j.at("kernels")) {

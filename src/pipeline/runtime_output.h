@@ -19,7 +19,7 @@ struct RuntimeFilterFiles {
 struct RuntimeOutput {
     RuntimeBasis basis;              // axes, rank, the coefficient table and the fit's errors
     double map_error = 0.0;          // the basis maps' own split error (runtime.json)
-    std::string lobe_codec = "piz";  // how every filter but the background is stored (runtime.json)
+    std::string lobe_codec = "piz", background_codec = "piz";  // how the filters are stored (runtime.json)
     // "background", "irradiance", "specular_sNNNN": the filter's maps.
     std::map<std::string, RuntimeFilterFiles> maps;
 };
