@@ -49,7 +49,7 @@ const std::vector<OptionSpec>& convolve_options() {
         {"window", "NAME", "band-limit taper: hann (default), lanczos or none"},
         {"sh-bands", "N", "SH bands in sh.json, 1..16 (default 3: 9 coefficients)"},
         {"half", "", "write 16-bit half EXRs (values beyond 65504 clamp to 65504, counted in the report)"},
-        {"compression", "NAME", "EXR compression: piz (default), zip, none, ..."},
+        {"compression", "NAME", "EXR compression: piz (default; the run-time maps PXR24 where the bound allows, runtime.json: lobe_codec, background_codec), zip, none, ... (named, it is every run-time map's)"},
         {"colorspace", "NAME", "input colour space (default: file metadata, else scene-linear for float, sRGB for 8-bit)"},
         {"ocio-config", "FILE", "OpenColorIO config (default: $OCIO, else the bundled one)"},
         {"fix-nonfinite", "HOW", "repair NaN/Inf pixels: black or neighbors (default: refuse the input)"},
